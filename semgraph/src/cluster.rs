@@ -1,0 +1,303 @@
+//! Euclidean clustering: connected components of the "closer than the tolerance" relation.
+//!
+//! The result is the same as PCL's `EuclideanClusterExtraction` (which the paper's pipeline
+//! uses), computed without one radius query per point: points are binned into cubic cells of
+//! side `tolerance / sqrt(3)`, so all points of a cell are connected; two neighbouring cells are
+//! joined as soon as one point of the first has its nearest neighbour in the second (a kiddo
+//! query) within the tolerance. Cells already in one component are never tested.
+
+use crate::math::Aabb;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// Parameters of Euclidean clustering.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClusterParams {
+    /// Points closer than this (metres) belong to the same cluster.
+    pub tolerance: f32,
+    /// Clusters with fewer points are dropped.
+    pub min_points: usize,
+    /// Clusters with more points are dropped (as PCL does).
+    pub max_points: usize,
+}
+
+impl ClusterParams {
+    /// Checks that the parameters make sense.
+    pub(crate) fn validate(&self) -> Result<(), String> {
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(format!(
+                "cluster tolerance {} must be positive",
+                self.tolerance
+            ));
+        }
+        if self.min_points > self.max_points {
+            return Err(format!(
+                "min_points {} > max_points {}",
+                self.min_points, self.max_points
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Integer coordinates of a cell.
+type CellKey = (i32, i32, i32);
+
+/// The points of one cell: a range of the cell-sorted order and their box.
+struct Cell {
+    key: CellKey,
+    start: usize,
+    end: usize,
+    bounds: Aabb,
+}
+
+/// Splits `points` into Euclidean clusters and returns each cluster's point indices.
+///
+/// Clusters are ordered by their smallest point index, and indices within a cluster ascend.
+/// Clusters outside `[min_points, max_points]` are dropped. Points must be finite.
+///
+/// ```
+/// use semgraph::{euclidean_clusters, ClusterParams};
+/// let points = [[0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [5.0, 0.0, 0.0], [0.8, 0.0, 0.0]];
+/// let params = ClusterParams { tolerance: 0.5, min_points: 1, max_points: 100 };
+/// assert_eq!(euclidean_clusters(&points, &params), vec![vec![0, 1, 3], vec![2]]);
+/// ```
+pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Vec<u32>> {
+    let tol = params.tolerance;
+    // Slightly below tol / sqrt(3) so that rounding never makes a cell's diagonal exceed tol.
+    let side = tol / 3f32.sqrt() * (1.0 - 1e-5);
+    let key = |p: &[f32; 3]| -> CellKey {
+        let c = |v: f32| (v / side).floor() as i32;
+        (c(p[0]), c(p[1]), c(p[2]))
+    };
+    let mut order: Vec<u32> = (0..points.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| key(&points[i as usize]));
+    let sorted: Vec<[f32; 3]> = order.iter().map(|&i| points[i as usize]).collect();
+
+    let mut cells: Vec<Cell> = Vec::new();
+    let mut cell_of_key: HashMap<CellKey, usize> = HashMap::new();
+    let mut start = 0;
+    while start < sorted.len() {
+        let k = key(&sorted[start]);
+        let mut end = start + 1;
+        while end < sorted.len() && key(&sorted[end]) == k {
+            end += 1;
+        }
+        let bounds = Aabb::from_points(sorted[start..end].iter().map(|p| glam_vec(p)));
+        cell_of_key.insert(k, cells.len());
+        cells.push(Cell {
+            key: k,
+            start,
+            end,
+            bounds,
+        });
+        start = end;
+    }
+
+    let reach = (tol / side).ceil() as i32;
+    let offsets = neighbour_offsets(reach, side, tol);
+    let mut components = UnionFind::new(cells.len());
+    let mut trees: Vec<Option<ImmutableKdTree<f32, 3>>> = (0..cells.len()).map(|_| None).collect();
+    let tol_sq = tol * tol;
+    for a in 0..cells.len() {
+        let k = cells[a].key;
+        for d in &offsets {
+            let Some(&b) = cell_of_key.get(&(k.0 + d.0, k.1 + d.1, k.2 + d.2)) else {
+                continue;
+            };
+            if components.find(a) == components.find(b)
+                || aabb_distance_sq(&cells[a].bounds, &cells[b].bounds) > tol_sq
+            {
+                continue;
+            }
+            if trees[b].is_none() {
+                trees[b] =
+                    ImmutableKdTree::new_from_slice(&sorted[cells[b].start..cells[b].end]).ok();
+            }
+            let (Some(tree), cell_b) = (&trees[b], &cells[b]) else {
+                continue;
+            };
+            let linked = sorted[cells[a].start..cells[a].end].iter().any(|p| {
+                point_aabb_distance_sq(p, &cell_b.bounds) <= tol_sq
+                    && tree
+                        .query(p)
+                        .nearest_one::<SquaredEuclidean<f32>>()
+                        .execute()
+                        .distance
+                        <= tol_sq
+            });
+            if linked {
+                components.union(a, b);
+            }
+        }
+    }
+
+    let mut members: HashMap<usize, Vec<u32>> = HashMap::new();
+    for (c, cell) in cells.iter().enumerate() {
+        members
+            .entry(components.find(c))
+            .or_default()
+            .extend(&order[cell.start..cell.end]);
+    }
+    let mut clusters: Vec<Vec<u32>> = members
+        .into_values()
+        .filter(|m| (params.min_points..=params.max_points).contains(&m.len()))
+        .map(|mut m| {
+            m.sort_unstable();
+            m
+        })
+        .collect();
+    clusters.sort_unstable_by_key(|m| m[0]);
+    clusters
+}
+
+/// Cell offsets (one of each +/- pair) whose cells can hold points within `tol`.
+fn neighbour_offsets(reach: i32, side: f32, tol: f32) -> Vec<CellKey> {
+    let mut offsets = Vec::new();
+    for dx in -reach..=reach {
+        for dy in -reach..=reach {
+            for dz in -reach..=reach {
+                if (dx, dy, dz) <= (0, 0, 0) {
+                    continue; // the cell itself, or the mirror of an offset kept
+                }
+                let gap = |d: i32| ((d.abs() - 1).max(0) as f32) * side;
+                if gap(dx).powi(2) + gap(dy).powi(2) + gap(dz).powi(2) <= tol * tol {
+                    offsets.push((dx, dy, dz));
+                }
+            }
+        }
+    }
+    offsets
+}
+
+/// A point as parry's vector type.
+pub(crate) fn glam_vec(p: &[f32; 3]) -> parry3d::math::Vector {
+    parry3d::math::Vector::new(p[0], p[1], p[2])
+}
+
+/// Squared distance between two boxes (0 when they overlap).
+pub(crate) fn aabb_distance_sq(a: &Aabb, b: &Aabb) -> f32 {
+    let gap = (a.mins - b.maxs)
+        .max(b.mins - a.maxs)
+        .max(parry3d::math::Vector::ZERO);
+    gap.length_squared()
+}
+
+/// Squared distance from a point to a box (0 inside).
+pub(crate) fn point_aabb_distance_sq(p: &[f32; 3], b: &Aabb) -> f32 {
+    let p = glam_vec(p);
+    let gap = (b.mins - p)
+        .max(p - b.maxs)
+        .max(parry3d::math::Vector::ZERO);
+    gap.length_squared()
+}
+
+/// Disjoint sets with path halving.
+struct UnionFind {
+    parent: Vec<usize>,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> Self {
+        UnionFind {
+            parent: (0..n).collect(),
+        }
+    }
+
+    fn find(&mut self, mut x: usize) -> usize {
+        while self.parent[x] != x {
+            self.parent[x] = self.parent[self.parent[x]];
+            x = self.parent[x];
+        }
+        x
+    }
+
+    fn union(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        self.parent[ra.max(rb)] = ra.min(rb);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Connected components by brute force over all pairs: the definition.
+    fn brute_force(points: &[[f32; 3]], tol: f32) -> Vec<Vec<u32>> {
+        let mut uf = UnionFind::new(points.len());
+        for i in 0..points.len() {
+            for j in i + 1..points.len() {
+                let d: f32 = (0..3).map(|k| (points[i][k] - points[j][k]).powi(2)).sum();
+                if d <= tol * tol {
+                    uf.union(i, j);
+                }
+            }
+        }
+        let mut groups: HashMap<usize, Vec<u32>> = HashMap::new();
+        for i in 0..points.len() {
+            groups.entry(uf.find(i)).or_default().push(i as u32);
+        }
+        let mut out: Vec<_> = groups.into_values().collect();
+        out.sort_unstable_by_key(|g| g[0]);
+        out
+    }
+
+    #[test]
+    fn matches_brute_force_on_random_clouds() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (n, tol) in [(300, 0.5f32), (500, 2.0), (400, 0.2), (50, 10.0)] {
+            let points: Vec<[f32; 3]> = (0..n)
+                .map(|_| {
+                    [
+                        rng.random_range(-8.0..8.0),
+                        rng.random_range(-8.0..8.0),
+                        rng.random_range(-1.0..1.0),
+                    ]
+                })
+                .collect();
+            let params = ClusterParams {
+                tolerance: tol,
+                min_points: 1,
+                max_points: usize::MAX,
+            };
+            assert_eq!(
+                euclidean_clusters(&points, &params),
+                brute_force(&points, tol),
+                "n={n} tol={tol}"
+            );
+        }
+    }
+
+    #[test]
+    fn size_limits_drop_clusters() {
+        let mut points: Vec<[f32; 3]> = (0..10).map(|i| [i as f32 * 0.1, 0.0, 0.0]).collect();
+        points.extend((0..3).map(|i| [50.0 + i as f32 * 0.1, 0.0, 0.0]));
+        let params = ClusterParams {
+            tolerance: 0.15,
+            min_points: 5,
+            max_points: 100,
+        };
+        assert_eq!(
+            euclidean_clusters(&points, &params),
+            vec![(0..10).collect::<Vec<u32>>()]
+        );
+        let params = ClusterParams {
+            tolerance: 0.15,
+            min_points: 1,
+            max_points: 5,
+        };
+        assert_eq!(euclidean_clusters(&points, &params), vec![vec![10, 11, 12]]);
+    }
+
+    #[test]
+    fn empty_input_gives_no_clusters() {
+        let params = ClusterParams {
+            tolerance: 1.0,
+            min_points: 1,
+            max_points: 10,
+        };
+        assert!(euclidean_clusters(&[], &params).is_empty());
+    }
+}

@@ -1,0 +1,100 @@
+//! The crate's error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong when reading, writing or building semantic graphs.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying I/O error.
+        source: std::io::Error,
+    },
+    /// A text file has a malformed line.
+    #[error("{path}:{line}: {reason}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// One-based line number.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A binary file's size does not fit its record size.
+    #[error("{path}: size {len} bytes is not a multiple of {record} bytes")]
+    BinarySize {
+        /// The file.
+        path: PathBuf,
+        /// Its size in bytes.
+        len: u64,
+        /// The record size it must be a multiple of.
+        record: usize,
+    },
+    /// A label file does not have one label per point.
+    #[error("{path}: {labels} labels for {points} points")]
+    LabelCount {
+        /// The label file.
+        path: PathBuf,
+        /// Labels in the file.
+        labels: usize,
+        /// Points in the scan.
+        points: usize,
+    },
+    /// A JSON file is malformed or does not have the expected shape.
+    #[error("{path}: {reason}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Values that do not fit together (array lengths, class indices, ...).
+    #[error("{context}: {reason}")]
+    Invalid {
+        /// Where the values come from (a file or an argument).
+        context: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// Wraps an I/O error with the file it concerns.
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// A malformed line of a text file.
+    pub(crate) fn parse(path: impl Into<PathBuf>, line: usize, reason: impl Into<String>) -> Self {
+        Error::Parse {
+            path: path.into(),
+            line,
+            reason: reason.into(),
+        }
+    }
+
+    /// A malformed JSON file.
+    pub(crate) fn json(path: impl Into<PathBuf>, reason: impl ToString) -> Self {
+        Error::Json {
+            path: path.into(),
+            reason: reason.to_string(),
+        }
+    }
+
+    /// Values that do not fit together.
+    pub(crate) fn invalid(context: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::Invalid {
+            context: context.into(),
+            reason: reason.into(),
+        }
+    }
+}

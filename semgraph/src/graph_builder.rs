@@ -1,0 +1,187 @@
+//! From a labelled scan to its semantic graph, as the paper's pipeline builds it.
+
+use crate::classes::{ClassMap, Segmentation};
+use crate::cluster::{aabb_distance_sq, euclidean_clusters, glam_vec, point_aabb_distance_sq};
+use crate::fpfh::fpfh_descriptor;
+use crate::graph::{Edge, Node, SemanticGraph};
+use crate::math::{Aabb, Iso3, Point3};
+use crate::scan::LabelledScan;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use std::collections::BTreeMap;
+
+/// The geometric descriptor attached to each node.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Descriptor {
+    /// Only the bounding box (the paper's default geometry).
+    #[default]
+    BoundingBox,
+    /// The box plus a 33-d FPFH at the centroid (the paper's geometry ablation).
+    Fpfh,
+}
+
+/// Options of [`build_graph`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraphConfig {
+    /// Raw labels -> node classes and their clustering parameters.
+    pub class_map: ClassMap,
+    /// Nodes whose closest points are within this distance (metres) share an edge.
+    pub edge_distance: f32,
+    /// Per-node geometric descriptor.
+    pub descriptor: Descriptor,
+}
+
+impl Default for GraphConfig {
+    /// SemanticKITTI classes, 5 m edges, boxes only.
+    fn default() -> Self {
+        GraphConfig {
+            class_map: ClassMap::semantic_kitti(),
+            edge_distance: 5.0,
+            descriptor: Descriptor::BoundingBox,
+        }
+    }
+}
+
+/// Builds the semantic graph of a labelled scan.
+///
+/// For each node class in order: points with an instance id are grouped by id (groups below
+/// the map's `instance_min_points` dropped), the others are split by Euclidean clustering
+/// with the class's tolerance and size limits. Each group becomes a node (centroid, box,
+/// point count); nodes whose closest points are within `edge_distance` are joined with
+/// weight `1 - d / edge_distance`. An empty scan gives an empty graph.
+///
+/// ```
+/// use semgraph::{build_graph, GraphConfig, Label, LabelledScan, Scan};
+/// // 30 points of one car instance (raw class 10, instance 1) along a line.
+/// let xyz: Vec<[f32; 3]> = (0..30).map(|i| [i as f32 * 0.1, 0.0, 0.0]).collect();
+/// let scan = LabelledScan {
+///     labels: vec![Label::new(10, 1); xyz.len()],
+///     scan: Scan { remission: vec![0.0; xyz.len()], xyz },
+///     dropped_non_finite: 0,
+/// };
+/// let graph = build_graph(&scan, &GraphConfig::default(), None);
+/// assert_eq!(graph.nodes.len(), 1);
+/// assert!((graph.nodes[0].centroid.x - 1.45).abs() < 1e-5);
+/// ```
+pub fn build_graph(scan: &LabelledScan, config: &GraphConfig, pose: Option<Iso3>) -> SemanticGraph {
+    let map = &config.class_map;
+    let xyz = &scan.scan.xyz;
+    let mut by_class: Vec<Vec<u32>> = vec![Vec::new(); map.node_classes().len()];
+    for (i, label) in scan.labels.iter().enumerate().take(xyz.len()) {
+        if let Some(c) = map.node_class(label.semantic()) {
+            by_class[usize::from(c)].push(i as u32);
+        }
+    }
+
+    let mut groups: Vec<(u8, Vec<u32>)> = Vec::new();
+    for (class, indices) in by_class.into_iter().enumerate() {
+        let spec = &map.node_classes()[class];
+        let mut instances: BTreeMap<u16, Vec<u32>> = BTreeMap::new();
+        let mut unassigned = Vec::new();
+        for i in indices {
+            let instance = scan.labels[i as usize].instance();
+            if spec.segmentation == Segmentation::InstancesThenClusters && instance != 0 {
+                instances.entry(instance).or_default().push(i);
+            } else {
+                unassigned.push(i);
+            }
+        }
+        let class = class as u8;
+        groups.extend(
+            instances
+                .into_values()
+                .filter(|g| g.len() >= map.instance_min_points())
+                .map(|g| (class, g)),
+        );
+        let points: Vec<[f32; 3]> = unassigned.iter().map(|&i| xyz[i as usize]).collect();
+        for cluster in euclidean_clusters(&points, &spec.cluster) {
+            groups.push((
+                class,
+                cluster
+                    .into_iter()
+                    .map(|k| unassigned[k as usize])
+                    .collect(),
+            ));
+        }
+    }
+
+    let point_sets: Vec<Vec<[f32; 3]>> = groups
+        .iter()
+        .map(|(_, g)| g.iter().map(|&i| xyz[i as usize]).collect())
+        .collect();
+    let nodes: Vec<Node> = groups
+        .iter()
+        .zip(&point_sets)
+        .map(|((class, _), points)| node_of(*class, points, config.descriptor))
+        .collect();
+    let edges = proximity_edges(&nodes, &point_sets, config.edge_distance);
+    SemanticGraph { nodes, edges, pose }
+}
+
+/// The node of one group of points.
+fn node_of(class: u8, points: &[[f32; 3]], descriptor: Descriptor) -> Node {
+    let mut sum = [0f64; 3];
+    for p in points {
+        for k in 0..3 {
+            sum[k] += f64::from(p[k]);
+        }
+    }
+    let n = points.len().max(1) as f64;
+    let centroid = Point3::new(
+        (sum[0] / n) as f32,
+        (sum[1] / n) as f32,
+        (sum[2] / n) as f32,
+    );
+    Node {
+        class,
+        centroid,
+        bbox: Aabb::from_points(points.iter().map(glam_vec)),
+        point_count: points.len(),
+        descriptor: (descriptor == Descriptor::Fpfh)
+            .then(|| fpfh_descriptor(points, &centroid).to_vec()),
+    }
+}
+
+/// Edges between nodes whose closest points are within `max_distance`.
+fn proximity_edges(nodes: &[Node], point_sets: &[Vec<[f32; 3]>], max_distance: f32) -> Vec<Edge> {
+    let max_sq = max_distance * max_distance;
+    let mut trees: Vec<Option<ImmutableKdTree<f32, 3>>> = (0..nodes.len()).map(|_| None).collect();
+    let mut edges = Vec::new();
+    for a in 0..nodes.len() {
+        for b in a + 1..nodes.len() {
+            if aabb_distance_sq(&nodes[a].bbox, &nodes[b].bbox) > max_sq {
+                continue;
+            }
+            // Query from the smaller set into the larger set's tree.
+            let (small, large) = if point_sets[a].len() <= point_sets[b].len() {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            if trees[large].is_none() {
+                trees[large] = ImmutableKdTree::new_from_slice(&point_sets[large]).ok();
+            }
+            let Some(tree) = &trees[large] else { continue };
+            let large_box = &nodes[large].bbox;
+            let mut best = f32::INFINITY;
+            for p in &point_sets[small] {
+                if point_aabb_distance_sq(p, large_box) <= best.min(max_sq) {
+                    best = best.min(
+                        tree.query(p)
+                            .nearest_one::<SquaredEuclidean<f32>>()
+                            .execute()
+                            .distance,
+                    );
+                }
+            }
+            if best <= max_sq {
+                let d = best.sqrt();
+                edges.push(Edge {
+                    from: a as u32,
+                    to: b as u32,
+                    weight: 1.0 - d / max_distance,
+                });
+            }
+        }
+    }
+    edges
+}

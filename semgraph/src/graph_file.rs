@@ -1,0 +1,260 @@
+//! Graph files: SG_PR's JSON (`nodes`, `centers`, `edges`, `weights`, `pose`), extended with
+//! `bboxes` (`[x_lo, x_hi, y_lo, y_hi, z_lo, z_hi]` per node), `point_counts` and optional
+//! `descriptors`. Files without the extensions (such as SG_PR's own) load unchanged.
+
+use crate::graph::{Edge, Node, SemanticGraph};
+use crate::io::{read_text, write_atomic};
+use crate::math::Point3;
+use crate::poses::{pose_from_row, pose_to_row};
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The JSON shape of a graph file, field for field.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GraphFile {
+    /// Node class per node.
+    pub nodes: Vec<i64>,
+    /// Node centroid per node.
+    pub centers: Vec<[f64; 3]>,
+    /// Node box per node (extension).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bboxes: Option<Vec<[f64; 6]>>,
+    /// Node point count per node (extension).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point_counts: Option<Vec<usize>>,
+    /// Node descriptor per node (extension, FPFH ablation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub descriptors: Option<Vec<Vec<f32>>>,
+    /// Edges as node index pairs.
+    #[serde(default)]
+    pub edges: Vec<[i64; 2]>,
+    /// Edge weights, one per edge.
+    #[serde(default)]
+    pub weights: Vec<f64>,
+    /// The KITTI pose row of the scan (12 numbers), when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<Vec<f64>>,
+}
+
+impl GraphFile {
+    /// Converts to a graph, checking that the arrays fit together; `path` names the source.
+    ///
+    /// A file without `bboxes` gives each node an empty box at its centroid.
+    ///
+    /// # Errors
+    /// [`Error::Json`] naming `path` on mismatched lengths, negative or too large classes,
+    /// out-of-range edges, or a pose that is not 12 finite numbers.
+    pub fn into_graph(self, path: &Path) -> Result<SemanticGraph> {
+        let n = self.nodes.len();
+        let check_len = |what: &str, len: usize| {
+            if len == n {
+                Ok(())
+            } else {
+                Err(Error::json(path, format!("{len} {what} for {n} nodes")))
+            }
+        };
+        check_len("centers", self.centers.len())?;
+        if let Some(b) = &self.bboxes {
+            check_len("bboxes", b.len())?;
+        }
+        if let Some(c) = &self.point_counts {
+            check_len("point_counts", c.len())?;
+        }
+        if let Some(d) = &self.descriptors {
+            check_len("descriptors", d.len())?;
+        }
+        if self.weights.len() != self.edges.len() {
+            return Err(Error::json(
+                path,
+                format!(
+                    "{} weights for {} edges",
+                    self.weights.len(),
+                    self.edges.len()
+                ),
+            ));
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let mut nodes = Vec::with_capacity(n);
+        for i in 0..n {
+            let class = u8::try_from(self.nodes[i])
+                .map_err(|_| Error::json(path, format!("node {i} has class {}", self.nodes[i])))?;
+            let c = self.centers[i];
+            let b = self
+                .bboxes
+                .as_ref()
+                .map_or([c[0], c[0], c[1], c[1], c[2], c[2]], |b| b[i]);
+            if !finite(&c) || !finite(&b) {
+                return Err(Error::json(
+                    path,
+                    format!("node {i} has a non-finite coordinate"),
+                ));
+            }
+            nodes.push(Node {
+                class,
+                centroid: Point3::new(c[0] as f32, c[1] as f32, c[2] as f32),
+                bbox: Node::bbox_from_channels(b.map(|v| v as f32)),
+                point_count: self.point_counts.as_ref().map_or(0, |c| c[i]),
+                descriptor: self.descriptors.as_ref().map(|d| d[i].clone()),
+            });
+        }
+        let edges = self
+            .edges
+            .iter()
+            .zip(&self.weights)
+            .map(|(&[a, b], &w)| {
+                let in_range =
+                    |x: i64| usize::try_from(x).ok().filter(|&x| x < n).map(|x| x as u32);
+                match (in_range(a), in_range(b)) {
+                    (Some(a), Some(b)) => Ok(Edge {
+                        from: a.min(b),
+                        to: a.max(b),
+                        weight: w as f32,
+                    }),
+                    _ => Err(Error::json(
+                        path,
+                        format!("edge [{a}, {b}] outside {n} nodes"),
+                    )),
+                }
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let pose = match self.pose {
+            None => None,
+            Some(p) => {
+                let row: [f64; 12] = p
+                    .as_slice()
+                    .try_into()
+                    .ok()
+                    .filter(|r: &[f64; 12]| finite(r))
+                    .ok_or_else(|| {
+                        Error::json(
+                            path,
+                            format!("pose has {} values, expected 12 finite", p.len()),
+                        )
+                    })?;
+                Some(pose_from_row(&row))
+            }
+        };
+        Ok(SemanticGraph { nodes, edges, pose })
+    }
+
+    /// The file form of a graph, with all extensions.
+    pub fn from_graph(graph: &SemanticGraph) -> GraphFile {
+        let nodes = &graph.nodes;
+        let all_descriptors = !nodes.is_empty() && nodes.iter().all(|n| n.descriptor.is_some());
+        GraphFile {
+            nodes: nodes.iter().map(|n| i64::from(n.class)).collect(),
+            centers: nodes
+                .iter()
+                .map(|n| [0, 1, 2].map(|k| f64::from(n.centroid[k])))
+                .collect(),
+            bboxes: Some(
+                nodes
+                    .iter()
+                    .map(|n| n.bbox_channels().map(f64::from))
+                    .collect(),
+            ),
+            point_counts: Some(nodes.iter().map(|n| n.point_count).collect()),
+            descriptors: all_descriptors
+                .then(|| nodes.iter().filter_map(|n| n.descriptor.clone()).collect()),
+            edges: graph
+                .edges
+                .iter()
+                .map(|e| [i64::from(e.from), i64::from(e.to)])
+                .collect(),
+            weights: graph.edges.iter().map(|e| f64::from(e.weight)).collect(),
+            pose: graph.pose.map(|p| pose_to_row(&p).to_vec()),
+        }
+    }
+}
+
+/// Parses a graph from JSON text; `path` only names the source in errors.
+///
+/// # Errors
+/// [`Error::Json`] naming `path` when the text is malformed or inconsistent.
+pub fn graph_from_json_str(path: &Path, text: &str) -> Result<SemanticGraph> {
+    let file: GraphFile = serde_json::from_str(text).map_err(|e| Error::json(path, e))?;
+    file.into_graph(path)
+}
+
+/// The JSON text of a graph file.
+pub fn graph_to_json(graph: &SemanticGraph) -> String {
+    // Serialising plain numbers and strings cannot fail.
+    serde_json::to_string(&GraphFile::from_graph(graph)).unwrap_or_default()
+}
+
+/// Reads a graph file.
+///
+/// # Errors
+/// [`Error::Io`] or [`Error::Json`], naming the file.
+pub fn read_graph(path: &Path) -> Result<SemanticGraph> {
+    graph_from_json_str(path, &read_text(path)?)
+}
+
+/// Writes a graph file (atomically).
+///
+/// # Errors
+/// [`Error::Io`] naming the file.
+pub fn write_graph(path: &Path, graph: &SemanticGraph) -> Result<()> {
+    write_atomic(path, graph_to_json(graph).as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sg_pr_json_without_extensions_loads() {
+        let text = r#"{"nodes": [0, 5], "centers": [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            "edges": [[0, 1]], "weights": [0.5], "pose": [1,0,0,0, 0,1,0,0, 0,0,1,0]}"#;
+        let g = graph_from_json_str(Path::new("g.json"), text).unwrap();
+        assert_eq!(g.nodes.len(), 2);
+        assert_eq!(g.nodes[1].class, 5);
+        assert_eq!(
+            g.edges,
+            vec![Edge {
+                from: 0,
+                to: 1,
+                weight: 0.5
+            }]
+        );
+        assert_eq!(g.nodes[0].bbox_channels(), [1.0, 1.0, 2.0, 2.0, 3.0, 3.0]);
+    }
+
+    #[test]
+    fn graphs_round_trip() {
+        let text = r#"{"nodes": [3], "centers": [[1.5, 2.0, 3.0]], "bboxes": [[1, 2, 1.5, 2.5, 2.75, 3.25]],
+            "point_counts": [40], "edges": [], "weights": []}"#;
+        let g = graph_from_json_str(Path::new("g.json"), text).unwrap();
+        let back = graph_from_json_str(Path::new("g2.json"), &graph_to_json(&g)).unwrap();
+        assert_eq!(back, g);
+    }
+
+    #[test]
+    fn malformed_files_name_the_file_and_problem() {
+        for (text, needle) in [
+            ("{\"nodes\": [0], ", "EOF"),
+            (
+                r#"{"nodes": [0, 1], "centers": [[0,0,0]]}"#,
+                "1 centers for 2 nodes",
+            ),
+            (r#"{"nodes": [-1], "centers": [[0,0,0]]}"#, "class -1"),
+            (
+                r#"{"nodes": [0], "centers": [[0,0,0]], "edges": [[0, 4]], "weights": [1]}"#,
+                "outside",
+            ),
+            (
+                r#"{"nodes": [], "centers": [], "pose": [1, 2]}"#,
+                "pose has 2 values",
+            ),
+        ] {
+            let err = graph_from_json_str(Path::new("bad/000001.json"), text)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("bad/000001.json") && err.contains(needle),
+                "{err}"
+            );
+        }
+    }
+}

@@ -1,0 +1,43 @@
+//! Semantic graphs of labelled LiDAR scans, as used for loop-closure detection.
+//!
+//! The crate covers the data side of the pipeline of Yang et al., "LiDAR Loop Closure Detection
+//! using Semantic Graphs with Graph Attention Networks":
+//! - [`scan`], [`labels`], [`poses`], [`calib`] and [`dataset`] read and write the
+//!   SemanticKITTI layout;
+//! - [`ClassMap`] maps raw labels to learning classes and to graph node classes;
+//! - [`build_graph`] turns a labelled scan into a [`SemanticGraph`] (instances, clusters, boxes,
+//!   edges) and [`ModelInput`] lays a graph out as the networks' fixed-size input;
+//! - [`graph_file`] reads and writes SG_PR's JSON graph files;
+//! - [`pairs`] labels and generates the revisit / non-revisit pairs of the protocol;
+//! - [`robustness`] holds the rotation and occlusion transforms of the evaluation.
+#![warn(missing_docs)]
+
+pub mod batch;
+pub mod calib;
+mod classes;
+mod cluster;
+pub mod dataset;
+mod error;
+mod fpfh;
+mod graph;
+mod graph_builder;
+pub mod graph_file;
+mod input;
+mod io;
+pub mod labels;
+pub mod math;
+pub mod pairs;
+pub mod poses;
+pub mod robustness;
+pub mod scan;
+
+pub use classes::{ClassMap, NodeClassSpec, Segmentation};
+pub use cluster::{ClusterParams, euclidean_clusters};
+pub use error::{Error, Result};
+pub use fpfh::{FPFH_LEN, fpfh_descriptor};
+pub use graph::{Edge, Node, SemanticGraph};
+pub use graph_builder::{Descriptor, GraphConfig, build_graph};
+pub use input::{BBOX_CHANNELS, CENTROID_CHANNELS, InputConfig, ModelInput};
+pub use io::write_atomic;
+pub use labels::Label;
+pub use scan::{LabelledScan, Scan};

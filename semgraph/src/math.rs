@@ -1,0 +1,12 @@
+//! Geometry aliases used across the crate.
+
+/// Scalar type of point coordinates.
+pub type Real = f32;
+/// A point in a scan's frame.
+pub type Point3 = nalgebra::Point3<Real>;
+/// A 3-vector in a scan's frame.
+pub type Vector3 = nalgebra::Vector3<Real>;
+/// A rigid transform of a sensor pose (double precision, as KITTI stores poses).
+pub type Iso3 = nalgebra::Isometry3<f64>;
+/// An axis-aligned bounding box.
+pub type Aabb = parry3d::bounding_volume::Aabb;

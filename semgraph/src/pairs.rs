@@ -1,0 +1,334 @@
+//! Evaluation pairs of the protocol: two scans are a revisit (positive) when their camera-frame
+//! positions are within 3 m in the x-z plane, a non-revisit (negative) beyond 20 m; pairs in
+//! between are ambiguous and left out.
+
+use crate::io::{read_text, write_atomic};
+use crate::math::Iso3;
+use crate::{Error, Result};
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Distance thresholds of the protocol.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairThresholds {
+    /// Pairs at most this far apart (metres) are revisits.
+    pub positive: f64,
+    /// Pairs at least this far apart are non-revisits.
+    pub negative: f64,
+}
+
+impl Default for PairThresholds {
+    /// 3 m and 20 m, as the paper and SG_PR.
+    fn default() -> Self {
+        PairThresholds {
+            positive: 3.0,
+            negative: 20.0,
+        }
+    }
+}
+
+impl PairThresholds {
+    /// The label of a pair at `distance`: `Some(true)` revisit, `Some(false)` non-revisit,
+    /// `None` ambiguous.
+    pub fn label(&self, distance: f64) -> Option<bool> {
+        if distance <= self.positive {
+            Some(true)
+        } else if distance >= self.negative {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+/// The protocol distance between two camera-frame poses: `hypot(x_i - x_j, z_i - z_j)`.
+pub fn protocol_distance(a: &Iso3, b: &Iso3) -> f64 {
+    let (p, q) = (a.translation.vector, b.translation.vector);
+    (p.x - q.x).hypot(p.z - q.z)
+}
+
+/// One labelled pair of frames.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LabelledPair {
+    /// First frame.
+    pub i: usize,
+    /// Second frame.
+    pub j: usize,
+    /// Whether the pair is a revisit.
+    pub positive: bool,
+    /// Protocol distance in metres.
+    pub distance: f64,
+}
+
+/// Labelled pairs with the counts of what was kept and left out.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PairSet {
+    /// The labelled pairs.
+    pub pairs: Vec<LabelledPair>,
+    /// Pairs left out because they fell between the thresholds.
+    pub ambiguous: usize,
+}
+
+/// Counts of a pair set, written next to a pair list.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairCounts {
+    /// Revisit pairs.
+    pub positives: usize,
+    /// Non-revisit pairs.
+    pub negatives: usize,
+    /// Ambiguous pairs left out.
+    pub ambiguous: usize,
+    /// The thresholds used.
+    pub thresholds: PairThresholds,
+    /// The seed of a generated list, if generated.
+    pub seed: Option<u64>,
+}
+
+impl PairSet {
+    /// Number of revisit pairs.
+    pub fn positives(&self) -> usize {
+        self.pairs.iter().filter(|p| p.positive).count()
+    }
+
+    /// Number of non-revisit pairs.
+    pub fn negatives(&self) -> usize {
+        self.pairs.len() - self.positives()
+    }
+
+    /// The counts of this set.
+    pub fn counts(&self, thresholds: PairThresholds, seed: Option<u64>) -> PairCounts {
+        PairCounts {
+            positives: self.positives(),
+            negatives: self.negatives(),
+            ambiguous: self.ambiguous,
+            thresholds,
+            seed,
+        }
+    }
+}
+
+/// Parses a pair list (one `i j` frame pair a line, extra columns ignored).
+///
+/// # Errors
+/// [`Error::Parse`] naming the file and line when a line does not start with two frame
+/// numbers.
+pub fn pair_list_from_str(path: &Path, text: &str) -> Result<Vec<(usize, usize)>> {
+    let mut pairs = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let mut fields = line.split_whitespace().map(str::parse::<usize>);
+        match (fields.next(), fields.next()) {
+            (Some(Ok(i)), Some(Ok(j))) => pairs.push((i, j)),
+            _ => {
+                return Err(Error::parse(
+                    path,
+                    n + 1,
+                    format!("expected two frame numbers, found `{line}`"),
+                ));
+            }
+        }
+    }
+    Ok(pairs)
+}
+
+/// Reads a pair list such as `../shared/kitti/pair_lists/NN.txt`.
+///
+/// # Errors
+/// [`Error::Io`] or [`Error::Parse`], naming the file.
+pub fn read_pair_list(path: &Path) -> Result<Vec<(usize, usize)>> {
+    pair_list_from_str(path, &read_text(path)?)
+}
+
+/// Labels frame pairs by their protocol distance under camera-frame `poses`; `source` names
+/// the pair list in errors.
+///
+/// # Errors
+/// [`Error::Invalid`] when a pair names a frame without a pose.
+pub fn label_pairs(
+    source: &str,
+    pairs: &[(usize, usize)],
+    poses: &[Iso3],
+    thresholds: PairThresholds,
+) -> Result<PairSet> {
+    let mut set = PairSet::default();
+    for &(i, j) in pairs {
+        let (Some(a), Some(b)) = (poses.get(i), poses.get(j)) else {
+            return Err(Error::invalid(
+                source,
+                format!("pair ({i}, {j}) outside {} poses", poses.len()),
+            ));
+        };
+        let distance = protocol_distance(a, b);
+        match thresholds.label(distance) {
+            Some(positive) => set.pairs.push(LabelledPair {
+                i,
+                j,
+                positive,
+                distance,
+            }),
+            None => set.ambiguous += 1,
+        }
+    }
+    Ok(set)
+}
+
+/// How to generate a pair list for a sequence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairGeneration {
+    /// Distance thresholds.
+    pub thresholds: PairThresholds,
+    /// Negatives drawn per positive.
+    pub negatives_per_positive: f64,
+    /// Seed of the random draw.
+    pub seed: u64,
+}
+
+impl Default for PairGeneration {
+    fn default() -> Self {
+        PairGeneration {
+            thresholds: PairThresholds::default(),
+            negatives_per_positive: 1.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Generates a labelled pair list the way SG_PR's published lists are made: every revisit
+/// pair `i <= j` (the same frame included), then non-revisit pairs drawn at random (with the
+/// seed, without repeats) until `negatives_per_positive` times as many; random draws that fall
+/// in the ambiguous band are skipped and counted.
+pub fn generate_pairs(poses: &[Iso3], config: &PairGeneration) -> PairSet {
+    let t = config.thresholds;
+    let mut set = PairSet::default();
+    for i in 0..poses.len() {
+        for j in i..poses.len() {
+            let distance = protocol_distance(&poses[i], &poses[j]);
+            if distance <= t.positive {
+                set.pairs.push(LabelledPair {
+                    i,
+                    j,
+                    positive: true,
+                    distance,
+                });
+            }
+        }
+    }
+    let n = poses.len();
+    let wanted = (set.pairs.len() as f64 * config.negatives_per_positive).round() as usize;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(config.seed);
+    let mut seen = std::collections::HashSet::new();
+    // Give up after many fruitless draws (a sequence that has few distant pairs).
+    let mut budget = 50 * wanted + 1000;
+    while n > 1 && set.negatives() < wanted && budget > 0 {
+        budget -= 1;
+        let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
+        let (i, j) = (a.min(b), a.max(b));
+        if !seen.insert((i, j)) {
+            continue;
+        }
+        let distance = protocol_distance(&poses[i], &poses[j]);
+        match t.label(distance) {
+            Some(false) => set.pairs.push(LabelledPair {
+                i,
+                j,
+                positive: false,
+                distance,
+            }),
+            Some(true) => {} // already listed
+            None => set.ambiguous += 1,
+        }
+    }
+    set
+}
+
+/// Writes labelled pairs as text (`i j label distance` a line, label 1 for a revisit) and
+/// their counts as JSON beside it (`FILE.counts.json`), both atomically.
+///
+/// # Errors
+/// [`Error::Io`] naming the file.
+pub fn write_labelled_pairs(path: &Path, set: &PairSet, counts: &PairCounts) -> Result<()> {
+    let mut text = String::from("# i j label(1 = revisit) distance_m\n");
+    for p in &set.pairs {
+        text.push_str(&format!(
+            "{} {} {} {:.3}\n",
+            p.i,
+            p.j,
+            u8::from(p.positive),
+            p.distance
+        ));
+    }
+    write_atomic(path, text.as_bytes())?;
+    let mut counts_path = path.as_os_str().to_os_string();
+    counts_path.push(".counts.json");
+    let json = serde_json::to_string_pretty(counts).unwrap_or_default();
+    write_atomic(Path::new(&counts_path), json.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line_poses(n: usize, step: f64) -> Vec<Iso3> {
+        (0..n)
+            .map(|k| Iso3::translation(k as f64 * step, 100.0, 0.0))
+            .collect()
+    }
+
+    #[test]
+    fn distance_uses_x_and_z_only() {
+        let a = Iso3::translation(0.0, 0.0, 0.0);
+        let b = Iso3::translation(3.0, 50.0, 4.0);
+        assert_eq!(protocol_distance(&a, &b), 5.0);
+    }
+
+    #[test]
+    fn labels_follow_the_thresholds() {
+        let poses = line_poses(30, 1.0);
+        let set = label_pairs(
+            "list",
+            &[(0, 3), (0, 4), (0, 19), (0, 20), (5, 5)],
+            &poses,
+            PairThresholds::default(),
+        )
+        .unwrap();
+        let labels: Vec<(usize, bool)> = set.pairs.iter().map(|p| (p.j, p.positive)).collect();
+        assert_eq!(labels, vec![(3, true), (20, false), (5, true)]);
+        assert_eq!(set.ambiguous, 2);
+        assert!(label_pairs("list", &[(0, 99)], &poses, PairThresholds::default()).is_err());
+    }
+
+    #[test]
+    fn generation_is_seeded_and_never_ambiguous() {
+        let poses = line_poses(200, 0.5);
+        let config = PairGeneration {
+            seed: 4,
+            ..Default::default()
+        };
+        let a = generate_pairs(&poses, &config);
+        assert_eq!(a, generate_pairs(&poses, &config));
+        assert_ne!(
+            a,
+            generate_pairs(&poses, &PairGeneration { seed: 5, ..config })
+        );
+        assert_eq!(a.negatives(), a.positives());
+        let t = PairThresholds::default();
+        assert!(
+            a.pairs
+                .iter()
+                .all(|p| t.label(p.distance) == Some(p.positive))
+        );
+        // All revisits with i <= j: frames within 3 m = 6 steps of 0.5 m.
+        let expected: usize = (0..200).map(|i: usize| (200 - i).min(7)).sum();
+        assert_eq!(a.positives(), expected);
+    }
+
+    #[test]
+    fn malformed_list_names_line() {
+        let err = pair_list_from_str(Path::new("01.txt"), "1 2\n3 x\n").unwrap_err();
+        assert!(err.to_string().starts_with("01.txt:2:"), "{err}");
+    }
+}

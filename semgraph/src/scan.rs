@@ -1,0 +1,238 @@
+//! LiDAR scans in the KITTI `.bin` format: little-endian `f32` records of x, y, z, remission.
+
+use crate::io::{le_words, read, write_atomic};
+use crate::labels::{Label, read_labels};
+use crate::{Error, Result};
+use std::path::Path;
+
+/// Bytes per point record in a `.bin` file.
+pub const POINT_RECORD_BYTES: usize = 16;
+
+/// A LiDAR scan in the sensor frame, stored as parallel arrays.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scan {
+    /// Point coordinates in metres.
+    pub xyz: Vec<[f32; 3]>,
+    /// Remission (reflectance) per point, usually in `[0, 1]`.
+    pub remission: Vec<f32>,
+}
+
+/// A scan with one semantic/instance label per point.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LabelledScan {
+    /// The points.
+    pub scan: Scan,
+    /// One label per point of `scan`.
+    pub labels: Vec<Label>,
+    /// Points dropped on reading because a coordinate was NaN or infinite.
+    pub dropped_non_finite: usize,
+}
+
+impl Scan {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.xyz.len()
+    }
+
+    /// Whether the scan has no points.
+    pub fn is_empty(&self) -> bool {
+        self.xyz.is_empty()
+    }
+
+    /// Parses the bytes of a `.bin` file; `path` only names the source in errors.
+    ///
+    /// Points are kept as they are, non-finite ones included (see [`LabelledScan::read`]).
+    ///
+    /// # Errors
+    /// [`Error::BinarySize`] when the size is not a multiple of 16 bytes.
+    pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Scan> {
+        let mut words = le_words(path, bytes, POINT_RECORD_BYTES)?.map(f32::from_le_bytes);
+        let n = bytes.len() / POINT_RECORD_BYTES;
+        let mut scan = Scan {
+            xyz: Vec::with_capacity(n),
+            remission: Vec::with_capacity(n),
+        };
+        while let (Some(x), Some(y), Some(z), Some(r)) =
+            (words.next(), words.next(), words.next(), words.next())
+        {
+            scan.xyz.push([x, y, z]);
+            scan.remission.push(r);
+        }
+        Ok(scan)
+    }
+
+    /// Reads a `.bin` file, keeping every point.
+    ///
+    /// # Errors
+    /// [`Error::Io`] or [`Error::BinarySize`], naming the file.
+    pub fn read(path: &Path) -> Result<Scan> {
+        Scan::from_bytes(path, &read(path)?)
+    }
+
+    /// Serialises the scan in the `.bin` format.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(self.len() * POINT_RECORD_BYTES);
+        for (p, r) in self.xyz.iter().zip(&self.remission) {
+            for v in [p[0], p[1], p[2], *r] {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        bytes
+    }
+
+    /// Writes the scan as a `.bin` file (atomically).
+    ///
+    /// # Errors
+    /// [`Error::Io`] naming the file; [`Error::Invalid`] when `remission` and `xyz` differ
+    /// in length.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        if self.remission.len() != self.xyz.len() {
+            return Err(Error::invalid(
+                path.display().to_string(),
+                format!(
+                    "{} remissions for {} points",
+                    self.remission.len(),
+                    self.xyz.len()
+                ),
+            ));
+        }
+        write_atomic(path, &self.to_bytes())
+    }
+}
+
+impl LabelledScan {
+    /// Reads a scan and its labels, dropping points with a NaN or infinite coordinate
+    /// (together with their labels) and counting them in `dropped_non_finite`.
+    ///
+    /// # Errors
+    /// [`Error::Io`], [`Error::BinarySize`] for either file, and [`Error::LabelCount`] when
+    /// the label file does not have exactly one label per point.
+    pub fn read(bin: &Path, label: &Path) -> Result<LabelledScan> {
+        let scan = Scan::read(bin)?;
+        let labels = read_labels(label)?;
+        LabelledScan::new(scan, labels, label)
+    }
+
+    /// Pairs a scan with its labels, dropping non-finite points; `label_path` names the
+    /// labels in errors.
+    ///
+    /// # Errors
+    /// [`Error::LabelCount`] when the counts differ.
+    pub fn new(scan: Scan, labels: Vec<Label>, label_path: &Path) -> Result<LabelledScan> {
+        if labels.len() != scan.len() {
+            return Err(Error::LabelCount {
+                path: label_path.into(),
+                labels: labels.len(),
+                points: scan.len(),
+            });
+        }
+        let finite = |p: &[f32; 3]| p.iter().all(|v| v.is_finite());
+        if scan.xyz.iter().all(finite) {
+            return Ok(LabelledScan {
+                scan,
+                labels,
+                dropped_non_finite: 0,
+            });
+        }
+        let mut kept = LabelledScan::default();
+        for ((p, r), l) in scan.xyz.iter().zip(&scan.remission).zip(&labels) {
+            if finite(p) {
+                kept.scan.xyz.push(*p);
+                kept.scan.remission.push(*r);
+                kept.labels.push(*l);
+            } else {
+                kept.dropped_non_finite += 1;
+            }
+        }
+        Ok(kept)
+    }
+
+    /// Keeps the points (with their labels and remissions) for which `keep` holds.
+    pub fn retain(&mut self, mut keep: impl FnMut(&[f32; 3]) -> bool) {
+        let old = std::mem::take(self);
+        self.dropped_non_finite = old.dropped_non_finite;
+        for ((p, r), l) in old
+            .scan
+            .xyz
+            .into_iter()
+            .zip(old.scan.remission)
+            .zip(old.labels)
+        {
+            if keep(&p) {
+                self.scan.xyz.push(p);
+                self.scan.remission.push(r);
+                self.labels.push(l);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bin_round_trips() {
+        let scan = Scan {
+            xyz: vec![[1.0, -2.0, 3.5], [0.0, 0.25, -7.0]],
+            remission: vec![0.5, 1.0],
+        };
+        let back = Scan::from_bytes(Path::new("x.bin"), &scan.to_bytes()).unwrap();
+        assert_eq!(back, scan);
+    }
+
+    #[test]
+    fn truncated_bin_names_the_file() {
+        let err = Scan::from_bytes(Path::new("seq/000001.bin"), &[0u8; 20]).unwrap_err();
+        assert!(matches!(
+            err,
+            Error::BinarySize {
+                len: 20,
+                record: 16,
+                ..
+            }
+        ));
+        assert!(err.to_string().contains("seq/000001.bin"), "{err}");
+    }
+
+    #[test]
+    fn non_finite_points_are_dropped_and_counted() {
+        let scan = Scan {
+            xyz: vec![
+                [1.0, 1.0, 1.0],
+                [f32::NAN, 0.0, 0.0],
+                [0.0, f32::INFINITY, 0.0],
+                [2.0; 3],
+            ],
+            remission: vec![0.1, 0.2, 0.3, 0.4],
+        };
+        let labels = (0..4).map(|i| Label::new(i as u16, 0)).collect();
+        let ls = LabelledScan::new(scan, labels, Path::new("l")).unwrap();
+        assert_eq!(ls.dropped_non_finite, 2);
+        assert_eq!(ls.scan.xyz, vec![[1.0; 3], [2.0; 3]]);
+        assert_eq!(ls.scan.remission, vec![0.1, 0.4]);
+        assert_eq!(ls.labels, vec![Label::new(0, 0), Label::new(3, 0)]);
+    }
+
+    #[test]
+    fn label_count_mismatch_is_an_error() {
+        let scan = Scan {
+            xyz: vec![[0.0; 3]; 3],
+            remission: vec![0.0; 3],
+        };
+        let err =
+            LabelledScan::new(scan, vec![Label::new(1, 0)], Path::new("a.label")).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::LabelCount {
+                    labels: 1,
+                    points: 3,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(err.to_string().contains("a.label"));
+    }
+}

@@ -1,0 +1,75 @@
+//! `cargo xtask graphs`: one JSON semantic graph per scan of a sequence.
+
+use crate::progress::bar;
+use anyhow::Context;
+use semgraph::batch::build_sequence_graphs;
+use semgraph::dataset::SequenceDir;
+use semgraph::{ClassMap, Descriptor, GraphConfig};
+use std::path::PathBuf;
+
+/// Flags of `cargo xtask graphs`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Dataset root (the folder holding `sequences/`).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Sequence, e.g. `08`.
+    #[arg(long)]
+    sequence: String,
+    /// Output folder; graphs go to `OUT/NN/NNNNNN.json`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// Label folder inside the sequence (`labels`, or e.g. `predictions`).
+    #[arg(long, default_value = "labels")]
+    labels_dir: String,
+    /// Class map: `semantickitti`, `kitti360`, or a JSON file of the same shape.
+    #[arg(long, default_value = "semantickitti")]
+    class_map: String,
+    /// Also compute a 33-d FPFH per node (the geometry ablation).
+    #[arg(long)]
+    fpfh: bool,
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let class_map = match ClassMap::by_name(&args.class_map) {
+        Some(map) => map,
+        None => ClassMap::from_file(args.class_map.as_ref())?,
+    };
+    let descriptor = if args.fpfh {
+        Descriptor::Fpfh
+    } else {
+        Descriptor::BoundingBox
+    };
+    let config = GraphConfig {
+        class_map,
+        descriptor,
+        ..GraphConfig::default()
+    };
+    let sequence =
+        SequenceDir::new(&args.dataset, &args.sequence).with_labels_dir(&args.labels_dir);
+    let frames = sequence
+        .frames()
+        .with_context(|| format!("listing the scans of {}", sequence.root.display()))?;
+    let progress = bar(frames.len(), &format!("graphs {}", args.sequence));
+    let report = build_sequence_graphs(
+        &sequence,
+        &args.sequence,
+        &args.out,
+        &config,
+        args.jobs,
+        &|_| progress.inc(1),
+    )?;
+    progress.finish_and_clear();
+    println!(
+        "{} graphs written, {} already present, {} non-finite points dropped -> {}",
+        report.written,
+        report.skipped,
+        report.dropped_non_finite,
+        args.out.join(&args.sequence).display()
+    );
+    Ok(())
+}

@@ -1,0 +1,35 @@
+//! `cargo xtask`: the semloop command line. It parses flags and dispatches; the work lives in
+//! the library crates.
+
+mod graphs;
+mod pairs;
+mod progress;
+
+use clap::{Parser, Subcommand};
+
+/// The semloop command line.
+#[derive(Parser)]
+#[command(
+    name = "cargo xtask",
+    version,
+    about = "semloop: semantic-graph LiDAR loop closure"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build one semantic graph (JSON) per scan of a sequence.
+    Graphs(graphs::Args),
+    /// Label evaluation pairs of a sequence (a published list, or a generated one).
+    Pairs(pairs::Args),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Graphs(args) => graphs::run(args),
+        Command::Pairs(args) => pairs::run(args),
+    }
+}
