@@ -1,0 +1,224 @@
+//! Writing a whole simulated sequence in the SemanticKITTI layout: in parallel, resumable.
+
+use crate::labels_noise::{PredictionConfig, predict_labels};
+use crate::lidar::LidarConfig;
+use crate::noise::mix;
+use crate::scan::simulate_scan;
+use crate::trajectory::Trajectory;
+use crate::world::{World, WorldConfig};
+use crate::{Error, Result};
+use rayon::prelude::*;
+use semgraph::calib::write_calib;
+use semgraph::dataset::SequenceDir;
+use semgraph::labels::{read_labels, write_labels};
+use semgraph::poses::write_poses;
+use semgraph::{Scan, write_atomic};
+use std::ops::Range;
+use std::path::PathBuf;
+
+/// KITTI records 10 scans a second.
+pub const FRAME_RATE: f32 = 10.0;
+
+/// Name of the folder of predicted labels inside a sequence.
+pub const PREDICTIONS_DIR: &str = "predictions";
+
+/// Options of [`simulate_sequence`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SequenceOptions {
+    /// Dataset root: the sequence goes to `out/sequences/NN`.
+    pub out: PathBuf,
+    /// Sequence name, e.g. `00`.
+    pub sequence: String,
+    /// Simulate every `stride`-th frame.
+    pub stride: usize,
+    /// Frames to consider (before the stride); `None`: all.
+    pub frames: Option<Range<usize>>,
+    /// The world's options (its seed also drives the sensor noise).
+    pub world: WorldConfig,
+    /// The sensor.
+    pub lidar: LidarConfig,
+    /// Also write predicted labels to `predictions/` (see [`predict_labels`]).
+    pub predicted_labels: bool,
+    /// Worker threads (0: all cores).
+    pub jobs: usize,
+}
+
+impl SequenceOptions {
+    /// Default options for `sequence` into `out`: HDL-64E, every frame, seed 0.
+    pub fn new(out: impl Into<PathBuf>, sequence: &str) -> SequenceOptions {
+        SequenceOptions {
+            out: out.into(),
+            sequence: sequence.into(),
+            stride: 1,
+            frames: None,
+            world: WorldConfig::default(),
+            lidar: LidarConfig::hdl64(),
+            predicted_labels: false,
+            jobs: 0,
+        }
+    }
+
+    /// The frames that will be simulated for a trajectory of `len` poses.
+    pub fn frame_list(&self, len: usize) -> Vec<usize> {
+        let range = self.frames.clone().unwrap_or(0..len);
+        (range.start..range.end.min(len))
+            .step_by(self.stride.max(1))
+            .collect()
+    }
+}
+
+/// What [`simulate_sequence`] did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SequenceReport {
+    /// Scans written by this run.
+    pub written: usize,
+    /// Scans skipped because their files already existed.
+    pub skipped: usize,
+    /// Points written, over the scans written.
+    pub points: usize,
+}
+
+/// The settings a sequence folder was simulated with (`semsim.json`).
+#[derive(serde::Serialize, serde::Deserialize, PartialEq)]
+struct Provenance {
+    trajectory: String,
+    seed: u64,
+    moving_vehicles_per_km: f32,
+    moving_people_per_km: f32,
+    lidar: LidarConfig,
+}
+
+/// Simulates the frames of `trajectory` chosen by `options` and writes them with
+/// `poses.txt` (every camera-frame pose of the trajectory, unchanged) and `calib.txt`.
+///
+/// Frames whose `.bin` and `.label` (and, when asked, predicted `.label`) exist are
+/// skipped: files are written atomically, so a run that was stopped resumes where it was.
+/// A folder simulated with other settings is refused. `progress` is called once per frame.
+///
+/// # Errors
+/// [`Error::Config`] when the folder holds a sequence simulated with other settings or the
+/// options are invalid; [`Error::Data`] or [`Error::Io`] when a file cannot be written.
+pub fn simulate_sequence(
+    trajectory: &Trajectory,
+    options: &SequenceOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<SequenceReport> {
+    options
+        .lidar
+        .validate()
+        .map_err(|reason| Error::config("lidar", reason))?;
+    if trajectory.is_empty() {
+        return Err(Error::trajectory(&trajectory.name, "no poses"));
+    }
+    let dir = SequenceDir::new(&options.out, &options.sequence);
+    let provenance = Provenance {
+        trajectory: trajectory.name.clone(),
+        seed: options.world.seed,
+        moving_vehicles_per_km: options.world.moving_vehicles_per_km,
+        moving_people_per_km: options.world.moving_people_per_km,
+        lidar: options.lidar.clone(),
+    };
+    let provenance_path = dir.root.join("semsim.json");
+    if let Ok(text) = std::fs::read_to_string(&provenance_path) {
+        let same = serde_json::from_str::<Provenance>(&text).is_ok_and(|p| p == provenance);
+        if !same {
+            return Err(Error::config(
+                provenance_path.display().to_string(),
+                "this folder was simulated with other settings (trajectory, seed or sensor); \
+                 use another --out or delete it",
+            ));
+        }
+    }
+    let json = serde_json::to_string_pretty(&provenance)
+        .map_err(|e| Error::config("semsim.json", e.to_string()))?;
+    write_atomic(&provenance_path, json.as_bytes())?;
+    write_poses(&dir.poses(), &trajectory.camera_poses)?;
+    write_calib(&dir.calib(), &trajectory.tr)?;
+
+    let lidar_poses = trajectory.lidar_poses();
+    let world = World::new(
+        &lidar_poses,
+        options.lidar.mount_height,
+        options.world.clone(),
+    );
+    let predictions = options
+        .predicted_labels
+        .then(|| dir.clone().with_labels_dir(PREDICTIONS_DIR));
+    let frames = options.frame_list(trajectory.len());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs)
+        .build()
+        .map_err(|e| Error::config("jobs", e.to_string()))?;
+    let results: Vec<Result<Option<usize>>> = pool.install(|| {
+        frames
+            .par_iter()
+            .map(|&frame| {
+                let result =
+                    simulate_frame(&world, &lidar_poses, options, &dir, &predictions, frame);
+                progress(frame);
+                result
+            })
+            .collect()
+    });
+    let mut report = SequenceReport::default();
+    for r in results {
+        match r? {
+            Some(points) => {
+                report.written += 1;
+                report.points += points;
+            }
+            None => report.skipped += 1,
+        }
+    }
+    Ok(report)
+}
+
+/// The seed of the per-point corruption of a frame's predicted labels.
+fn prediction_seed(seed: u64, frame: usize) -> u64 {
+    mix(mix(seed ^ 0x9e3d) ^ frame as u64)
+}
+
+/// Simulates and writes one frame; `None` when it was already there.
+fn simulate_frame(
+    world: &World,
+    lidar_poses: &[semgraph::math::Iso3],
+    options: &SequenceOptions,
+    dir: &SequenceDir,
+    predictions: &Option<SequenceDir>,
+    frame: usize,
+) -> Result<Option<usize>> {
+    let (bin, label) = (dir.velodyne(frame), dir.labels(frame));
+    let pred_path = predictions.as_ref().map(|p| p.labels(frame));
+    let pred_missing = pred_path.as_ref().is_some_and(|p| !p.exists());
+    let seed = world.config().seed;
+    let prediction = PredictionConfig {
+        seed: prediction_seed(seed, frame),
+        ..PredictionConfig::default()
+    };
+    if bin.exists() && label.exists() {
+        if let (true, Some(path)) = (pred_missing, &pred_path) {
+            let scan = Scan::read(&bin)?;
+            let labels = read_labels(&label)?;
+            write_labels(path, &predict_labels(&scan.xyz, &labels, &prediction))?;
+        }
+        return Ok(None);
+    }
+    let time = frame as f32 / FRAME_RATE;
+    let sim = simulate_scan(
+        world,
+        &options.lidar,
+        &lidar_poses[frame],
+        time,
+        mix(seed ^ 0x5ca9) ^ frame as u64,
+    );
+    if let Some(path) = &pred_path {
+        write_labels(
+            path,
+            &predict_labels(&sim.scan.xyz, &sim.labels, &prediction),
+        )?;
+    }
+    // Labels first, scan last: a frame counts as done once its .bin exists beside them.
+    write_labels(&label, &sim.labels)?;
+    sim.scan.write(&bin)?;
+    Ok(Some(sim.scan.len()))
+}
