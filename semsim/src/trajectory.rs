@@ -2,7 +2,7 @@
 
 use crate::noise::mix;
 use crate::{Error, Result};
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use semgraph::calib::{camera_poses, lidar_poses, read_calib};
 use semgraph::math::Iso3;
 use semgraph::poses::read_poses;
@@ -171,7 +171,7 @@ fn generated_lidar_poses(a: f64, b: f64, step: f64, lane: f64) -> Vec<Iso3> {
 
 /// Position of a pose.
 #[cfg(test)]
-fn position(p: &Iso3) -> Vector3<f64> {
+fn position(p: &Iso3) -> nalgebra::Vector3<f64> {
     p.translation.vector
 }
 
@@ -198,7 +198,7 @@ mod tests {
         let step = (position(&lidar[1]) - position(&lidar[0])).norm();
         assert!((step - 0.8).abs() < 0.05, "{step}");
         // The last lap runs the other way: some pose near frame 10 heads opposite.
-        let heading = |p: &Iso3| p.rotation * Vector3::x();
+        let heading = |p: &Iso3| p.rotation * nalgebra::Vector3::x();
         let opposite = lidar[2 * lap..].iter().any(|p| {
             (position(p) - position(&lidar[10])).norm() < 5.0
                 && heading(p).dot(&heading(&lidar[10])) < -0.9

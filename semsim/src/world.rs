@@ -438,10 +438,17 @@ impl World {
             }
             Layer::Background => return None,
         };
-        // The snapped place must still face the same street (not another road's carriageway).
-        if let Some(h) = self.road.nearest(at[0], at[1])
-            && h.dist < self.profile(&h).road_half - 2.4
-        {
+        // The snapped place must not stand on any street's carriageway (or sidewalk).
+        let clearance = match layer {
+            Layer::Parked => Some(-2.4),
+            Layer::Pole | Layer::Sign => Some(0.3),
+            _ => None,
+        };
+        let clear = match clearance {
+            Some(m) => self.clear_of_streets(at[0], at[1], m, false),
+            None => self.clear_of_streets(at[0], at[1], 0.3, true),
+        };
+        if !clear {
             return None;
         }
         Some(Placement {
@@ -453,6 +460,20 @@ impl World {
             hit: Some(hit),
             profile,
             dice,
+        })
+    }
+
+    /// Whether `(x, y)` is at least `margin` metres beyond the carriageway (with
+    /// `past_sidewalk`: beyond the sidewalk) of the nearest street.
+    fn clear_of_streets(&self, x: f32, y: f32, margin: f32, past_sidewalk: bool) -> bool {
+        self.road.nearest(x, y).is_none_or(|h| {
+            let p = self.profile(&h);
+            let edge = if past_sidewalk {
+                p.curb_out()
+            } else {
+                p.road_half
+            };
+            h.dist >= edge + margin
         })
     }
 
@@ -609,6 +630,9 @@ impl World {
                     dice.range(0.8, 2.4),
                     dice.range(0.5, 1.4),
                 );
+                if !self.clear_of_streets(x, y, radii.x.max(radii.y), true) {
+                    return;
+                }
                 push(
                     out,
                     Shape::Ellipsoid {
@@ -628,6 +652,13 @@ impl World {
                     0.9 + 1.1 * value_noise(seed, 9, x, y, 40.0)
                 };
                 let half = Vector::new(8.0, if hedge { 0.5 } else { 0.05 }, h * 0.5);
+                let ends_clear = [-1.0f32, 1.0].iter().all(|&e| {
+                    let [ex, ey] = along(e * half.x);
+                    self.clear_of_streets(ex, ey, 0.2, true)
+                });
+                if !ends_clear {
+                    return;
+                }
                 push(
                     out,
                     Shape::Box {

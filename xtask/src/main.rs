@@ -4,6 +4,8 @@
 mod graphs;
 mod pairs;
 mod progress;
+mod render;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 
@@ -25,11 +27,17 @@ enum Command {
     Graphs(graphs::Args),
     /// Label evaluation pairs of a sequence (a published list, or a generated one).
     Pairs(pairs::Args),
+    /// Simulate a SemanticKITTI-layout sequence along a KITTI (or generated) trajectory.
+    Simulate(simulate::Args),
+    /// Draw a bird's-eye PNG of a labelled scan in the SemanticKITTI colours.
+    Render(render::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Graphs(args) => graphs::run(args),
         Command::Pairs(args) => pairs::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Render(args) => render::run(args),
     }
 }
