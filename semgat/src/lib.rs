@@ -1,1 +1,37 @@
-//! placeholder
+//! Graph attention networks for semantic-graph loop closure, in burn.
+//!
+//! The paper's model (Yang et al., "LiDAR Loop Closure Detection using Semantic Graphs with
+//! Graph Attention Networks"): three GAT branches (bbox, centroid, one-hot), self-attention
+//! fusion, attention graph embedding and a comparison head with the DIFF term; the SGPR
+//! baseline; the paper's ablations as configuration ([`EncoderConfig`], [`ComparatorConfig`]).
+//! The encoder and the comparator are separate: a graph is encoded once into its graph vector,
+//! and comparing cached vectors costs only the comparison head.
+#![warn(missing_docs)]
+
+mod attention;
+mod branch;
+pub mod checkpoint;
+mod comparator;
+mod data;
+mod edge_conv;
+mod encoder;
+mod error;
+mod gat;
+pub mod inference;
+mod knn;
+mod model;
+mod norm;
+mod pooling;
+pub mod training;
+
+pub use attention::{SelfAttention, SelfAttentionConfig};
+pub use branch::{Branch, BranchConfig, Conv, EdgeOrder, GraphLayer};
+pub use comparator::{Comparator, ComparatorConfig, PreparedVectors};
+pub use data::GraphBatch;
+pub use edge_conv::{EdgeConv, EdgeConvConfig};
+pub use encoder::{Encoder, EncoderConfig, Fusion, FusionConv, Geometry};
+pub use error::{Error, Result};
+pub use gat::{GatConv, GatConvConfig};
+pub use inference::{CpuBackend, PairScores, score_pairs, score_pairs_file};
+pub use model::{Model, ModelConfig, ModelKind};
+pub use pooling::{Pooling, PoolingConfig, PoolingKind};

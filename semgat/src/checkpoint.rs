@@ -1,0 +1,281 @@
+//! Checkpoints: the released PyTorch state dicts, and the project's own record format.
+
+use crate::model::{Model, ModelConfig, ModelKind};
+use crate::{Error, Result};
+use burn::module::Module;
+use burn::prelude::*;
+use burn::record::{FullPrecisionSettings, NamedMpkFileRecorder};
+use burn_store::{ApplyError, ModuleSnapshot, PytorchStore};
+use std::path::{Path, PathBuf};
+
+/// The renames from the checkpoint's keys to the model's parameter paths, as
+/// `(regex, replacement)` pairs applied in order.
+fn torch_to_model(kind: ModelKind) -> Vec<(String, String)> {
+    let mut rules: Vec<(String, String)> = Vec::new();
+    let mut rule = |from: String, to: String| rules.push((from, to));
+    match kind {
+        ModelKind::Slc => {
+            for (torch, branch) in [
+                ("geo_conv", "geometry"),
+                ("center_conv", "centroid"),
+                ("sem_conv", "semantic"),
+            ] {
+                let from = format!(r"^{torch}\.attention_conv_list\.(\d+)\.");
+                rule(
+                    format!(r"{from}0\."),
+                    format!("encoder.{branch}.layers.$1.gat."),
+                );
+                rule(
+                    format!(r"{from}1\."),
+                    format!("encoder.{branch}.layers.$1.norm."),
+                );
+            }
+            rule(
+                r"^attention_fuse\.".into(),
+                "encoder.fusion_attention.".into(),
+            );
+        }
+        ModelKind::Sgpr => {
+            rule(r"^module\.".into(), String::new());
+            for (torch, branch) in [("dgcnn_s_conv", "centroid"), ("dgcnn_f_conv", "semantic")] {
+                // SG_PR numbers its layers from 1.
+                for layer in 1..=9 {
+                    let from = format!(r"^{torch}{layer}\.");
+                    let to = format!("encoder.{branch}.layers.{}.", layer - 1);
+                    rule(format!(r"{from}0\."), format!("{to}edge."));
+                    rule(format!(r"{from}1\."), format!("{to}norm."));
+                }
+            }
+            rule(
+                r"^dgcnn_conv_end\.0\.".into(),
+                "encoder.fusion_conv.".into(),
+            );
+            rule(
+                r"^dgcnn_conv_end\.1\.".into(),
+                "encoder.fusion_conv.norm.".into(),
+            );
+        }
+    }
+    rule(
+        r"^attention\.attention_layer\.".into(),
+        "encoder.pooling.attention.".into(),
+    );
+    rule(
+        r"^attention\.weight_matrix$".into(),
+        "encoder.pooling.weight_matrix".into(),
+    );
+    rule(r"^tensor_network\.".into(), "comparator.".into());
+    rule(
+        r"^(fully_connected_first|scoring_layer)\.".into(),
+        "comparator.$1.".into(),
+    );
+    rules
+}
+
+/// The checkpoint key that the model parameter `param` is read from (the inverse of the
+/// renames); paths it does not know come back unchanged.
+pub fn torch_key(kind: ModelKind, param: &str) -> String {
+    let parts: Vec<&str> = param.split('.').collect();
+    let norm_name = |rest: &[&str]| {
+        rest.iter()
+            .map(|p| match *p {
+                "gamma" => "weight",
+                "beta" => "bias",
+                p => p,
+            })
+            .collect::<Vec<_>>()
+            .join(".")
+    };
+    let key = match parts.as_slice() {
+        ["encoder", branch, "layers", n, part, rest @ ..] => {
+            let slot = if *part == "norm" { 1 } else { 0 };
+            let rest = if *part == "norm" {
+                norm_name(rest)
+            } else {
+                rest.join(".")
+            };
+            match (kind, *branch) {
+                (ModelKind::Slc, b) => {
+                    let torch = match b {
+                        "geometry" => "geo_conv",
+                        "centroid" => "center_conv",
+                        _ => "sem_conv",
+                    };
+                    format!("{torch}.attention_conv_list.{n}.{slot}.{rest}")
+                }
+                (ModelKind::Sgpr, b) => {
+                    let torch = if b == "centroid" {
+                        "dgcnn_s_conv"
+                    } else {
+                        "dgcnn_f_conv"
+                    };
+                    let layer = n.parse::<usize>().map_or(0, |n| n + 1);
+                    format!("{torch}{layer}.{slot}.{rest}")
+                }
+            }
+        }
+        ["encoder", "fusion_attention", rest @ ..] => format!("attention_fuse.{}", rest.join(".")),
+        ["encoder", "fusion_conv", "norm", rest @ ..] => {
+            format!("dgcnn_conv_end.1.{}", norm_name(rest))
+        }
+        ["encoder", "fusion_conv", rest @ ..] => format!("dgcnn_conv_end.0.{}", rest.join(".")),
+        ["encoder", "pooling", "attention", rest @ ..] => {
+            format!("attention.attention_layer.{}", rest.join("."))
+        }
+        ["encoder", "pooling", "weight_matrix"] => "attention.weight_matrix".into(),
+        ["comparator", name] => format!("tensor_network.{name}"),
+        ["comparator", rest @ ..] => rest.join("."),
+        _ => return param.to_string(),
+    };
+    match kind {
+        ModelKind::Sgpr => format!("module.{key}"),
+        ModelKind::Slc => key,
+    }
+}
+
+/// Loads a released PyTorch checkpoint (`slc_fusion_best.pth` or `sgpr_model.pth`) into a
+/// model of configuration `config`, mapping the checkpoint's key names onto the model.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be opened, [`Error::CheckpointFormat`] when it is not a
+/// readable PyTorch file (not a zip, truncated, bad pickle), [`Error::Shape`] naming the key
+/// whose shape differs, [`Error::MissingKey`] naming a key the model needs and the file
+/// lacks, [`Error::UnexpectedKey`] naming a key the model has no place for.
+pub fn load_pytorch<B: Backend>(
+    kind: ModelKind,
+    path: &Path,
+    config: &ModelConfig,
+    device: &B::Device,
+) -> Result<Model<B>> {
+    std::fs::metadata(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut store = PytorchStore::from_file(path)
+        .allow_partial(true)
+        .validate(false)
+        .map_indices_contiguous(false);
+    for (from, to) in torch_to_model(kind) {
+        store = store.with_key_remapping(from, to);
+    }
+    let mut model = config.init::<B>(device);
+    let format_error = |reason: String| Error::CheckpointFormat {
+        path: path.to_path_buf(),
+        reason,
+    };
+    // The reader's parser is not ours: turn a panic on a malformed file into an error too.
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let result = model.load_from(&mut store);
+        (model, result)
+    }));
+    let (model, result) = outcome.map_err(|_| format_error("the reader failed".into()))?;
+    let result = result.map_err(|e| format_error(e.to_string()))?;
+    if std::env::var_os("SEMGAT_DEBUG_KEYS").is_some() {
+        eprintln!("{result}");
+    }
+    let to_key = |param: &str| torch_key(kind, param);
+    if let Some(e) = result.errors.first() {
+        return Err(match e {
+            ApplyError::ShapeMismatch {
+                path: p,
+                expected,
+                found,
+            } => Error::Shape {
+                path: path.to_path_buf(),
+                key: to_key(p),
+                expected: expected.iter().copied().collect(),
+                found: found.iter().copied().collect(),
+            },
+            ApplyError::DTypeMismatch { path: p, .. }
+            | ApplyError::AdapterError { path: p, .. }
+            | ApplyError::LoadError { path: p, .. } => Error::Tensor {
+                path: path.to_path_buf(),
+                key: to_key(p),
+                reason: e.to_string(),
+            },
+        });
+    }
+    if let Some((param, _)) = result.missing.first() {
+        return Err(Error::MissingKey {
+            path: path.to_path_buf(),
+            key: to_key(param),
+            param: param.clone(),
+        });
+    }
+    // burn-store lists a norm's `weight`/`bias` as unused even when it applied them as
+    // `gamma`/`beta`; torch's `num_batches_tracked` has no counterpart.
+    let applied_as = |key: &str, from: &str, to: &str| {
+        key.strip_suffix(from)
+            .is_some_and(|stem| result.applied.iter().any(|a| *a == format!("{stem}{to}")))
+    };
+    if let Some(unused) = result.unused.iter().find(|k| {
+        !k.ends_with("num_batches_tracked")
+            && !applied_as(k, ".weight", ".gamma")
+            && !applied_as(k, ".bias", ".beta")
+    }) {
+        return Err(Error::UnexpectedKey {
+            path: path.to_path_buf(),
+            key: to_key(unused),
+        });
+    }
+    Ok(model)
+}
+
+/// The record and config file names of a model saved under `stem`.
+pub fn record_paths(stem: &Path) -> (PathBuf, PathBuf) {
+    (stem.with_extension("mpk"), stem.with_extension("json"))
+}
+
+/// Saves `model` in the project's format: a burn named MessagePack record (full precision)
+/// at `stem.mpk` and its configuration at `stem.json`. Returns the record's path.
+///
+/// # Errors
+/// [`Error::Record`] or [`Error::Io`] naming the file that could not be written.
+pub fn save<B: Backend>(model: &Model<B>, config: &ModelConfig, stem: &Path) -> Result<PathBuf> {
+    let (record, json) = record_paths(stem);
+    semgraph::write_atomic(&json, config.to_string().as_bytes())?;
+    model
+        .clone()
+        .save_file(
+            stem.with_extension(""),
+            &NamedMpkFileRecorder::<FullPrecisionSettings>::new(),
+        )
+        .map_err(|e| Error::Record {
+            path: record.clone(),
+            reason: e.to_string(),
+        })?;
+    Ok(record)
+}
+
+/// Loads a model saved by [`save`] from `stem.mpk` and `stem.json`.
+///
+/// # Errors
+/// [`Error::Io`] / [`Error::Json`] for the config, [`Error::Record`] for the record.
+pub fn load<B: Backend>(stem: &Path, device: &B::Device) -> Result<(Model<B>, ModelConfig)> {
+    let (record, json) = record_paths(stem);
+    let text = std::fs::read_to_string(&json).map_err(|source| Error::Io {
+        path: json.clone(),
+        source,
+    })?;
+    let config: ModelConfig = serde_json::from_str(&text).map_err(|e| Error::Json {
+        path: json.clone(),
+        reason: e.to_string(),
+    })?;
+    let model = config
+        .init::<B>(device)
+        .load_file(
+            stem.with_extension(""),
+            &NamedMpkFileRecorder::<FullPrecisionSettings>::new(),
+            device,
+        )
+        .map_err(|e| Error::Record {
+            path: record,
+            reason: e.to_string(),
+        })?;
+    Ok((model, config))
+}
+
+/// Number of scalars in the model's record (parameters and batch-norm statistics).
+pub fn parameter_count<B: Backend>(model: &Model<B>) -> usize {
+    model.num_params()
+}

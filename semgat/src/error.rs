@@ -1,0 +1,89 @@
+//! The crate's error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `semgat`.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A checkpoint file could not be read at all (not a zip, truncated, bad pickle, ...).
+    #[error("{path}: not a readable checkpoint: {reason}")]
+    CheckpointFormat {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// What the reader reported.
+        reason: String,
+    },
+    /// The model expects a tensor that the checkpoint lacks.
+    #[error("{path}: missing key `{key}` (model parameter `{param}`)")]
+    MissingKey {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The checkpoint's key name that was looked for.
+        key: String,
+        /// The model's parameter path.
+        param: String,
+    },
+    /// The checkpoint holds a tensor that the model has no place for.
+    #[error("{path}: unexpected key `{key}`")]
+    UnexpectedKey {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The checkpoint's key name.
+        key: String,
+    },
+    /// A checkpoint tensor has another shape than the model's parameter.
+    #[error("{path}: key `{key}` has shape {found:?}, the model expects {expected:?}")]
+    Shape {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The checkpoint's key name.
+        key: String,
+        /// The model's shape.
+        expected: Vec<usize>,
+        /// The checkpoint's shape.
+        found: Vec<usize>,
+    },
+    /// A checkpoint tensor could not be applied for another reason.
+    #[error("{path}: key `{key}`: {reason}")]
+    Tensor {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// The checkpoint's key name.
+        key: String,
+        /// What went wrong.
+        reason: String,
+    },
+    /// A record of the project's own format could not be saved or loaded.
+    #[error("{path}: {reason}")]
+    Record {
+        /// The record file.
+        path: PathBuf,
+        /// What the recorder reported.
+        reason: String,
+    },
+    /// A JSON file (pairs, config) could not be parsed.
+    #[error("{path}: {reason}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// What the parser reported.
+        reason: String,
+    },
+    /// An input does not fit the model (wrong layout, missing descriptor, ...).
+    #[error("invalid input: {0}")]
+    Input(String),
+    /// An error from `semgraph`.
+    #[error(transparent)]
+    Graph(#[from] semgraph::Error),
+}
+
+/// `Result` with this crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,4 @@
+//! Integration tests of `semgat`, one module per topic.
+
+mod common;
+mod parity;
