@@ -6,10 +6,9 @@
 //! joined as soon as one point of the first has its nearest neighbour in the second (a kiddo
 //! query) within the tolerance. Cells already in one component are never tested.
 
-use crate::math::Aabb;
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use crate::cells::{CellKey, Cells, aabb_distance_sq, distance_sq, pack, point_aabb_distance_sq};
+use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 
 /// Parameters of Euclidean clustering.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -41,17 +40,6 @@ impl ClusterParams {
     }
 }
 
-/// Integer coordinates of a cell.
-type CellKey = (i32, i32, i32);
-
-/// The points of one cell: a range of the cell-sorted order and their box.
-struct Cell {
-    key: CellKey,
-    start: usize,
-    end: usize,
-    bounds: Aabb,
-}
-
 /// Splits `points` into Euclidean clusters and returns each cluster's point indices.
 ///
 /// Clusters are ordered by their smallest point index, and indices within a cluster ascend.
@@ -67,43 +55,25 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
     let tol = params.tolerance;
     // Slightly below tol / sqrt(3) so that rounding never makes a cell's diagonal exceed tol.
     let side = tol / 3f32.sqrt() * (1.0 - 1e-5);
-    let key = |p: &[f32; 3]| -> CellKey {
-        let c = |v: f32| (v / side).floor() as i32;
-        (c(p[0]), c(p[1]), c(p[2]))
-    };
-    let mut order: Vec<u32> = (0..points.len() as u32).collect();
-    order.sort_unstable_by_key(|&i| key(&points[i as usize]));
-    let sorted: Vec<[f32; 3]> = order.iter().map(|&i| points[i as usize]).collect();
-
-    let mut cells: Vec<Cell> = Vec::new();
-    let mut cell_of_key: HashMap<CellKey, usize> = HashMap::new();
-    let mut start = 0;
-    while start < sorted.len() {
-        let k = key(&sorted[start]);
-        let mut end = start + 1;
-        while end < sorted.len() && key(&sorted[end]) == k {
-            end += 1;
-        }
-        let bounds = Aabb::from_points(sorted[start..end].iter().map(|p| glam_vec(p)));
-        cell_of_key.insert(k, cells.len());
-        cells.push(Cell {
-            key: k,
-            start,
-            end,
-            bounds,
-        });
-        start = end;
-    }
+    let Cells {
+        order,
+        sorted,
+        cells,
+    } = Cells::new(points, side);
+    let cell_of_key: FxHashMap<u64, usize> = cells
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (pack(c.key), i))
+        .collect();
 
     let reach = (tol / side).ceil() as i32;
     let offsets = neighbour_offsets(reach, side, tol);
     let mut components = UnionFind::new(cells.len());
-    let mut trees: Vec<Option<ImmutableKdTree<f32, 3>>> = (0..cells.len()).map(|_| None).collect();
     let tol_sq = tol * tol;
     for a in 0..cells.len() {
         let k = cells[a].key;
         for d in &offsets {
-            let Some(&b) = cell_of_key.get(&(k.0 + d.0, k.1 + d.1, k.2 + d.2)) else {
+            let Some(&b) = cell_of_key.get(&pack([k[0] + d[0], k[1] + d[1], k[2] + d[2]])) else {
                 continue;
             };
             if components.find(a) == components.find(b)
@@ -111,21 +81,12 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
             {
                 continue;
             }
-            if trees[b].is_none() {
-                trees[b] =
-                    ImmutableKdTree::new_from_slice(&sorted[cells[b].start..cells[b].end]).ok();
-            }
-            let (Some(tree), cell_b) = (&trees[b], &cells[b]) else {
-                continue;
-            };
-            let linked = sorted[cells[a].start..cells[a].end].iter().any(|p| {
+            let (cell_a, cell_b) = (&cells[a], &cells[b]);
+            let linked = sorted[cell_a.start..cell_a.end].iter().any(|p| {
                 point_aabb_distance_sq(p, &cell_b.bounds) <= tol_sq
-                    && tree
-                        .query(p)
-                        .nearest_one::<SquaredEuclidean<f32>>()
-                        .execute()
-                        .distance
-                        <= tol_sq
+                    && sorted[cell_b.start..cell_b.end]
+                        .iter()
+                        .any(|q| distance_sq(p, q) <= tol_sq)
             });
             if linked {
                 components.union(a, b);
@@ -133,7 +94,7 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
         }
     }
 
-    let mut members: HashMap<usize, Vec<u32>> = HashMap::new();
+    let mut members: FxHashMap<usize, Vec<u32>> = FxHashMap::default();
     for (c, cell) in cells.iter().enumerate() {
         members
             .entry(components.find(c))
@@ -158,39 +119,17 @@ fn neighbour_offsets(reach: i32, side: f32, tol: f32) -> Vec<CellKey> {
     for dx in -reach..=reach {
         for dy in -reach..=reach {
             for dz in -reach..=reach {
-                if (dx, dy, dz) <= (0, 0, 0) {
+                if [dx, dy, dz] <= [0, 0, 0] {
                     continue; // the cell itself, or the mirror of an offset kept
                 }
                 let gap = |d: i32| ((d.abs() - 1).max(0) as f32) * side;
                 if gap(dx).powi(2) + gap(dy).powi(2) + gap(dz).powi(2) <= tol * tol {
-                    offsets.push((dx, dy, dz));
+                    offsets.push([dx, dy, dz]);
                 }
             }
         }
     }
     offsets
-}
-
-/// A point as parry's vector type.
-pub(crate) fn glam_vec(p: &[f32; 3]) -> parry3d::math::Vector {
-    parry3d::math::Vector::new(p[0], p[1], p[2])
-}
-
-/// Squared distance between two boxes (0 when they overlap).
-pub(crate) fn aabb_distance_sq(a: &Aabb, b: &Aabb) -> f32 {
-    let gap = (a.mins - b.maxs)
-        .max(b.mins - a.maxs)
-        .max(parry3d::math::Vector::ZERO);
-    gap.length_squared()
-}
-
-/// Squared distance from a point to a box (0 inside).
-pub(crate) fn point_aabb_distance_sq(p: &[f32; 3], b: &Aabb) -> f32 {
-    let p = glam_vec(p);
-    let gap = (b.mins - p)
-        .max(p - b.maxs)
-        .max(parry3d::math::Vector::ZERO);
-    gap.length_squared()
 }
 
 /// Disjoint sets with path halving.
@@ -223,6 +162,7 @@ impl UnionFind {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+    use std::collections::HashMap;
 
     /// Connected components by brute force over all pairs: the definition.
     fn brute_force(points: &[[f32; 3]], tol: f32) -> Vec<Vec<u32>> {

@@ -1,12 +1,12 @@
 //! From a labelled scan to its semantic graph, as the paper's pipeline builds it.
 
+use crate::cells::{Cells, aabb_distance_sq, distance_sq, glam_vec};
 use crate::classes::{ClassMap, Segmentation};
-use crate::cluster::{aabb_distance_sq, euclidean_clusters, glam_vec, point_aabb_distance_sq};
+use crate::cluster::euclidean_clusters;
 use crate::fpfh::fpfh_descriptor;
 use crate::graph::{Edge, Node, SemanticGraph};
 use crate::math::{Aabb, Iso3, Point3};
 use crate::scan::LabelledScan;
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use std::collections::BTreeMap;
 
 /// The geometric descriptor attached to each node.
@@ -141,47 +141,95 @@ fn node_of(class: u8, points: &[[f32; 3]], descriptor: Descriptor) -> Node {
     }
 }
 
+/// Side (metres) of the cells that bound node-to-node distances in the edge search.
+const EDGE_CELL_SIDE: f32 = 1.0;
+/// Nearest cells of each node brute-forced first, for an early upper bound.
+const SEED_CELLS: usize = 4;
+
 /// Edges between nodes whose closest points are within `max_distance`.
 fn proximity_edges(nodes: &[Node], point_sets: &[Vec<[f32; 3]>], max_distance: f32) -> Vec<Edge> {
     let max_sq = max_distance * max_distance;
-    let mut trees: Vec<Option<ImmutableKdTree<f32, 3>>> = (0..nodes.len()).map(|_| None).collect();
+    let cells: Vec<Cells> = point_sets
+        .iter()
+        .map(|p| Cells::new(p, EDGE_CELL_SIDE))
+        .collect();
     let mut edges = Vec::new();
     for a in 0..nodes.len() {
         for b in a + 1..nodes.len() {
             if aabb_distance_sq(&nodes[a].bbox, &nodes[b].bbox) > max_sq {
                 continue;
             }
-            // Query from the smaller set into the larger set's tree.
-            let (small, large) = if point_sets[a].len() <= point_sets[b].len() {
-                (a, b)
-            } else {
-                (b, a)
-            };
-            if trees[large].is_none() {
-                trees[large] = ImmutableKdTree::new_from_slice(&point_sets[large]).ok();
-            }
-            let Some(tree) = &trees[large] else { continue };
-            let large_box = &nodes[large].bbox;
-            let mut best = f32::INFINITY;
-            for p in &point_sets[small] {
-                if point_aabb_distance_sq(p, large_box) <= best.min(max_sq) {
-                    best = best.min(
-                        tree.query(p)
-                            .nearest_one::<SquaredEuclidean<f32>>()
-                            .execute()
-                            .distance,
-                    );
-                }
-            }
+            let best = closest_distance_sq(
+                (&cells[a], &nodes[a].bbox),
+                (&cells[b], &nodes[b].bbox),
+                max_sq,
+            );
             if best <= max_sq {
-                let d = best.sqrt();
+                let weight = 1.0 - best.sqrt() / max_distance;
                 edges.push(Edge {
                     from: a as u32,
                     to: b as u32,
-                    weight: 1.0 - d / max_distance,
+                    weight,
                 });
             }
         }
     }
     edges
+}
+
+/// The smallest squared distance between the points of two cell sets (each with the box of
+/// all its points) when it is at most `limit_sq`; otherwise some value above `limit_sq`.
+///
+/// Exact branch and bound: the nearest few cells of each side give an upper bound, then only
+/// cell pairs whose boxes are closer than the best distance so far are compared point by point,
+/// nearest first.
+fn closest_distance_sq(a: (&Cells, &Aabb), b: (&Cells, &Aabb), limit_sq: f32) -> f32 {
+    // Cells of one side within the limit of the other side's box, nearest first.
+    let near = |cells: &Cells, other: &Aabb| {
+        let mut near: Vec<(f32, usize)> = (cells.cells.iter().enumerate())
+            .map(|(i, c)| (aabb_distance_sq(&c.bounds, other), i))
+            .filter(|&(d, _)| d <= limit_sq)
+            .collect();
+        near.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        near
+    };
+    let (near_a, near_b) = (near(a.0, b.1), near(b.0, a.1));
+    let cell_pair =
+        |i: usize, j: usize| min_distance_sq(a.0.points(&a.0.cells[i]), b.0.points(&b.0.cells[j]));
+    let mut best = f32::INFINITY;
+    for &(_, i) in near_a.iter().take(SEED_CELLS) {
+        for &(_, j) in near_b.iter().take(SEED_CELLS) {
+            best = best.min(cell_pair(i, j));
+        }
+    }
+    let mut candidates: Vec<(f32, usize, usize)> = Vec::new();
+    for &(da, i) in &near_a {
+        if da > best.min(limit_sq) {
+            break;
+        }
+        for &(db, j) in &near_b {
+            if db > best.min(limit_sq) {
+                break;
+            }
+            let d = aabb_distance_sq(&a.0.cells[i].bounds, &b.0.cells[j].bounds);
+            if d < best.min(limit_sq) {
+                candidates.push((d, i, j));
+            }
+        }
+    }
+    candidates.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    for (d, i, j) in candidates {
+        if d >= best {
+            break;
+        }
+        best = best.min(cell_pair(i, j));
+    }
+    best
+}
+
+/// The smallest squared distance between two point sets, by brute force.
+fn min_distance_sq(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
+    a.iter()
+        .flat_map(|p| b.iter().map(move |q| distance_sq(p, q)))
+        .fold(f32::INFINITY, f32::min)
 }

@@ -47,7 +47,7 @@ pub(crate) fn le_words<'a>(
     bytes: &'a [u8],
     record: usize,
 ) -> Result<impl Iterator<Item = [u8; 4]> + 'a> {
-    if bytes.len() % record != 0 {
+    if !bytes.len().is_multiple_of(record) {
         return Err(Error::BinarySize {
             path: path.into(),
             len: bytes.len() as u64,

@@ -14,6 +14,7 @@
 
 pub mod batch;
 pub mod calib;
+mod cells;
 mod classes;
 mod cluster;
 pub mod dataset;

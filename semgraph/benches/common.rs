@@ -1,0 +1,145 @@
+//! A seeded synthetic labelled scan shaped like a suburban SemanticKITTI scan, shared by the
+//! benches: road and sidewalk around the sensor, building walls, vegetation, terrain, fences,
+//! parked cars (with instance ids), poles, trunks and signs.
+
+use rand::{Rng, SeedableRng};
+use semgraph::{Label, LabelledScan, Scan};
+
+/// Appends `n` points drawn by `sample` with raw class `semantic` and `instance`.
+fn add(
+    scan: &mut LabelledScan,
+    n: usize,
+    semantic: u16,
+    instance: u16,
+    mut sample: impl FnMut() -> [f32; 3],
+) {
+    for _ in 0..n {
+        scan.scan.xyz.push(sample());
+        scan.scan.remission.push(0.3);
+        scan.labels.push(Label::new(semantic, instance));
+    }
+}
+
+/// A scan of about `total` points (the class shares of a KITTI scan), deterministic in `seed`.
+pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut scan = LabelledScan {
+        scan: Scan::default(),
+        labels: Vec::new(),
+        dropped_non_finite: 0,
+    };
+    let share = |f: f64| (total as f64 * f) as usize;
+    // Ground: range density falls off like a spinning LiDAR's (uniform in range, not area).
+    let ground = |rng: &mut rand_chacha::ChaCha8Rng, r_max: f32, band: (f32, f32)| {
+        let r = rng.random_range(3.0..r_max);
+        let a = rng.random_range(0.0..std::f32::consts::TAU);
+        let (x, y) = (r * a.cos(), r * a.sin());
+        [
+            x,
+            y.clamp(band.0, band.1),
+            -1.73 + rng.random_range(-0.02..0.02),
+        ]
+    };
+    let r = &mut rng;
+    let mut points = Vec::new();
+    for _ in 0..share(0.30) {
+        points.push(ground(r, 50.0, (-4.0, 4.0)));
+    }
+    add(&mut scan, points.len(), 40, 0, || {
+        points.pop().unwrap_or_default()
+    });
+    for side in [-1.0f32, 1.0] {
+        let mut s = Vec::new();
+        for _ in 0..share(0.05) {
+            let p = ground(r, 40.0, (-50.0, 50.0));
+            s.push([p[0], side * (4.0 + (p[1].abs() % 3.0)), p[2] + 0.1]);
+        }
+        add(&mut scan, s.len(), 48, 0, || s.pop().unwrap_or_default());
+        // Building facades every 25 m, vegetation between them, terrain behind the sidewalk.
+        for b in 0..4 {
+            let x0 = -45.0 + 25.0 * b as f32;
+            let mut w = Vec::new();
+            for _ in 0..share(0.03) {
+                w.push([
+                    x0 + r.random_range(0.0..15.0),
+                    side * 12.0,
+                    r.random_range(-1.7..6.0),
+                ]);
+            }
+            add(&mut scan, w.len(), 50, 0, || w.pop().unwrap_or_default());
+            let mut v = Vec::new();
+            let c = [x0 + 19.0, side * 10.0, 1.0];
+            for _ in 0..share(0.025) {
+                v.push([
+                    c[0] + r.random_range(-3.0..3.0),
+                    c[1] + r.random_range(-2.0..2.0),
+                    c[2] + r.random_range(-1.5..2.5),
+                ]);
+            }
+            add(&mut scan, v.len(), 70, 0, || v.pop().unwrap_or_default());
+        }
+        let mut t = Vec::new();
+        for _ in 0..share(0.04) {
+            t.push([
+                r.random_range(-40.0..40.0),
+                side * r.random_range(7.0..11.0),
+                -1.6 + r.random_range(-0.05..0.05),
+            ]);
+        }
+        add(&mut scan, t.len(), 72, 0, || t.pop().unwrap_or_default());
+        let mut f = Vec::new();
+        for _ in 0..share(0.02) {
+            f.push([
+                r.random_range(-30.0..30.0),
+                side * 7.0,
+                r.random_range(-1.6..-0.4),
+            ]);
+        }
+        add(&mut scan, f.len(), 51, 0, || f.pop().unwrap_or_default());
+    }
+    // Parked cars with instance ids; poles, trunks and signs without.
+    for k in 0..12u16 {
+        let c = [
+            -33.0 + 6.0 * f32::from(k),
+            if k % 2 == 0 { 3.0 } else { -3.0 },
+            -1.0,
+        ];
+        let mut car = Vec::new();
+        for _ in 0..share(0.006) {
+            car.push([
+                c[0] + r.random_range(-2.1..2.1),
+                c[1] + r.random_range(-0.9..0.9),
+                c[2] + r.random_range(-0.7..0.7),
+            ]);
+        }
+        add(&mut scan, car.len(), 10, k + 1, || {
+            car.pop().unwrap_or_default()
+        });
+    }
+    for (class, count, height) in [(80u16, 12, 6.0f32), (71, 10, 2.5), (81, 6, 0.8)] {
+        for k in 0..count {
+            let c = [
+                -40.0 + 80.0 / count as f32 * k as f32,
+                if k % 2 == 0 { 5.5 } else { -5.5 },
+            ];
+            let mut p = Vec::new();
+            for _ in 0..share(0.001) {
+                p.push([
+                    c[0] + r.random_range(-0.1..0.1),
+                    c[1] + r.random_range(-0.1..0.1),
+                    r.random_range(-1.7..-1.7 + height),
+                ]);
+            }
+            add(&mut scan, p.len(), class, 0, || p.pop().unwrap_or_default());
+        }
+    }
+    // The rest of the budget: more road.
+    let mut rest = Vec::new();
+    while scan.scan.len() + rest.len() < total {
+        rest.push(ground(r, 50.0, (-4.0, 4.0)));
+    }
+    add(&mut scan, rest.len(), 40, 0, || {
+        rest.pop().unwrap_or_default()
+    });
+    scan
+}

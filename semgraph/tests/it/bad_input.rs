@@ -1,0 +1,108 @@
+//! Bad files give typed errors that name the file; empty input gives empty output.
+
+use semgraph::{Error, LabelledScan, Scan};
+use std::path::Path;
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn truncated_bin_is_a_size_error_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = write(dir.path(), "000007.bin", &[0u8; 16 * 3 + 5]);
+    let err = Scan::read(&bin).unwrap_err();
+    assert!(matches!(err, Error::BinarySize { len: 53, .. }), "{err}");
+    assert!(err.to_string().contains("000007.bin"));
+}
+
+#[test]
+fn label_count_mismatch_names_the_label_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = Scan {
+        xyz: vec![[1.0, 2.0, 3.0]; 4],
+        remission: vec![0.0; 4],
+    };
+    let bin = dir.path().join("000001.bin");
+    scan.write(&bin).unwrap();
+    let label = write(dir.path(), "000001.label", &[0u8; 4 * 3]);
+    let err = LabelledScan::read(&bin, &label).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::LabelCount {
+                labels: 3,
+                points: 4,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("000001.label"));
+}
+
+#[test]
+fn nan_points_in_a_file_are_dropped_with_a_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = Scan {
+        xyz: vec![
+            [1.0, 2.0, 3.0],
+            [f32::NAN, 0.0, 0.0],
+            [0.0, 0.0, f32::NEG_INFINITY],
+        ],
+        remission: vec![0.0; 3],
+    };
+    let bin = dir.path().join("a.bin");
+    scan.write(&bin).unwrap();
+    let labels = vec![semgraph::Label::new(10, 1); 3];
+    let label = dir.path().join("a.label");
+    semgraph::labels::write_labels(&label, &labels).unwrap();
+    let read = LabelledScan::read(&bin, &label).unwrap();
+    assert_eq!(
+        (read.scan.len(), read.labels.len(), read.dropped_non_finite),
+        (1, 1, 2)
+    );
+}
+
+#[test]
+fn empty_files_give_an_empty_graph() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = write(dir.path(), "e.bin", &[]);
+    let label = write(dir.path(), "e.label", &[]);
+    let scan = LabelledScan::read(&bin, &label).unwrap();
+    assert!(semgraph::build_graph(&scan, &semgraph::GraphConfig::default(), None).is_empty());
+}
+
+#[test]
+fn malformed_graph_json_names_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(
+        dir.path(),
+        "000042.json",
+        b"{\"nodes\": [1, 2], \"centers\": [[0, 0]]}",
+    );
+    let err = semgraph::graph_file::read_graph(&path).unwrap_err();
+    assert!(matches!(err, Error::Json { .. }), "{err}");
+    assert!(err.to_string().contains("000042.json"), "{err}");
+}
+
+#[test]
+fn poses_with_the_wrong_column_count_name_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(
+        dir.path(),
+        "poses.txt",
+        b"1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1\n",
+    );
+    let err = semgraph::poses::read_poses(&path).unwrap_err();
+    assert!(matches!(err, Error::Parse { line: 2, .. }), "{err}");
+    assert!(err.to_string().contains("poses.txt:2"), "{err}");
+}
+
+#[test]
+fn missing_files_are_io_errors_naming_the_file() {
+    let err = Scan::read(Path::new("/nonexistent/000000.bin")).unwrap_err();
+    assert!(matches!(err, Error::Io { .. }) && err.to_string().contains("/nonexistent/000000.bin"));
+}

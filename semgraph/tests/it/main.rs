@@ -1,0 +1,5 @@
+//! Integration tests of `semgraph`, one binary with a module per topic.
+
+mod bad_input;
+mod graph_acceptance;
+mod shared_data;

@@ -1,0 +1,108 @@
+//! Checks against the real data in `../shared` (skipped with a message when it is absent).
+
+use semgraph::pairs::{
+    PairGeneration, PairThresholds, generate_pairs, label_pairs, read_pair_list,
+};
+use semgraph::poses::read_poses;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+/// `../shared` beside the workspace, or `SEMLOOP_SHARED`.
+fn shared() -> Option<PathBuf> {
+    let dir = std::env::var_os("SEMLOOP_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
+    if dir.join("kitti").is_dir() {
+        Some(dir)
+    } else {
+        eprintln!(
+            "skipped: no shared data at {} (set SEMLOOP_SHARED)",
+            dir.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn published_pair_lists_get_the_labels_their_distances_say() {
+    let Some(shared) = shared() else { return };
+    for seq in ["01", "02", "03", "04", "05", "06", "07", "08", "09", "10"] {
+        let poses = read_poses(&shared.join(format!("kitti/poses/{seq}.txt"))).unwrap();
+        let list_path = shared.join(format!("kitti/pair_lists/{seq}.txt"));
+        let list = read_pair_list(&list_path).unwrap();
+        let set = label_pairs(
+            &list_path.display().to_string(),
+            &list,
+            &poses,
+            PairThresholds::default(),
+        )
+        .unwrap();
+        eprintln!(
+            "{seq}: {} pairs, {} positives, {} negatives",
+            list.len(),
+            set.positives(),
+            set.negatives()
+        );
+        assert_eq!(
+            set.ambiguous, 0,
+            "{seq}: every published pair is a revisit or a non-revisit"
+        );
+        assert_eq!(set.positives() + set.negatives(), list.len());
+        assert!(set.positives() > 0 && set.negatives() > 0, "{seq}");
+        // The published positives are the frame pairs within 3 m (the same frame included),
+        // which is what `generate_pairs` lists as its revisits: all of them for 01 and 04-10,
+        // all but 70 (02) and 17 (03).
+        let published: BTreeSet<(usize, usize)> = set
+            .pairs
+            .iter()
+            .filter(|p| p.positive)
+            .map(|p| (p.i.min(p.j), p.i.max(p.j)))
+            .collect();
+        let generated = generate_pairs(
+            &poses,
+            &PairGeneration {
+                negatives_per_positive: 0.0,
+                ..Default::default()
+            },
+        );
+        let all: BTreeSet<(usize, usize)> = generated.pairs.iter().map(|p| (p.i, p.j)).collect();
+        assert!(
+            published.is_subset(&all),
+            "{seq}: a published positive is not within 3 m"
+        );
+        let missing = all.len() - published.len();
+        assert!(
+            missing * 100 <= all.len(),
+            "{seq}: {missing} of {} revisits not published",
+            all.len()
+        );
+    }
+}
+
+#[test]
+fn reference_graphs_load_unchanged() {
+    let Some(shared) = shared() else { return };
+    for name in ["00_000000", "00_000003", "00_000250"] {
+        let path = shared.join(format!("reference/graphs/{name}.json"));
+        let graph = semgraph::graph_file::read_graph(&path).unwrap();
+        let raw: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let nodes = raw["nodes"].as_array().unwrap();
+        assert_eq!(graph.nodes.len(), nodes.len());
+        for (node, (class, center)) in graph
+            .nodes
+            .iter()
+            .zip(nodes.iter().zip(raw["centers"].as_array().unwrap()))
+        {
+            assert_eq!(i64::from(node.class), class.as_i64().unwrap());
+            for k in 0..3 {
+                assert!((f64::from(node.centroid[k]) - center[k].as_f64().unwrap()).abs() < 1e-5);
+            }
+        }
+        let pose = graph.pose.expect("reference graphs carry a pose");
+        let row = semgraph::poses::pose_to_row(&pose);
+        for (a, b) in row.iter().zip(raw["pose"].as_array().unwrap()) {
+            assert!((a - b.as_f64().unwrap()).abs() < 1e-6);
+        }
+    }
+}
