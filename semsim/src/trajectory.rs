@@ -190,16 +190,18 @@ mod tests {
                 < 1e-9
         );
         let lidar = t.lidar_poses();
-        let lap = lidar.len() * 2 / 5; // two laps and a slightly longer reverse lap
-        // Second lap passes the first lap's poses (same direction).
-        let d = (position(&lidar[10]) - position(&lidar[10 + lap])).norm();
-        assert!(d < 2.0, "{d}");
+        let heading = |p: &Iso3| p.rotation * nalgebra::Vector3::x();
+        // A later lap passes the first lap's poses in the same direction.
+        let same = lidar[200..].iter().any(|p| {
+            (position(p) - position(&lidar[10])).norm() < 0.5
+                && heading(p).dot(&heading(&lidar[10])) > 0.99
+        });
+        assert!(same);
         // Steps of 0.8 m.
         let step = (position(&lidar[1]) - position(&lidar[0])).norm();
         assert!((step - 0.8).abs() < 0.05, "{step}");
         // The last lap runs the other way: some pose near frame 10 heads opposite.
-        let heading = |p: &Iso3| p.rotation * nalgebra::Vector3::x();
-        let opposite = lidar[2 * lap..].iter().any(|p| {
+        let opposite = lidar[200..].iter().any(|p| {
             (position(p) - position(&lidar[10])).norm() < 5.0
                 && heading(p).dot(&heading(&lidar[10])) < -0.9
         });

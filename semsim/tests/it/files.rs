@@ -1,0 +1,121 @@
+//! The written files round-trip through semgraph's readers, and runs resume.
+
+use crate::coarse_lidar;
+use semgraph::calib::read_calib;
+use semgraph::dataset::SequenceDir;
+use semsim::{SequenceOptions, Trajectory, simulate_sequence};
+
+fn options(out: &std::path::Path) -> SequenceOptions {
+    SequenceOptions {
+        stride: 40,
+        frames: Some(0..200),
+        lidar: coarse_lidar(),
+        predicted_labels: true,
+        jobs: 2,
+        ..SequenceOptions::new(out, "03")
+    }
+}
+
+#[test]
+fn sequence_files_round_trip_through_semgraph() {
+    let dir = tempfile::tempdir().unwrap();
+    let trajectory = Trajectory::generated("03");
+    let opts = options(dir.path());
+    let report = simulate_sequence(&trajectory, &opts, &|_| {}).unwrap();
+    assert_eq!((report.written, report.skipped), (5, 0));
+
+    let seq = SequenceDir::new(dir.path(), "03");
+    assert_eq!(seq.frames().unwrap(), vec![0, 40, 80, 120, 160]);
+    let poses = seq.camera_poses().unwrap();
+    assert_eq!(poses.len(), trajectory.len());
+    for (a, b) in poses.iter().zip(&trajectory.camera_poses) {
+        let d = (a.to_homogeneous() - b.to_homogeneous()).abs().max();
+        assert!(d < 1e-6, "{d}");
+    }
+    let tr = read_calib(&seq.calib()).unwrap();
+    assert!(
+        (tr.to_homogeneous() - trajectory.tr.to_homogeneous())
+            .abs()
+            .max()
+            < 1e-9
+    );
+
+    let mut points = 0;
+    for frame in seq.frames().unwrap() {
+        let scan = seq.read_frame(frame).unwrap();
+        assert_eq!(scan.dropped_non_finite, 0);
+        assert!(scan.scan.len() > 10_000, "{}", scan.scan.len());
+        points += scan.scan.len();
+        // Points are in the LiDAR frame: within range, the ground about 1.73 m below.
+        assert!(scan.scan.xyz.iter().all(|p| {
+            let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            (2.0..121.0).contains(&r)
+        }));
+        let road_z: Vec<f32> = scan
+            .labels
+            .iter()
+            .zip(&scan.scan.xyz)
+            .filter(|(l, p)| l.semantic() == 40 && p[0].hypot(p[1]) < 8.0)
+            .map(|(_, p)| p[2])
+            .collect();
+        let mean = road_z.iter().sum::<f32>() / road_z.len().max(1) as f32;
+        assert!((mean + 1.73).abs() < 0.25, "road at z = {mean}");
+        assert!(scan.scan.remission.iter().all(|r| (0.0..=1.0).contains(r)));
+        // Things carry instance ids, stuff does not.
+        for l in &scan.labels {
+            let thing = matches!(l.semantic(), 10 | 18 | 20 | 30 | 71 | 80 | 81 | 252..=259);
+            assert_eq!(l.instance() != 0, thing, "class {}", l.semantic());
+        }
+        let predicted = seq
+            .clone()
+            .with_labels_dir("predictions")
+            .read_frame(frame)
+            .unwrap();
+        assert_eq!(predicted.labels.len(), scan.labels.len());
+    }
+    assert_eq!(report.points, points);
+}
+
+#[test]
+fn runs_resume_and_refuse_other_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let trajectory = Trajectory::generated("03");
+    let opts = options(dir.path());
+    simulate_sequence(&trajectory, &opts, &|_| {}).unwrap();
+    let seq = SequenceDir::new(dir.path(), "03");
+    let before = std::fs::read(seq.velodyne(80)).unwrap();
+    std::fs::remove_file(seq.velodyne(80)).unwrap();
+    std::fs::remove_file(seq.clone().with_labels_dir("predictions").labels(120)).unwrap();
+    let report = simulate_sequence(&trajectory, &opts, &|_| {}).unwrap();
+    assert_eq!((report.written, report.skipped), (1, 4));
+    // Deterministic: the regenerated scan is byte-identical.
+    assert_eq!(std::fs::read(seq.velodyne(80)).unwrap(), before);
+    assert!(
+        seq.clone()
+            .with_labels_dir("predictions")
+            .labels(120)
+            .exists()
+    );
+    // No temporary files left behind.
+    let leftovers = std::fs::read_dir(seq.root.join("velodyne"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "tmp")
+        })
+        .count();
+    assert_eq!(leftovers, 0);
+
+    let other = semsim::SequenceOptions {
+        world: semsim::WorldConfig {
+            seed: 5,
+            ..Default::default()
+        },
+        ..opts
+    };
+    let err = simulate_sequence(&trajectory, &other, &|_| {}).unwrap_err();
+    assert!(err.to_string().contains("semsim.json"), "{err}");
+}
