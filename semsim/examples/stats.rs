@@ -84,7 +84,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("nodes per scan histogram (0-9, 10-19, ...): {node_hist:?}");
     let mut mix: Vec<(u16, usize)> = class_points.into_iter().collect();
-    mix.sort_by(|a, b| b.1.cmp(&a.1));
+    mix.sort_by_key(|x| std::cmp::Reverse(x.1));
     for (c, k) in mix {
         let name = map
             .raw_classes()

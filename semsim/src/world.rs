@@ -915,3 +915,102 @@ fn vehicle(
         });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::Trajectory;
+
+    fn static_world(poses: &[Iso3], seed: u64) -> World {
+        let config = WorldConfig {
+            seed,
+            moving_vehicles_per_km: 0.0,
+            moving_people_per_km: 0.0,
+        };
+        World::new(poses, 1.73, config)
+    }
+
+    fn centre(p: &Primitive) -> [f32; 3] {
+        let a = p.shape.aabb();
+        let c = a.center();
+        [c.x, c.y, c.z]
+    }
+
+    /// Fraction of `a`'s primitives with a primitive of `b` of the same class within `tol`.
+    fn shared(a: &[Primitive], b: &[Primitive], tol: f32) -> f64 {
+        let hits = a
+            .iter()
+            .filter(|p| {
+                let c = centre(p);
+                b.iter().any(|q| {
+                    let d = centre(q);
+                    q.semantic == p.semantic
+                        && (c[0] - d[0]).hypot(c[1] - d[1]).hypot(c[2] - d[2]) < tol
+                })
+            })
+            .count();
+        hits as f64 / a.len().max(1) as f64
+    }
+
+    #[test]
+    fn the_world_does_not_depend_on_the_driving_direction() {
+        let poses = Trajectory::generated("04").lidar_poses();
+        let lap: Vec<Iso3> = poses[..900].to_vec();
+        let mut reversed = lap.clone();
+        reversed.reverse();
+        let (a, b) = (static_world(&lap, 3), static_world(&reversed, 3));
+        let t = poses[450].translation.vector;
+        let at = [t.x as f32, t.y as f32];
+        let pa = a.primitives_near(at, 60.0, 0.0);
+        let pb = b.primitives_near(at, 60.0, 0.0);
+        assert!(pa.len() > 100, "{}", pa.len());
+        let rate = shared(&pa, &pb, 0.3);
+        assert!(rate > 0.9, "{rate}");
+        // Same ground classes on both.
+        let same = (0..400)
+            .filter(|k| {
+                let x = at[0] + (k % 20) as f32 * 3.0 - 30.0;
+                let y = at[1] + (k / 20) as f32 * 3.0 - 30.0;
+                a.ground_class(x, y) == b.ground_class(x, y)
+            })
+            .count();
+        assert!(same >= 390, "{same} of 400");
+    }
+
+    #[test]
+    fn places_differ_and_seeds_differ() {
+        let poses = Trajectory::generated("00").lidar_poses();
+        let world = static_world(&poses, 0);
+        let at = |i: usize| {
+            let t = poses[i].translation.vector;
+            [t.x as f32, t.y as f32]
+        };
+        let here = world.primitives_near(at(100), 40.0, 0.0);
+        let again = world.primitives_near(at(100), 40.0, 99.0);
+        assert_eq!(here, again);
+        // 80 m further, in the sensor frame of each place: few objects line up.
+        let there = world.primitives_near(at(200), 40.0, 0.0);
+        let shift = |ps: &[Primitive], o: [f32; 2]| -> Vec<Primitive> {
+            ps.iter()
+                .map(|p| {
+                    let mut q = *p;
+                    if let Shape::Box { center, .. } | Shape::Ellipsoid { center, .. } =
+                        &mut q.shape
+                    {
+                        center.x -= o[0];
+                        center.y -= o[1];
+                    }
+                    if let Shape::Cylinder { base, .. } = &mut q.shape {
+                        base.x -= o[0];
+                        base.y -= o[1];
+                    }
+                    q
+                })
+                .collect()
+        };
+        let rate = shared(&shift(&here, at(100)), &shift(&there, at(200)), 1.0);
+        assert!(rate < 0.2, "{rate}");
+        let other_seed = static_world(&poses, 1).primitives_near(at(100), 40.0, 0.0);
+        assert!(shared(&here, &other_seed, 0.3) < 0.5);
+    }
+}

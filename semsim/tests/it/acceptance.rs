@@ -32,7 +32,7 @@ fn figures(frames: &[usize]) -> (Vec<usize>, BTreeMap<u16, usize>, Vec<usize>) {
 fn check_mix(mix: &BTreeMap<u16, usize>) {
     let map = ClassMap::semantic_kitti();
     let mut by_size: Vec<(u16, usize)> = mix.iter().map(|(&c, &n)| (c, n)).collect();
-    by_size.sort_by(|a, b| b.1.cmp(&a.1));
+    by_size.sort_by_key(|x| std::cmp::Reverse(x.1));
     let total: usize = by_size.iter().map(|x| x.1).sum();
     let names: Vec<String> = by_size
         .iter()
