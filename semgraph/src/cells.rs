@@ -1,6 +1,7 @@
 //! Binning points into cubic cells: the shared spatial index of clustering and edge search.
 
 use crate::math::Aabb;
+use rustc_hash::FxHashMap;
 
 /// Integer coordinates of a cell.
 pub(crate) type CellKey = [i32; 3];
@@ -21,14 +22,16 @@ pub(crate) struct Cell {
     pub bounds: Aabb,
 }
 
-/// Points sorted by cell, with the occupied cells.
+/// Points grouped by cell, with the occupied cells.
 pub(crate) struct Cells {
-    /// For each sorted position, the index of the point in the input.
+    /// For each grouped position, the index of the point in the input.
     pub order: Vec<u32>,
-    /// The points in cell order.
+    /// The points, grouped by cell.
     pub sorted: Vec<[f32; 3]>,
-    /// Occupied cells, in key order.
+    /// Occupied cells, in the order of their first point.
     pub cells: Vec<Cell>,
+    /// Packed key -> index into `cells`.
+    pub index: FxHashMap<u64, usize>,
 }
 
 /// The cell of a point for cubes of `side`.
@@ -53,32 +56,54 @@ pub(crate) fn pack(key: CellKey) -> u64 {
 }
 
 impl Cells {
-    /// Bins `points` into cubes of `side` metres.
+    /// Bins `points` into cubes of `side` metres (a counting sort: one hash lookup per point).
     pub fn new(points: &[[f32; 3]], side: f32) -> Cells {
-        let mut keyed: Vec<(u64, u32)> = points
+        let mut index: FxHashMap<u64, usize> = FxHashMap::default();
+        let mut keys: Vec<CellKey> = Vec::new();
+        let mut counts: Vec<usize> = Vec::new();
+        let cell_of_point: Vec<usize> = points
             .iter()
-            .zip(0..)
-            .map(|(p, i)| (pack(cell_key(p, side)), i))
+            .map(|p| {
+                let key = cell_key(p, side);
+                let cell = *index.entry(pack(key)).or_insert_with(|| {
+                    keys.push(key);
+                    counts.push(0);
+                    keys.len() - 1
+                });
+                counts[cell] += 1;
+                cell
+            })
             .collect();
-        keyed.sort_unstable();
-        let order: Vec<u32> = keyed.iter().map(|&(_, i)| i).collect();
-        let sorted: Vec<[f32; 3]> = order.iter().map(|&i| points[i as usize]).collect();
-        let mut cells: Vec<Cell> = Vec::new();
-        for run in keyed.chunk_by(|a, b| a.0 == b.0) {
-            let start = cells.last().map_or(0, |c| c.end);
-            let end = start + run.len();
-            let bounds = Aabb::from_points(sorted[start..end].iter().map(glam_vec));
-            cells.push(Cell {
-                key: cell_key(&sorted[start], side),
-                start,
-                end,
-                bounds,
-            });
+        let mut next: Vec<usize> = Vec::with_capacity(counts.len());
+        let mut total = 0;
+        for &c in &counts {
+            next.push(total);
+            total += c;
         }
+        let starts = next.clone();
+        let mut order = vec![0u32; points.len()];
+        for (i, &cell) in cell_of_point.iter().enumerate() {
+            order[next[cell]] = i as u32;
+            next[cell] += 1;
+        }
+        let sorted: Vec<[f32; 3]> = order.iter().map(|&i| points[i as usize]).collect();
+        let cells = (keys.into_iter().zip(starts).zip(counts))
+            .map(|((key, start), count)| {
+                let end = start + count;
+                let bounds = Aabb::from_points(sorted[start..end].iter().map(glam_vec));
+                Cell {
+                    key,
+                    start,
+                    end,
+                    bounds,
+                }
+            })
+            .collect();
         Cells {
             order,
             sorted,
             cells,
+            index,
         }
     }
 

@@ -59,12 +59,8 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
         order,
         sorted,
         cells,
+        index: cell_of_key,
     } = Cells::new(points, side);
-    let cell_of_key: FxHashMap<u64, usize> = cells
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (pack(c.key), i))
-        .collect();
 
     let reach = (tol / side).ceil() as i32;
     let offsets = neighbour_offsets(reach, side, tol);
