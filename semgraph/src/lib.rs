@@ -31,6 +31,7 @@ pub mod pairs;
 pub mod poses;
 pub mod robustness;
 pub mod scan;
+pub mod shared;
 
 pub use classes::{ClassMap, NodeClassSpec, Segmentation};
 pub use cluster::{ClusterParams, euclidean_clusters};

@@ -7,20 +7,9 @@ use semgraph::poses::read_poses;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
-/// `../shared` beside the workspace, or `SEMLOOP_SHARED`.
+/// The shared data folder, or `None` (with a message) when it is absent.
 fn shared() -> Option<PathBuf> {
-    let dir = std::env::var_os("SEMLOOP_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    if dir.join("kitti").is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "skipped: no shared data at {} (set SEMLOOP_SHARED)",
-            dir.display()
-        );
-        None
-    }
+    semgraph::shared::shared_path_or_skip("kitti").map(|kitti| kitti.join(".."))
 }
 
 #[test]
