@@ -119,3 +119,31 @@ fn runs_resume_and_refuse_other_settings() {
     let err = simulate_sequence(&trajectory, &other, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("semsim.json"), "{err}");
 }
+
+#[test]
+fn kitti_poses_and_calib_are_written_unchanged() {
+    let Some(kitti) = crate::shared_kitti() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let trajectory = Trajectory::kitti(&kitti, "08").unwrap();
+    let opts = SequenceOptions {
+        frames: Some(0..1),
+        lidar: coarse_lidar(),
+        ..SequenceOptions::new(dir.path(), "08")
+    };
+    simulate_sequence(&trajectory, &opts, &|_| {}).unwrap();
+    let seq = SequenceDir::new(dir.path(), "08");
+    let source = semgraph::poses::read_poses(&kitti.join("poses/08.txt")).unwrap();
+    let written = seq.camera_poses().unwrap();
+    assert_eq!(written.len(), 4071);
+    for (a, b) in written.iter().zip(&source) {
+        assert!((a.to_homogeneous() - b.to_homogeneous()).abs().max() < 1e-6);
+    }
+    let tr = read_calib(&kitti.join("calib/08.txt")).unwrap();
+    let back = read_calib(&seq.calib()).unwrap();
+    let d = (tr.to_homogeneous() - back.to_homogeneous()).abs().max();
+    eprintln!("calib round trip: {d:e}");
+    assert!(d < 1e-6, "{d}");
+    assert_eq!(seq.frames().unwrap(), vec![0]);
+}
