@@ -17,7 +17,11 @@ impl PrPoint {
     /// The F1 score `2PR / (P + R)` (0 when both are 0).
     pub fn f1(&self) -> f64 {
         let s = self.precision + self.recall;
-        if s > 0.0 { 2.0 * self.precision * self.recall / s } else { 0.0 }
+        if s > 0.0 {
+            2.0 * self.precision * self.recall / s
+        } else {
+            0.0
+        }
     }
 }
 
@@ -40,8 +44,11 @@ impl PrCurve {
     /// assert!((curve.max_f1() - 0.8).abs() < 1e-12); // threshold 0.3: P = 2/3, R = 1
     /// ```
     pub fn new(scores: &[f64], labels: &[bool]) -> PrCurve {
-        let mut ranked: Vec<(f64, bool)> =
-            scores.iter().map(|&s| if s.is_nan() { f64::NEG_INFINITY } else { s }).zip(labels.iter().copied()).collect();
+        let mut ranked: Vec<(f64, bool)> = scores
+            .iter()
+            .map(|&s| if s.is_nan() { f64::NEG_INFINITY } else { s })
+            .zip(labels.iter().copied())
+            .collect();
         ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
         let positives = ranked.iter().filter(|(_, l)| *l).count();
         let mut points = Vec::new();
@@ -52,8 +59,16 @@ impl PrCurve {
             if ranked.get(k + 1).is_some_and(|next| next.0 == score) {
                 continue;
             }
-            let recall = if positives > 0 { tp as f64 / positives as f64 } else { 0.0 };
-            points.push(PrPoint { threshold: score, precision: tp as f64 / predicted as f64, recall });
+            let recall = if positives > 0 {
+                tp as f64 / positives as f64
+            } else {
+                0.0
+            };
+            points.push(PrPoint {
+                threshold: score,
+                precision: tp as f64 / predicted as f64,
+                recall,
+            });
         }
         PrCurve { points }
     }
@@ -65,7 +80,10 @@ impl PrCurve {
 
     /// The operating point of the best F1 score.
     pub fn best_point(&self) -> Option<PrPoint> {
-        self.points.iter().copied().max_by(|a, b| a.f1().total_cmp(&b.f1()))
+        self.points
+            .iter()
+            .copied()
+            .max_by(|a, b| a.f1().total_cmp(&b.f1()))
     }
 
     /// Average precision: the sum over points of precision times the recall gained.
@@ -104,7 +122,11 @@ mod tests {
     #[test]
     fn inverted_scores_have_low_ap() {
         let curve = PrCurve::new(&[0.1, 0.2, 0.8, 0.9], &[true, true, false, false]);
-        assert!(curve.average_precision() < 0.5, "{}", curve.average_precision());
+        assert!(
+            curve.average_precision() < 0.5,
+            "{}",
+            curve.average_precision()
+        );
         assert!(PrCurve::new(&[], &[]).max_f1() == 0.0);
     }
 }

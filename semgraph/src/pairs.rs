@@ -185,6 +185,9 @@ pub struct PairGeneration {
     pub negatives_per_positive: f64,
     /// Seed of the random draw.
     pub seed: u64,
+    /// Pairs of frames closer than this in the sequence are left out (0: none, as SG_PR's
+    /// lists, which include each frame paired with itself; a gap keeps only true revisits).
+    pub min_frame_gap: usize,
 }
 
 impl Default for PairGeneration {
@@ -193,19 +196,21 @@ impl Default for PairGeneration {
             thresholds: PairThresholds::default(),
             negatives_per_positive: 1.0,
             seed: 0,
+            min_frame_gap: 0,
         }
     }
 }
 
 /// Generates a labelled pair list the way SG_PR's published lists are made: every revisit
-/// pair `i <= j` (the same frame included), then non-revisit pairs drawn at random (with the
+/// pair `i <= j` (the same frame included unless `min_frame_gap` > 0), then non-revisit pairs drawn at random (with the
 /// seed, without repeats) until `negatives_per_positive` times as many; random draws that fall
 /// in the ambiguous band are skipped and counted.
 pub fn generate_pairs(poses: &[Iso3], config: &PairGeneration) -> PairSet {
     let t = config.thresholds;
     let mut set = PairSet::default();
+    let gap = config.min_frame_gap;
     for i in 0..poses.len() {
-        for j in i..poses.len() {
+        for j in i + gap..poses.len() {
             let distance = protocol_distance(&poses[i], &poses[j]);
             if distance <= t.positive {
                 set.pairs.push(LabelledPair {
@@ -227,7 +232,7 @@ pub fn generate_pairs(poses: &[Iso3], config: &PairGeneration) -> PairSet {
         budget -= 1;
         let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
         let (i, j) = (a.min(b), a.max(b));
-        if !seen.insert((i, j)) {
+        if j - i < gap || !seen.insert((i, j)) {
             continue;
         }
         let distance = protocol_distance(&poses[i], &poses[j]);
@@ -324,6 +329,21 @@ mod tests {
         // All revisits with i <= j: frames within 3 m = 6 steps of 0.5 m.
         let expected: usize = (0..200).map(|i: usize| (200 - i).min(7)).sum();
         assert_eq!(a.positives(), expected);
+        // A frame gap of 3 keeps only the pairs 3 to 6 frames apart.
+        let gapped = generate_pairs(
+            &poses,
+            &PairGeneration {
+                min_frame_gap: 3,
+                ..config
+            },
+        );
+        assert!(gapped.pairs.iter().all(|p| p.j - p.i >= 3));
+        assert_eq!(
+            gapped.positives(),
+            (0..200)
+                .map(|i: usize| (200 - i).saturating_sub(3).min(4))
+                .sum::<usize>()
+        );
     }
 
     #[test]

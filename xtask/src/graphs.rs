@@ -1,21 +1,17 @@
 //! `cargo xtask graphs`: one JSON semantic graph per scan of a sequence.
 
 use crate::progress::bar;
+use crate::sequence_args::SequenceArgs;
 use anyhow::Context;
 use semgraph::batch::build_sequence_graphs;
-use semgraph::dataset::SequenceDir;
 use semgraph::{ClassMap, Descriptor, GraphConfig};
 use std::path::PathBuf;
 
 /// Flags of `cargo xtask graphs`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Dataset root (the folder holding `sequences/`).
-    #[arg(long)]
-    dataset: PathBuf,
-    /// Sequence, e.g. `08`.
-    #[arg(long)]
-    sequence: String,
+    #[command(flatten)]
+    input: SequenceArgs,
     /// Output folder; graphs go to `OUT/NN/NNNNNN.json`.
     #[arg(long)]
     out: PathBuf,
@@ -49,15 +45,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         descriptor,
         ..GraphConfig::default()
     };
-    let sequence =
-        SequenceDir::new(&args.dataset, &args.sequence).with_labels_dir(&args.labels_dir);
+    let sequence = args.input.dir().with_labels_dir(&args.labels_dir);
     let frames = sequence
         .frames()
         .with_context(|| format!("listing the scans of {}", sequence.root.display()))?;
-    let progress = bar(frames.len(), &format!("graphs {}", args.sequence));
+    let progress = bar(frames.len(), &format!("graphs {}", args.input.sequence));
     let report = build_sequence_graphs(
         &sequence,
-        &args.sequence,
+        &args.input.sequence,
         &args.out,
         &config,
         args.jobs,
@@ -69,7 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         report.written,
         report.skipped,
         report.dropped_non_finite,
-        args.out.join(&args.sequence).display()
+        args.out.join(&args.input.sequence).display()
     );
     Ok(())
 }

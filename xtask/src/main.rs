@@ -5,6 +5,8 @@ mod graphs;
 mod pairs;
 mod progress;
 mod render;
+mod reproduce;
+mod sequence_args;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +31,8 @@ enum Command {
     Pairs(pairs::Args),
     /// Simulate a SemanticKITTI-layout sequence along a KITTI (or generated) trajectory.
     Simulate(simulate::Args),
+    /// Run the main job: simulate, build graphs and pairs, train, evaluate, report.
+    Reproduce(reproduce::Args),
     /// Draw a bird's-eye PNG of a labelled scan in the SemanticKITTI colours.
     Render(render::Args),
 }
@@ -39,5 +43,6 @@ fn main() -> anyhow::Result<()> {
         Command::Pairs(args) => pairs::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Render(args) => render::run(args),
+        Command::Reproduce(args) => reproduce::run(args),
     }
 }

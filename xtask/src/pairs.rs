@@ -1,7 +1,7 @@
 //! `cargo xtask pairs`: labelled evaluation pairs of a sequence.
 
+use crate::sequence_args::SequenceArgs;
 use anyhow::Context;
-use semgraph::dataset::SequenceDir;
 use semgraph::pairs::{
     PairGeneration, PairThresholds, generate_pairs, label_pairs, read_pair_list,
     write_labelled_pairs,
@@ -11,12 +11,8 @@ use std::path::PathBuf;
 /// Flags of `cargo xtask pairs`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Dataset root (the folder holding `sequences/`).
-    #[arg(long)]
-    dataset: PathBuf,
-    /// Sequence, e.g. `08`.
-    #[arg(long)]
-    sequence: String,
+    #[command(flatten)]
+    input: SequenceArgs,
     /// A published pair list (`i j` a line) to label; without it a list is generated.
     #[arg(long)]
     list: Option<PathBuf>,
@@ -29,11 +25,15 @@ pub struct Args {
     /// Negatives per positive in a generated list.
     #[arg(long, default_value_t = 1.0)]
     negatives_per_positive: f64,
+    /// In a generated list, leave out pairs of frames fewer than this apart (0: keep all, as
+    /// SG_PR's lists, which pair each frame with itself).
+    #[arg(long, default_value_t = 0)]
+    min_frame_gap: usize,
 }
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let sequence = SequenceDir::new(&args.dataset, &args.sequence);
+    let sequence = args.input.dir();
     let poses = sequence.camera_poses()?;
     let thresholds = PairThresholds::default();
     let (set, seed) = match &args.list {
@@ -49,6 +49,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 thresholds,
                 negatives_per_positive: args.negatives_per_positive,
                 seed: args.seed,
+                min_frame_gap: args.min_frame_gap,
             };
             (generate_pairs(&poses, &config), Some(args.seed))
         }
