@@ -1,19 +1,15 @@
 //! `cargo xtask render`: a bird's-eye PNG of one labelled scan.
 
+use crate::sequence_args::SequenceArgs;
 use anyhow::Context;
-use semgraph::dataset::SequenceDir;
 use semsim::{BevOptions, render_bev};
 use std::path::PathBuf;
 
 /// Flags of `cargo xtask render`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Dataset root (the folder holding `sequences/`).
-    #[arg(long)]
-    dataset: PathBuf,
-    /// Sequence, e.g. `00`.
-    #[arg(long)]
-    sequence: String,
+    #[command(flatten)]
+    input: SequenceArgs,
     /// Frame number.
     #[arg(long)]
     frame: usize,
@@ -33,8 +29,7 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let sequence =
-        SequenceDir::new(&args.dataset, &args.sequence).with_labels_dir(&args.labels_dir);
+    let sequence = args.input.dir().with_labels_dir(&args.labels_dir);
     let scan = sequence.read_frame(args.frame).with_context(|| {
         format!(
             "reading frame {} of {}",

@@ -58,19 +58,14 @@ fn parse_range(text: &str) -> Result<Range<usize>, String> {
     Ok(a..b)
 }
 
-/// The default KITTI folder: `$SEMLOOP_SHARED/kitti` or `<workspace>/../shared/kitti`.
-fn default_kitti() -> PathBuf {
-    match std::env::var_os("SEMLOOP_SHARED") {
-        Some(dir) => PathBuf::from(dir).join("kitti"),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/kitti"),
-    }
-}
-
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let lidar = LidarConfig::from_name_or_file(&args.lidar)
         .with_context(|| format!("--lidar {}", args.lidar))?;
-    let kitti = args.kitti.clone().unwrap_or_else(default_kitti);
+    let kitti = args
+        .kitti
+        .clone()
+        .unwrap_or_else(|| semgraph::shared::shared_dir().join("kitti"));
     let has_kitti = kitti
         .join("poses")
         .join(format!("{}.txt", args.sequence))
