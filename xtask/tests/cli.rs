@@ -26,14 +26,7 @@ fn xtask(args: &[&str]) -> Output {
 #[test]
 fn every_command_has_help() {
     let top = String::from_utf8(xtask(&["--help"]).stdout).unwrap();
-    for command in [
-        "graphs",
-        "pairs",
-        "simulate",
-        "render",
-        "score",
-        "reproduce",
-    ] {
+    for command in ["graphs", "pairs", "simulate", "render", "reproduce"] {
         assert!(top.contains(command), "`{command}` missing from:\n{top}");
         let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();
         assert!(help.contains("Usage"), "{command}: {help}");
