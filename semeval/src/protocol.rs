@@ -134,3 +134,68 @@ pub fn score_cached_pairs<B: Backend>(
     }
     Ok(scores)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use semgat::{CpuBackend, ModelConfig};
+    use semgraph::graph_file::graph_from_json_str;
+    use std::path::Path;
+
+    fn pair(i: usize, j: usize, positive: bool) -> LabelledPair {
+        LabelledPair {
+            i,
+            j,
+            positive,
+            distance: if positive { 1.0 } else { 30.0 },
+        }
+    }
+
+    #[test]
+    fn evaluation_counts_and_scores() {
+        let pairs = [pair(0, 1, true), pair(0, 2, false), pair(1, 2, false)];
+        let e = PairEvaluation::new(&pairs, &[0.9, 0.2, 0.4]);
+        assert_eq!((e.positives, e.negatives), (1, 2));
+        assert_eq!(e.max_f1, 1.0);
+        assert_eq!(e.best.map(|b| b.threshold), Some(0.9));
+    }
+
+    #[test]
+    fn cached_scores_equal_a_direct_comparison_and_missing_frames_are_named() {
+        let device = Default::default();
+        let config = ModelConfig::paper();
+        let model = config.init::<CpuBackend>(&device);
+        let graph = |x: f64| {
+            let text = format!(
+                r#"{{"nodes": [0, 5, 7], "centers": [[{x}, 1, 0], [3, -2, 1], [-4, 6, 0.5]]}}"#
+            );
+            graph_from_json_str(Path::new("g.json"), &text).unwrap()
+        };
+        let graphs: BTreeMap<usize, SemanticGraph> =
+            [(0, graph(1.0)), (1, graph(1.2)), (2, graph(9.0))].into();
+        let pairs = [pair(0, 1, true), pair(0, 2, false)];
+        let vectors =
+            encode_pair_frames(&model.encoder, &config.encoder, &graphs, &pairs, 0, &device)
+                .unwrap();
+        assert_eq!(vectors.len(), 3);
+        let scores = score_cached_pairs(&model.comparator, &vectors, &pairs, &device).unwrap();
+        let direct = model
+            .comparator
+            .compare(&[vectors[&0].clone()], &[vectors[&2].clone()], &device)
+            .unwrap();
+        assert!((scores[1] - f64::from(direct[0])).abs() < 1e-6);
+        let err = encode_pair_frames(
+            &model.encoder,
+            &config.encoder,
+            &graphs,
+            &[pair(0, 7, false)],
+            0,
+            &device,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(err, Error::MissingGraph { missing: 7, .. }),
+            "{err}"
+        );
+    }
+}
