@@ -1,5 +1,7 @@
 //! Multi-head self-attention with torch's packed input projection.
 
+use crate::branch::Kernels;
+use crate::host::{attention_core, from_host, to_host};
 use burn::module::Param;
 use burn::nn::{Initializer, Linear, LinearConfig};
 use burn::prelude::*;
@@ -54,7 +56,27 @@ impl<B: Backend> SelfAttention<B> {
     /// - x: `[batch, nodes, E]`
     /// - output: `[batch, nodes, E]`
     pub fn forward(&self, x: Tensor<B, 3>) -> Tensor<B, 3> {
+        let kernels = Kernels::auto::<B>(&x.device());
+        self.forward_with(x, kernels)
+    }
+
+    /// Self-attention with the chosen kernels.
+    ///
+    /// # Shapes
+    /// - x: `[batch, nodes, E]`
+    /// - output: `[batch, nodes, E]`
+    pub fn forward_with(&self, x: Tensor<B, 3>, kernels: Kernels) -> Tensor<B, 3> {
         let [batch, nodes, e] = x.dims();
+        if kernels == Kernels::Fused {
+            let device = x.device();
+            let qkv = x
+                .reshape([batch * nodes, e])
+                .matmul(self.in_proj_weight.val().transpose())
+                + self.in_proj_bias.val().unsqueeze_dim(0); // [batch * nodes, 3E]
+            let context = attention_core(&to_host(qkv), batch, nodes, e, self.heads);
+            let context = from_host::<B>(context, batch * nodes, e, &device); // [batch * nodes, E]
+            return self.out_proj.forward(context).reshape([batch, nodes, e]);
+        }
         let h = self.heads;
         let dh = e / h;
         let qkv = x

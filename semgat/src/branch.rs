@@ -2,7 +2,8 @@
 
 use crate::edge_conv::{EdgeConv, EdgeConvConfig};
 use crate::gat::{GatConv, GatConvConfig, SLOPE};
-use crate::knn::knn;
+use crate::host::from_host;
+use crate::knn::{gram, knn_from_gram};
 use crate::norm::batch_norm_rows;
 use burn::nn::{BatchNorm, BatchNormConfig};
 use burn::prelude::*;
@@ -121,41 +122,88 @@ pub struct Branch<B: Backend> {
 }
 
 impl<B: Backend> Branch<B> {
-    /// Runs the branch on a batch of graphs.
+    /// Runs the branch on a batch of graphs (fused kernels in inference, see [`Kernels`]).
     ///
     /// # Shapes
     /// - x: `[batch, nodes, d_input]`
     /// - output: `[batch, nodes, last layer's outputs]`
     pub fn forward(&self, x: Tensor<B, 3>) -> Tensor<B, 3> {
+        let kernels = Kernels::auto::<B>(&x.device());
+        self.forward_with(x, kernels)
+    }
+
+    /// Runs the branch with the chosen kernels.
+    ///
+    /// # Shapes
+    /// - x: `[batch, nodes, d_input]`
+    /// - output: `[batch, nodes, last layer's outputs]`
+    pub fn forward_with(&self, x: Tensor<B, 3>, kernels: Kernels) -> Tensor<B, 3> {
         let [batch, nodes, d_input] = x.dims();
-        let mut h = x.reshape([batch * nodes, d_input]); // [rows, F]
+        let rows = batch * nodes;
+        let device = x.device();
+        let mut h = x.reshape([rows, d_input]); // [rows, F]
         for layer in &self.layers {
-            let dims = h.dims()[1];
-            let mut features: Vec<f32> = h
-                .clone()
-                .into_data()
-                .convert::<f32>()
-                .to_vec()
-                .unwrap_or_default();
-            features.resize(batch * nodes * dims, 0.0);
-            let neighbours = knn(&features, batch, nodes, dims, self.k);
-            h = match (&layer.gat, &layer.edge) {
-                (Some(gat), _) => {
-                    let y = gat.forward(h, &neighbours, self.edge_order); // [rows, F']
-                    leaky_relu(batch_norm_rows(&layer.norm, y), SLOPE)
+            let neighbours = knn_from_gram(&gram(h.clone(), batch, nodes), batch, nodes, self.k);
+            h = match (kernels, &layer.gat, &layer.edge) {
+                (Kernels::Fused, Some(gat), _) => {
+                    let out = gat.forward_fused(h, &neighbours, self.edge_order, &layer.norm);
+                    let d_out = gat.a.dims().iter().product();
+                    from_host(out, rows, d_out, &device) // [rows, F']
                 }
-                (None, Some(edge)) => {
-                    let y = edge.forward(h, &neighbours, self.edge_order); // [rows * k, F']
-                    let d_out = y.dims()[1];
-                    leaky_relu(batch_norm_rows(&layer.norm, y), SLOPE)
-                        .reshape([batch * nodes, neighbours.k, d_out])
-                        .max_dim(1)
-                        .reshape([batch * nodes, d_out]) // [rows, F']
+                (Kernels::Fused, None, Some(edge)) => {
+                    let out = edge.forward_fused(h, &neighbours, self.edge_order, &layer.norm);
+                    from_host(out, rows, edge.weight.dims()[0], &device) // [rows, F']
                 }
-                (None, None) => h,
+                _ => self.layer_tensor_ops(layer, h, &neighbours, rows),
             };
         }
         let d_out = h.dims()[1];
         h.reshape([batch, nodes, d_out]) // [batch, nodes, F']
+    }
+
+    /// One layer as burn tensor ops (differentiable).
+    fn layer_tensor_ops(
+        &self,
+        layer: &GraphLayer<B>,
+        h: Tensor<B, 2>,
+        neighbours: &crate::knn::Neighbours,
+        rows: usize,
+    ) -> Tensor<B, 2> {
+        match (&layer.gat, &layer.edge) {
+            (Some(gat), _) => {
+                let y = gat.forward(h, neighbours, self.edge_order); // [rows, F']
+                leaky_relu(batch_norm_rows(&layer.norm, y), SLOPE)
+            }
+            (None, Some(edge)) => {
+                let y = edge.forward(h, neighbours, self.edge_order); // [rows * k, F']
+                let d_out = y.dims()[1];
+                leaky_relu(batch_norm_rows(&layer.norm, y), SLOPE)
+                    .reshape([rows, neighbours.k, d_out])
+                    .max_dim(1)
+                    .reshape([rows, d_out]) // [rows, F']
+            }
+            (None, None) => h,
+        }
+    }
+}
+
+/// Which implementation runs the graph layers and attentions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernels {
+    /// Projections as burn matmuls, per-edge and attention work in fused host loops
+    /// (inference only: not differentiable).
+    Fused,
+    /// Everything as burn tensor ops (differentiable; used for training).
+    TensorOps,
+}
+
+impl Kernels {
+    /// [`Kernels::TensorOps`] when the backend records gradients, else [`Kernels::Fused`].
+    pub fn auto<B: Backend>(device: &B::Device) -> Self {
+        if B::ad_enabled(device) {
+            Kernels::TensorOps
+        } else {
+            Kernels::Fused
+        }
     }
 }

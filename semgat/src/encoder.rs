@@ -1,7 +1,7 @@
 //! The graph encoder: branches, fusion, graph embedding.
 
 use crate::attention::{SelfAttention, SelfAttentionConfig};
-use crate::branch::{Branch, BranchConfig, Conv, EdgeOrder};
+use crate::branch::{Branch, BranchConfig, Conv, EdgeOrder, Kernels};
 use crate::data::GraphBatch;
 use crate::gat::SLOPE;
 use crate::norm::batch_norm_rows;
@@ -178,13 +178,13 @@ impl<B: Backend> Encoder<B> {
     ///
     /// # Shapes
     /// - output: `[batch, nodes, vector_size]`
-    pub fn nodes(&self, input: &GraphBatch<B>) -> Tensor<B, 3> {
+    pub fn nodes(&self, input: &GraphBatch<B>, kernels: Kernels) -> Tensor<B, 3> {
         let mut parts = Vec::with_capacity(3);
         if let (Some(branch), Some(x)) = (&self.geometry, &input.geometry) {
-            parts.push(branch.forward(x.clone()));
+            parts.push(branch.forward_with(x.clone(), kernels));
         }
-        parts.push(self.centroid.forward(input.centroid.clone()));
-        parts.push(self.semantic.forward(input.one_hot.clone()));
+        parts.push(self.centroid.forward_with(input.centroid.clone(), kernels));
+        parts.push(self.semantic.forward_with(input.one_hot.clone(), kernels));
         let branches = parts.len();
         let x = Tensor::cat(parts, 2); // [batch, nodes, branches * d]
         let [batch, nodes, fused] = x.dims();
@@ -192,7 +192,7 @@ impl<B: Backend> Encoder<B> {
             // Average pooling, window and stride = branches, over the features.
             let d = fused / branches;
             return attention
-                .forward(x)
+                .forward_with(x, kernels)
                 .reshape([batch, nodes, d, branches])
                 .mean_dim(3)
                 .reshape([batch, nodes, d]); // [batch, nodes, d]
@@ -206,11 +206,20 @@ impl<B: Backend> Encoder<B> {
         x
     }
 
-    /// Graph vectors of a batch of graphs.
+    /// Graph vectors of a batch of graphs (fused kernels in inference, see [`Kernels`]).
     ///
     /// # Shapes
     /// - output: `[batch, vector_size]`
     pub fn forward(&self, input: &GraphBatch<B>) -> Tensor<B, 2> {
-        self.pooling.forward(self.nodes(input))
+        self.forward_with(input, Kernels::auto::<B>(&input.centroid.device()))
+    }
+
+    /// Graph vectors of a batch of graphs with the chosen kernels.
+    ///
+    /// # Shapes
+    /// - output: `[batch, vector_size]`
+    pub fn forward_with(&self, input: &GraphBatch<B>, kernels: Kernels) -> Tensor<B, 2> {
+        self.pooling
+            .forward_with(self.nodes(input, kernels), kernels)
     }
 }

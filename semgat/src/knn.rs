@@ -4,6 +4,9 @@
 //! squared Euclidean distance on the layer's input features (float32), the node itself first,
 //! then the others by ascending `(distance, index)`.
 
+use crate::host::to_host;
+use burn::prelude::*;
+
 /// Neighbour lists of a batch of graphs, as global row indices into `[batch * nodes]`.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Neighbours {
@@ -13,69 +16,108 @@ pub(crate) struct Neighbours {
     pub k: usize,
 }
 
-/// Selects the `k` nearest neighbours of every node of every graph.
+/// The Gram matrices `x x^T` of a batch of graphs, one burn matmul.
 ///
-/// `features` is `[batch, nodes, dims]` row-major. Node `i` is always its own first neighbour;
-/// the remaining `k - 1` are the nearest others, equal distances by ascending node index.
-pub(crate) fn knn(
-    features: &[f32],
-    batch: usize,
-    nodes: usize,
-    dims: usize,
-    k: usize,
-) -> Neighbours {
+/// # Shapes
+/// - h: `[batch * nodes, dims]`
+/// - output: `batch * nodes * nodes` values, row-major
+pub(crate) fn gram<B: Backend>(h: Tensor<B, 2>, batch: usize, nodes: usize) -> Vec<f32> {
+    let dims = h.dims()[1];
+    let x = h.reshape([batch, nodes, dims]); // [batch, nodes, dims]
+    to_host(x.clone().matmul(x.swap_dims(1, 2))) // [batch, nodes, nodes]
+}
+
+/// A key whose unsigned order is the total order of `(distance, index)`.
+#[inline(always)]
+fn order_key(d: f32, j: usize) -> u64 {
+    let bits = d.to_bits();
+    let monotone = if bits >> 31 == 1 {
+        !bits
+    } else {
+        bits | 0x8000_0000
+    };
+    (u64::from(monotone) << 32) | j as u64
+}
+
+crate::host::dispatch_wide! {
+    /// Selects the `k` nearest neighbours of every node of every graph from the graphs'
+    /// Gram matrices (`gram` is `[batch, nodes, nodes]`).
+    ///
+    /// The squared distance is `G_ii + G_jj - 2 G_ij` (torch's DGCNN formula, float32).
+    /// Node `i` is always its own first neighbour; the remaining `k - 1` are the nearest
+    /// others, equal distances by ascending node index.
+    pub(crate) fn knn_from_gram(gram: &[f32], batch: usize, nodes: usize, k: usize) -> Neighbours
+        => knn_body
+}
+
+#[inline(always)]
+fn knn_body(gram: &[f32], batch: usize, nodes: usize, k: usize) -> Neighbours {
     let k = k.min(nodes).max(1);
-    let mut indices = Vec::with_capacity(batch * nodes * k);
-    let mut norms = vec![0f32; nodes];
-    // Best (distance, index) pairs found so far, ascending; fixed capacity k - 1.
-    let mut best: Vec<(f32, usize)> = Vec::with_capacity(k);
+    let n = nodes;
+    let mut indices = Vec::with_capacity(batch * n * k);
+    let mut diag = vec![0f32; n];
+    let mut dist = vec![0f32; n];
+    // The k - 1 best keys so far, ascending.
+    let mut best = vec![u64::MAX; k - 1];
     for b in 0..batch {
-        let graph = &features[b * nodes * dims..(b + 1) * nodes * dims];
-        for (i, norm) in norms.iter_mut().enumerate() {
-            *norm = graph[i * dims..(i + 1) * dims].iter().map(|v| v * v).sum();
+        let g = &gram[b * n * n..(b + 1) * n * n];
+        for (i, d) in diag.iter_mut().enumerate() {
+            *d = g[i * n + i];
         }
-        for i in 0..nodes {
-            let xi = &graph[i * dims..(i + 1) * dims];
-            best.clear();
-            for j in 0..nodes {
-                if j == i {
-                    continue;
-                }
-                let xj = &graph[j * dims..(j + 1) * dims];
-                let d = squared_distance(xi, xj, norms[i], norms[j]);
-                // Strictly smaller only: an equal distance keeps the lower index first.
-                if best.len() == k - 1 && best.last().is_none_or(|w| d >= w.0) {
-                    continue;
-                }
-                let at = best.partition_point(|e| e.0 <= d);
-                if best.len() == k - 1 {
-                    best.pop();
-                }
-                best.insert(at, (d, j));
+        for i in 0..n {
+            let row = &g[i * n..(i + 1) * n];
+            let gii = diag[i];
+            for ((d, &gij), &gjj) in dist.iter_mut().zip(row).zip(&diag) {
+                *d = (gii + gjj) - 2.0 * gij;
             }
-            let row = (b * nodes) as i64;
-            indices.push(row + i as i64);
-            indices.extend(best.iter().map(|&(_, j)| row + j as i64));
+            best.fill(u64::MAX);
+            for (j, &d) in dist.iter().enumerate() {
+                let key = order_key(d, j);
+                if j == i || best.last().is_none_or(|&w| key >= w) {
+                    continue;
+                }
+                // Insertion into the sorted list, dropping the worst.
+                let mut at = best.len() - 1;
+                while at > 0 && best[at - 1] > key {
+                    best[at] = best[at - 1];
+                    at -= 1;
+                }
+                best[at] = key;
+            }
+            let base = (b * n) as i64;
+            indices.push(base + i as i64);
+            indices.extend(
+                best.iter()
+                    .filter(|&&key| key != u64::MAX)
+                    .map(|&key| base + (key & 0xffff_ffff) as i64),
+            );
         }
     }
     Neighbours { indices, k }
-}
-
-/// Squared Euclidean distance of two feature vectors.
-#[inline]
-fn squared_distance(a: &[f32], b: &[f32], _na: f32, _nb: f32) -> f32 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// The Gram matrices of `[batch, nodes, 1]` features.
+    fn gram_1d(x: &[f32], batch: usize) -> Vec<f32> {
+        let n = x.len() / batch;
+        let mut g = Vec::new();
+        for b in 0..batch {
+            for i in 0..n {
+                for j in 0..n {
+                    g.push(x[b * n + i] * x[b * n + j]);
+                }
+            }
+        }
+        g
+    }
+
     #[test]
     fn self_first_then_nearest_with_ties_by_ascending_index() {
         // Nodes on a line: 0, 1, -1, 2, 1 (node 4 duplicates node 1).
-        let f = [0.0, 1.0, -1.0, 2.0, 1.0];
-        let n = knn(&f, 1, 5, 1, 3);
+        let n = knn_from_gram(&gram_1d(&[0.0, 1.0, -1.0, 2.0, 1.0], 1), 1, 5, 3);
         assert_eq!(n.k, 3);
         // Node 0: itself, then 1, 2, 4 all at distance 1 -> 1 and 2 by index.
         assert_eq!(&n.indices[0..3], &[0, 1, 2]);
@@ -87,9 +129,15 @@ mod tests {
 
     #[test]
     fn indices_are_global_rows_and_k_is_clamped() {
-        let f = [0.0, 5.0, 0.0, 1.0];
-        let n = knn(&f, 2, 2, 1, 10);
+        let n = knn_from_gram(&gram_1d(&[0.0, 5.0, 0.0, 1.0], 2), 2, 2, 10);
         assert_eq!(n.k, 2);
         assert_eq!(n.indices, vec![0, 1, 1, 0, 2, 3, 3, 2]);
+    }
+
+    #[test]
+    fn negative_rounding_of_a_distance_still_orders_first() {
+        assert!(order_key(-1e-7, 5) < order_key(0.0, 0));
+        assert!(order_key(0.0, 1) < order_key(1e-30, 0));
+        assert!(order_key(2.0, 3) < order_key(2.0, 4));
     }
 }

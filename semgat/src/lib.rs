@@ -17,6 +17,7 @@ mod edge_conv;
 mod encoder;
 mod error;
 mod gat;
+mod host;
 pub mod inference;
 mod knn;
 mod model;
@@ -25,7 +26,7 @@ mod pooling;
 pub mod training;
 
 pub use attention::{SelfAttention, SelfAttentionConfig};
-pub use branch::{Branch, BranchConfig, Conv, EdgeOrder, GraphLayer};
+pub use branch::{Branch, BranchConfig, Conv, EdgeOrder, GraphLayer, Kernels};
 pub use comparator::{Comparator, ComparatorConfig, PreparedVectors};
 pub use data::GraphBatch;
 pub use edge_conv::{EdgeConv, EdgeConvConfig};

@@ -1,6 +1,7 @@
 //! Graph embedding: node features to one graph vector.
 
 use crate::attention::{SelfAttention, SelfAttentionConfig};
+use crate::branch::Kernels;
 use burn::module::Param;
 use burn::nn::Initializer;
 use burn::prelude::*;
@@ -67,9 +68,19 @@ impl<B: Backend> Pooling<B> {
     /// - f: `[batch, nodes, d]`
     /// - output: `[batch, d]`
     pub fn forward(&self, f: Tensor<B, 3>) -> Tensor<B, 2> {
+        let kernels = Kernels::auto::<B>(&f.device());
+        self.forward_with(f, kernels)
+    }
+
+    /// Pools with the chosen kernels.
+    ///
+    /// # Shapes
+    /// - f: `[batch, nodes, d]`
+    /// - output: `[batch, d]`
+    pub fn forward_with(&self, f: Tensor<B, 3>, kernels: Kernels) -> Tensor<B, 2> {
         let [batch, nodes, d] = f.dims();
         let g = match (&self.attention, &self.weight_matrix) {
-            (Some(attention), _) => attention.forward(f.clone()),
+            (Some(attention), _) => attention.forward_with(f.clone(), kernels),
             (None, Some(w)) => f
                 .clone()
                 .reshape([batch * nodes, d])
