@@ -3,8 +3,9 @@
 //! The result is the same as PCL's `EuclideanClusterExtraction` (which the paper's pipeline
 //! uses), computed without one radius query per point: points are binned into cubic cells of
 //! side `tolerance / sqrt(3)`, so all points of a cell are connected; two neighbouring cells are
-//! joined as soon as one point of the first has its nearest neighbour in the second (a kiddo
-//! query) within the tolerance. Cells already in one component are never tested.
+//! joined as soon as one pair of their points is within the tolerance (only points within reach
+//! of the other cell's box are tried). Cells already in one component are never tested, so in
+//! dense regions almost every test succeeds on its first points.
 
 use crate::cells::{CellKey, Cells, aabb_distance_sq, distance_sq, pack, point_aabb_distance_sq};
 use rustc_hash::FxHashMap;
@@ -55,12 +56,8 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
     let tol = params.tolerance;
     // Slightly below tol / sqrt(3) so that rounding never makes a cell's diagonal exceed tol.
     let side = tol / 3f32.sqrt() * (1.0 - 1e-5);
-    let Cells {
-        order,
-        sorted,
-        cells,
-        index: cell_of_key,
-    } = Cells::new(points, side);
+    let binned = Cells::new(points, side);
+    let cells = &binned.cells;
 
     let reach = (tol / side).ceil() as i32;
     let offsets = neighbour_offsets(reach, side, tol);
@@ -69,7 +66,10 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
     for a in 0..cells.len() {
         let k = cells[a].key;
         for d in &offsets {
-            let Some(&b) = cell_of_key.get(&pack([k[0] + d[0], k[1] + d[1], k[2] + d[2]])) else {
+            let Some(&b) = binned
+                .index
+                .get(&pack([k[0] + d[0], k[1] + d[1], k[2] + d[2]]))
+            else {
                 continue;
             };
             if components.find(a) == components.find(b)
@@ -78,9 +78,10 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
                 continue;
             }
             let (cell_a, cell_b) = (&cells[a], &cells[b]);
-            let linked = sorted[cell_a.start..cell_a.end].iter().any(|p| {
+            let linked = binned.points(cell_a).iter().any(|p| {
                 point_aabb_distance_sq(p, &cell_b.bounds) <= tol_sq
-                    && sorted[cell_b.start..cell_b.end]
+                    && binned
+                        .points(cell_b)
                         .iter()
                         .any(|q| distance_sq(p, q) <= tol_sq)
             });
@@ -95,7 +96,7 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
         members
             .entry(components.find(c))
             .or_default()
-            .extend(&order[cell.start..cell.end]);
+            .extend(&binned.order[cell.start..cell.end]);
     }
     let mut clusters: Vec<Vec<u32>> = members
         .into_values()
