@@ -1,4 +1,7 @@
 //! Integration tests of `semgat`, one module per topic.
 
+mod checkpoints;
 mod common;
 mod parity;
+mod training;
+mod variants;

@@ -1,0 +1,145 @@
+//! Every configuration of the ablation grid runs forward and backward; the fused inference
+//! kernels compute what the tensor ops compute.
+
+use crate::common::{random_input, rng};
+use burn::backend::Autodiff;
+use burn::prelude::*;
+use semgat::training::pair_loss;
+use semgat::{
+    ComparatorConfig, Conv, CpuBackend, EdgeOrder, EncoderConfig, Fusion, Geometry, GraphBatch,
+    Kernels, ModelConfig, PoolingKind,
+};
+
+type Train = Autodiff<CpuBackend>;
+
+fn grid() -> Vec<ModelConfig> {
+    let mut configs = Vec::new();
+    for conv in [Conv::Gat, Conv::EdgeConv] {
+        for geometry in [None, Some(Geometry::BBox), Some(Geometry::Fpfh)] {
+            for pooling in [PoolingKind::SelfAttention, PoolingKind::SimGnn] {
+                for fusion in [Fusion::SelfAttention, Fusion::Conv] {
+                    for diff in [true, false] {
+                        let encoder = EncoderConfig::new()
+                            .with_conv(conv)
+                            .with_geometry(geometry)
+                            .with_pooling(pooling)
+                            .with_fusion(fusion)
+                            .with_node_num(12)
+                            .with_k(4);
+                        configs.push(ModelConfig::new(
+                            encoder,
+                            ComparatorConfig::new().with_diff(diff),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    // Other sizes: node count, k, graph-vector size, edge order.
+    configs.push(ModelConfig::new(
+        EncoderConfig::new()
+            .with_node_num(20)
+            .with_k(6)
+            .with_vector_size(16)
+            .with_hidden(vec![32]),
+        ComparatorConfig::new(),
+    ));
+    configs.push(ModelConfig::new(
+        EncoderConfig::sgpr()
+            .with_node_num(10)
+            .with_edge_order(EdgeOrder::CentreFirst),
+        ComparatorConfig::sgpr(),
+    ));
+    configs
+}
+
+fn batch<B: Backend>(config: &ModelConfig, seed: u64, device: &B::Device) -> GraphBatch<B> {
+    let mut r = rng(seed);
+    let n = config.encoder.node_num;
+    let inputs: Vec<_> = (0..3)
+        .map(|i| random_input(&mut r, n, n - i, true))
+        .collect();
+    let refs: Vec<_> = inputs.iter().collect();
+    GraphBatch::new(&refs, config.encoder.geometry, device).unwrap()
+}
+
+#[test]
+fn every_variant_runs_forward_and_backward() {
+    let device = Default::default();
+    for config in grid() {
+        let model = config.init::<Train>(&device);
+        let (g1, g2) = (batch(&config, 1, &device), batch(&config, 2, &device));
+        let labels = Tensor::<Train, 1>::from_floats([1.0, 0.0, 1.0], &device);
+        let loss = pair_loss(&model, &g1, &g2, labels);
+        let value: f32 = loss.clone().into_scalar().elem();
+        assert!(value.is_finite() && value > 0.0, "{config}: loss {value}");
+        let grads = loss.backward();
+        // The first layer of the centroid branch gets a finite, non-zero gradient.
+        let layer = &model.encoder.centroid.layers[0];
+        let grad = match (&layer.gat, &layer.edge) {
+            (Some(gat), _) => gat.weights.grad(&grads).map(|g| g.abs().sum()),
+            (_, Some(edge)) => edge.weight.grad(&grads).map(|g| g.abs().sum()),
+            _ => None,
+        };
+        let grad: f32 = grad.expect("a gradient").into_scalar().elem();
+        assert!(grad.is_finite() && grad > 0.0, "{config}: gradient {grad}");
+        let comparator: f32 = model
+            .comparator
+            .weight_matrix
+            .grad(&grads)
+            .expect("a comparator gradient")
+            .abs()
+            .sum()
+            .into_scalar()
+            .elem();
+        assert!(comparator > 0.0, "{config}");
+    }
+}
+
+#[test]
+fn fused_kernels_match_the_tensor_ops() {
+    let device = Default::default();
+    for config in grid() {
+        let model = config.init::<CpuBackend>(&device);
+        let g = batch(&config, 3, &device);
+        let fused = model.encoder.forward_with(&g, Kernels::Fused);
+        let tensor = model.encoder.forward_with(&g, Kernels::TensorOps);
+        let scale: f32 = tensor.clone().abs().max().into_scalar().elem();
+        let diff: f32 = (fused - tensor).abs().max().into_scalar().elem();
+        assert!(
+            diff <= 1e-4 * scale.max(1.0),
+            "{config}: {diff} (scale {scale})"
+        );
+    }
+}
+
+#[test]
+fn cached_comparisons_match_the_pairwise_formula() {
+    let device = Default::default();
+    for diff in [true, false] {
+        let comparator = ComparatorConfig::new()
+            .with_diff(diff)
+            .init::<CpuBackend>(&device);
+        let a = Tensor::<CpuBackend, 2>::random(
+            [5, 32],
+            burn::tensor::Distribution::Normal(0.0, 2.0),
+            &device,
+        );
+        let b = Tensor::<CpuBackend, 2>::random(
+            [7, 32],
+            burn::tensor::Distribution::Normal(0.0, 2.0),
+            &device,
+        );
+        let matrix = comparator.score_matrix(
+            &comparator.prepare(a.clone()),
+            &comparator.prepare(b.clone()),
+        );
+        for i in 0..5 {
+            let rows = a.clone().slice([i..i + 1]).repeat_dim(0, 7);
+            let direct = comparator.forward(rows, b.clone());
+            let cached = matrix.clone().slice([i..i + 1]).reshape([7]);
+            let err: f32 = (direct - cached).abs().max().into_scalar().elem();
+            assert!(err < 1e-4, "diff {diff}: row {i} off by {err}");
+        }
+    }
+}
