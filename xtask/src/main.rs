@@ -6,6 +6,7 @@ mod pairs;
 mod progress;
 mod render;
 mod reproduce;
+mod score;
 mod sequence_args;
 mod simulate;
 
@@ -35,6 +36,8 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Draw a bird's-eye PNG of a labelled scan in the SemanticKITTI colours.
     Render(render::Args),
+    /// Score graph pairs with a checkpoint of the paper's model or SGPR.
+    Score(score::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -44,5 +47,6 @@ fn main() -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(args),
         Command::Render(args) => render::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Score(args) => score::run(args),
     }
 }

@@ -2,62 +2,49 @@
 
 use crate::common::{jittered, random_input, rng};
 use burn::backend::Autodiff;
-use burn::prelude::*;
-use semgat::training::{TrainingConfig, train};
-use semgat::{ComparatorConfig, CpuBackend, EncoderConfig, GraphBatch, ModelConfig};
+use semgat::training::{TrainingConfig, TrainingPair, train};
+use semgat::{ComparatorConfig, CpuBackend, EncoderConfig, ModelConfig};
 
 type Train = Autodiff<CpuBackend>;
 
 /// Revisits (a graph and a jittered copy) against different places (two random graphs).
-fn toy_batches(
-    config: &ModelConfig,
-    steps: usize,
-    device: &burn::tensor::Device<Train>,
-) -> Vec<(GraphBatch<Train>, GraphBatch<Train>, Tensor<Train, 1>)> {
+fn toy_pairs(node_num: usize, count: usize) -> Vec<TrainingPair> {
     let mut r = rng(11);
-    let n = config.encoder.node_num;
-    (0..steps)
-        .map(|_| {
-            let mut first = Vec::new();
-            let mut second = Vec::new();
-            let mut labels = Vec::new();
-            for i in 0..8 {
-                let a = random_input(&mut r, n, n - 2, false);
-                if i % 2 == 0 {
-                    second.push(jittered(&mut r, &a, 0.2));
-                    labels.push(1.0f32);
-                } else {
-                    second.push(random_input(&mut r, n, n - 2, false));
-                    labels.push(0.0);
-                }
-                first.push(a);
+    (0..count)
+        .map(|i| {
+            let first = random_input(&mut r, node_num, node_num - 2, false);
+            let positive = i % 2 == 0;
+            let second = if positive {
+                jittered(&mut r, &first, 0.2)
+            } else {
+                random_input(&mut r, node_num, node_num - 2, false)
+            };
+            TrainingPair {
+                first,
+                second,
+                positive,
             }
-            let geometry = config.encoder.geometry;
-            let g1 = GraphBatch::new(&first.iter().collect::<Vec<_>>(), geometry, device).unwrap();
-            let g2 = GraphBatch::new(&second.iter().collect::<Vec<_>>(), geometry, device).unwrap();
-            (g1, g2, Tensor::from_floats(labels.as_slice(), device))
         })
         .collect()
-}
-
-fn mean(v: &[f32]) -> f32 {
-    v.iter().sum::<f32>() / v.len() as f32
 }
 
 #[test]
 fn training_on_a_separable_toy_set_drives_the_loss_down() {
     let device = Default::default();
-    let model_config = ModelConfig::new(
+    let model = ModelConfig::new(
         EncoderConfig::paper().with_node_num(12).with_k(5),
         ComparatorConfig::paper(),
     );
-    let model = model_config.init::<Train>(&device);
-    let steps = 300;
-    let batches = toy_batches(&model_config, steps, &device);
-    let config = TrainingConfig::new(model_config).with_learning_rate(1e-3);
-    let (_, losses) = train(model, &config, batches);
-    let (start, end) = (mean(&losses[..30]), mean(&losses[steps - 30..]));
-    eprintln!("toy training: loss {start:.4} -> {end:.4}");
+    // 240 pairs in batches of 8: 30 steps an epoch, 300 steps in all.
+    let pairs = toy_pairs(12, 240);
+    let training = TrainingConfig::new()
+        .with_epochs(10)
+        .with_batch_size(8)
+        .with_learning_rate(1e-3);
+    let trained = train::<Train>(&model, &pairs, &training, &device, &|_, _| {}).unwrap();
+    let losses = &trained.epoch_losses;
+    eprintln!("toy training: epoch losses {losses:.4?}");
     assert!(losses.iter().all(|l| l.is_finite()));
+    let (start, end) = (losses[0], trained.final_loss);
     assert!(end < 0.5 * start && end < 0.3, "loss {start} -> {end}");
 }
