@@ -4,7 +4,7 @@
 use crate::common::{random_input, rng};
 use burn::backend::Autodiff;
 use burn::prelude::*;
-use semgat::training::pair_loss;
+use semgat::training::binary_cross_entropy;
 use semgat::{
     ComparatorConfig, Conv, CpuBackend, EdgeOrder, EncoderConfig, Fusion, Geometry, GraphBatch,
     Kernels, ModelConfig, PoolingKind,
@@ -70,7 +70,8 @@ fn every_variant_runs_forward_and_backward() {
         let model = config.init::<Train>(&device);
         let (g1, g2) = (batch(&config, 1, &device), batch(&config, 2, &device));
         let labels = Tensor::<Train, 1>::from_floats([1.0, 0.0, 1.0], &device);
-        let loss = pair_loss(&model, &g1, &g2, labels);
+        let (scores, _, _) = model.forward(&g1, &g2);
+        let loss = binary_cross_entropy(scores, labels);
         let value: f32 = loss.clone().into_scalar().elem();
         assert!(value.is_finite() && value > 0.0, "{config}: loss {value}");
         let grads = loss.backward();
