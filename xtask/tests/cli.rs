@@ -26,14 +26,21 @@ fn xtask(args: &[&str]) -> Output {
 #[test]
 fn every_command_has_help() {
     let top = String::from_utf8(xtask(&["--help"]).stdout).unwrap();
-    for command in ["graphs", "pairs", "simulate", "render", "reproduce"] {
+    for command in [
+        "graphs",
+        "pairs",
+        "simulate",
+        "render",
+        "score",
+        "reproduce",
+    ] {
         assert!(top.contains(command), "`{command}` missing from:\n{top}");
         let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();
         assert!(help.contains("Usage"), "{command}: {help}");
     }
 }
 
-/// A sequence of `frames` scans of one car instance and a wall, 1 m apart along x.
+/// A sequence of `frames` scans of one car instance and a wall, 10 m apart along z.
 fn write_dataset(root: &Path, frames: usize) {
     let seq = semgraph::dataset::SequenceDir::new(root, "00");
     for f in 0..frames {
