@@ -87,7 +87,7 @@ impl<B: Backend> SelfAttention<B> {
             .reshape([batch, nodes, 3, h, dh])
             .permute([2, 0, 3, 1, 4]); // [3, batch, h, nodes, dh]
         let part = |i: usize| {
-            qkv.clone().slice([i..i + 1]).reshape([batch, h, nodes, dh]) // [batch, h, nodes, dh]
+            qkv.clone().narrow(0, i, 1).reshape([batch, h, nodes, dh]) // [batch, h, nodes, dh]
         };
         let (q, k, v) = (part(0), part(1), part(2));
         let scores = q

@@ -39,8 +39,8 @@ impl EdgeOrder {
         w: Tensor<B, 2>,
         d_in: usize,
     ) -> (Tensor<B, 2>, Tensor<B, 2>) {
-        let top = w.clone().slice([0..d_in]);
-        let bottom = w.slice([d_in..2 * d_in]);
+        let top = w.clone().narrow(0, 0, d_in);
+        let bottom = w.narrow(0, d_in, d_in);
         match self {
             EdgeOrder::CentreFirst => (top - bottom.clone(), bottom),
             EdgeOrder::DifferenceFirst => (bottom - top.clone(), top),

@@ -136,9 +136,9 @@ fn cached_comparisons_match_the_pairwise_formula() {
             &comparator.prepare(b.clone()),
         );
         for i in 0..5 {
-            let rows = a.clone().slice([i..i + 1]).repeat_dim(0, 7);
+            let rows = a.clone().narrow(0, i, 1).repeat_dim(0, 7);
             let direct = comparator.forward(rows, b.clone());
-            let cached = matrix.clone().slice([i..i + 1]).reshape([7]);
+            let cached = matrix.clone().narrow(0, i, 1).reshape([7]);
             let err: f32 = (direct - cached).abs().max().into_scalar().elem();
             assert!(err < 1e-4, "diff {diff}: row {i} off by {err}");
         }
