@@ -1,5 +1,7 @@
-//! Simulates some frames of a sequence and prints points, class mix, graph nodes and time
-//! per scan: `cargo run -p semsim --release --example stats -- [SEQ] [STRIDE] [COUNT]`.
+//! Simulates some frames of a sequence and prints points, class mix, graph nodes (per scan
+//! and per node class) and time per scan:
+//! `cargo run -p semsim --release --example stats -- [SEQ] [STRIDE] [COUNT]`
+//! (`VERBOSE=1` prints every scan).
 
 use semgraph::{ClassMap, GraphConfig, LabelledScan, build_graph};
 use semsim::{LidarConfig, Trajectory, TrajectorySource, World, WorldConfig, simulate_scan};
@@ -38,6 +40,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut total_points, mut total_nodes, mut n, mut sim_time) = (0usize, 0usize, 0usize, 0f64);
     let (mut min_pts, mut max_pts, mut min_nodes, mut max_nodes) = (usize::MAX, 0, usize::MAX, 0);
     let mut node_hist = [0usize; 10];
+    let mut nodes_per_scan: Vec<usize> = Vec::new();
+    let mut class_nodes: BTreeMap<&str, usize> = BTreeMap::new();
     for frame in (0..poses.len()).step_by(stride).take(count) {
         let t = Instant::now();
         let sim = simulate_scan(
@@ -66,12 +70,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         min_nodes = min_nodes.min(k);
         max_nodes = max_nodes.max(k);
         node_hist[(k / 10).min(9)] += 1;
+        nodes_per_scan.push(k);
+        let mut per: BTreeMap<&str, usize> = BTreeMap::new();
+        for node in &graph.nodes {
+            *per.entry(&map.node_classes()[usize::from(node.class)].name)
+                .or_default() += 1;
+        }
+        for (&c, &m) in &per {
+            *class_nodes.entry(c).or_default() += m;
+        }
         if std::env::var("VERBOSE").is_ok() {
-            let mut per: BTreeMap<&str, usize> = BTreeMap::new();
-            for node in &graph.nodes {
-                *per.entry(&map.node_classes()[usize::from(node.class)].name)
-                    .or_default() += 1;
-            }
             println!("frame {frame}: {p} points, {k} nodes {per:?}");
         }
     }
@@ -83,6 +91,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         n as f64 / sim_time
     );
     println!("nodes per scan histogram (0-9, 10-19, ...): {node_hist:?}");
+    nodes_per_scan.sort_unstable();
+    let share = |lo: usize, hi: usize| {
+        let k = nodes_per_scan
+            .iter()
+            .filter(|&&k| (lo..=hi).contains(&k))
+            .count();
+        100.0 * k as f64 / n.max(1) as f64
+    };
+    println!(
+        "nodes median {}; {:.0}% in 20-70, {:.0}% in 30-40",
+        nodes_per_scan.get(n / 2).copied().unwrap_or(0),
+        share(20, 70),
+        share(30, 40)
+    );
+    let mut by_class: Vec<(&str, usize)> = class_nodes.into_iter().collect();
+    by_class.sort_by_key(|x| std::cmp::Reverse(x.1));
+    for (c, k) in by_class {
+        println!(
+            "  nodes {c:<14} {:5.1} per scan",
+            k as f64 / n.max(1) as f64
+        );
+    }
     let mut mix: Vec<(u16, usize)> = class_points.into_iter().collect();
     mix.sort_by_key(|x| std::cmp::Reverse(x.1));
     for (c, k) in mix {

@@ -129,6 +129,26 @@ impl Road {
         })
     }
 
+    /// Whether a segment running at more than about 35 degrees to `tangent` (unit) passes
+    /// within `radius` metres of `(x, y)`: a crossing or joining street, or a sharp bend.
+    /// Both directions of travel count alike, so revisits agree.
+    pub(crate) fn crossing_within(&self, x: f32, y: f32, tangent: [f32; 2], radius: f32) -> bool {
+        let Some(candidates) = self.grid.get(&cell_of(x, y)) else {
+            return false;
+        };
+        candidates.iter().any(|&s| {
+            let (a, b) = (self.pts[s as usize], self.pts[s as usize + 1]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len2 = (dx * dx + dy * dy).max(1e-12);
+            let cos = (dx * tangent[0] + dy * tangent[1]) / len2.sqrt();
+            if cos.abs() > 0.82 {
+                return false;
+            }
+            let t = (((x - a[0]) * dx + (y - a[1]) * dy) / len2).clamp(0.0, 1.0);
+            (a[0] + t * dx - x).hypot(a[1] + t * dy - y) < radius
+        })
+    }
+
     /// Total arc length.
     pub(crate) fn length(&self) -> f32 {
         self.arc.last().copied().unwrap_or(0.0)
@@ -178,6 +198,18 @@ mod tests {
         assert!(road.nearest(10.0, 31.0).is_none());
         let (p, t) = road.at_arc(20.5).unwrap();
         assert!((p[0] - 20.5).abs() < 1e-4 && t == [1.0, 0.0]);
+    }
+
+    #[test]
+    fn crossings_are_found_and_revisits_are_not_crossings() {
+        // East along y = 0, back west along y = 0.5 (a revisit), then north along x = 50.
+        let mut pts: Vec<[f32; 3]> = (0..50).map(|i| [i as f32 * 2.0, 0.0, 0.0]).collect();
+        pts.extend((0..50).rev().map(|i| [i as f32 * 2.0, 0.5, 0.0]));
+        pts.extend((0..50).map(|i| [50.0, -50.0 + i as f32 * 2.0, 0.0]));
+        let road = Road::new(&pts, 30.0);
+        assert!(road.crossing_within(40.0, 2.0, [1.0, 0.0], 12.0));
+        assert!(!road.crossing_within(30.0, 2.0, [1.0, 0.0], 12.0));
+        assert!(!road.crossing_within(30.0, 2.0, [-1.0, 0.0], 12.0));
     }
 
     #[test]

@@ -143,9 +143,16 @@ impl Layer {
             Layer::Boundary => 0.0,
             Layer::Pole => 11.0,
             Layer::Sign => 8.0,
-            Layer::Building => 14.0,
+            Layer::Building => 20.0,
             Layer::Background => 10.0,
         }
+    }
+
+    /// Whether overlaps are resolved in full priority order ([`World::wins`]: dense
+    /// packing, long building frontage) rather than by the one-step rule
+    /// ([`World::loses_conflict`]: sparser, for street furniture and trees).
+    fn packed(self) -> bool {
+        self == Layer::Building
     }
 
     fn tag(self) -> u64 {
@@ -310,7 +317,7 @@ impl World {
         };
         Profile {
             road_half,
-            parking: f(7, sx, sy, 80.0) > 0.62,
+            parking: f(7, sx, sy, 80.0) > 0.58,
             sidewalk,
             verge,
             verge_class,
@@ -376,23 +383,28 @@ impl World {
         let mut footprint = [0.0; 2];
         let (at, radius, yaw) = match layer {
             Layer::Parked => {
-                if !profile.parking || hit.dist > profile.curb_out() + 3.0 || !dice.chance(0.6) {
+                if !profile.parking || hit.dist > profile.curb_out() + 3.0 || !dice.chance(0.65) {
                     return None;
                 }
-                (snap(profile.road_half - 1.15), 3.0, tangent_yaw)
+                // No parking within 16 m of a crossing or joining street.
+                let at = snap(profile.road_half - 1.15);
+                if self.road.crossing_within(at[0], at[1], hit.tangent, 16.0) {
+                    return None;
+                }
+                (at, 3.0, tangent_yaw)
             }
             Layer::Tree => {
                 let in_verge = profile.verge > 2.2
                     && hit.dist > profile.curb_out()
                     && hit.dist < profile.property() + 2.0;
-                if in_verge && dice.chance(0.45) {
+                if in_verge && dice.chance(0.35) {
                     (
                         snap(profile.curb_out() + profile.verge * 0.5),
                         dice.range(2.5, 4.0),
                         0.0,
                     )
                 } else if hit.dist > profile.property() + 1.5
-                    && dice.chance(0.4 - 0.25 * profile.urban)
+                    && dice.chance(0.15 - 0.1 * profile.urban)
                 {
                     ([x, y], dice.range(2.5, 4.5), 0.0)
                 } else {
@@ -401,7 +413,7 @@ impl World {
             }
             Layer::Bush => {
                 if hit.dist < profile.curb_out() + 0.6
-                    || !dice.chance(0.45 + 0.3 * (1.0 - profile.urban))
+                    || !dice.chance(0.12 + 0.1 * (1.0 - profile.urban))
                 {
                     return None;
                 }
@@ -426,12 +438,12 @@ impl World {
                 (snap(profile.road_half + 0.9), 7.0, tangent_yaw)
             }
             Layer::Building => {
-                if !dice.chance(0.3 + 0.7 * profile.urban) {
+                if !dice.chance(0.45 + 0.55 * profile.urban) {
                     return None;
                 }
-                let len = dice.range(9.0, 22.0);
+                let len = dice.range(14.0, 34.0);
                 let depth = dice.range(8.0, 15.0);
-                let setback = dice.range(0.3, 2.0 + 4.0 * (1.0 - profile.urban));
+                let setback = dice.range(0.3, 1.0 + 2.0 * (1.0 - profile.urban));
                 let centre = profile.property() + setback + depth * 0.5;
                 footprint = [len, depth];
                 (snap(centre), 0.5 * len.max(depth) + 1.5, tangent_yaw)
@@ -503,6 +515,7 @@ impl World {
         );
         let rings = (2.0 * layer.max_radius() / cell).ceil() as i64;
         let mut cache: HashMap<(i64, i64), Option<Placement>> = HashMap::new();
+        let mut won: HashMap<(i64, i64), bool> = HashMap::new();
         for ix in lo.0..=hi.0 {
             for iy in lo.1..=hi.1 {
                 let Some(p) = cache
@@ -512,13 +525,69 @@ impl World {
                 else {
                     continue;
                 };
-                if p.radius > 0.0 && self.loses_conflict(layer, &p, ix, iy, rings, &mut cache) {
+                let lost = p.radius > 0.0
+                    && if layer.packed() {
+                        !self.wins(layer, ix, iy, rings, &mut cache, &mut won)
+                    } else {
+                        self.loses_conflict(layer, &p, ix, iy, rings, &mut cache)
+                    };
+                if lost {
                     continue;
                 }
                 let object = cell_hash(self.config.seed, layer.tag() << 32, ix, iy);
                 self.build(layer, p, object, out);
             }
         }
+    }
+
+    /// Whether the placement of cell `(ix, iy)` stands: it exists and no placement of
+    /// higher priority that stands overlaps it. This is the outcome of placing objects one
+    /// by one in order of priority, skipping those that overlap one already placed, but
+    /// computed locally (only chains of rising priority are followed), so every part of
+    /// the world gets the same answer whichever region is asked for.
+    fn wins(
+        &self,
+        layer: Layer,
+        ix: i64,
+        iy: i64,
+        rings: i64,
+        cache: &mut HashMap<(i64, i64), Option<Placement>>,
+        won: &mut HashMap<(i64, i64), bool>,
+    ) -> bool {
+        if let Some(&w) = won.get(&(ix, iy)) {
+            return w;
+        }
+        let Some(p) = cache
+            .entry((ix, iy))
+            .or_insert_with(|| self.place(layer, ix, iy))
+            .clone()
+        else {
+            won.insert((ix, iy), false);
+            return false;
+        };
+        let mut rivals: Vec<(u64, i64, i64)> = Vec::new();
+        for jx in ix - rings..=ix + rings {
+            for jy in iy - rings..=iy + rings {
+                if (jx, jy) == (ix, iy) {
+                    continue;
+                }
+                let q = cache
+                    .entry((jx, jy))
+                    .or_insert_with(|| self.place(layer, jx, jy));
+                if let Some(q) = q {
+                    let d = (q.at[0] - p.at[0]).hypot(q.at[1] - p.at[1]);
+                    if q.priority > p.priority && d < p.radius + q.radius {
+                        rivals.push((q.priority, jx, jy));
+                    }
+                }
+            }
+        }
+        rivals.sort_unstable_by(|a, b| b.cmp(a));
+        let w = !rivals
+            .iter()
+            .any(|&(_, jx, jy)| self.wins(layer, jx, jy, rings, cache, won));
+        won.insert((ix, iy), w);
+        w
     }
 
     /// Whether a neighbouring placement of higher priority overlaps `p`.
@@ -733,7 +802,7 @@ impl World {
             }
             Layer::Building => {
                 let [len, depth] = p.footprint;
-                let h = dice.range(4.0, 6.0 + 10.0 * p.profile.urban);
+                let h = dice.range(4.0, 7.0 + 10.0 * p.profile.urban);
                 let corners_clear = [(-0.5f32, -0.5f32), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)]
                     .iter()
                     .all(|&(a, b)| {

@@ -102,6 +102,8 @@ fn every_10th_frame_of_00() {
         100.0 * in_30_40 as f64 / n,
     );
     assert!(points.iter().all(|p| (60_000..=140_000).contains(p)));
-    assert!(in_20_70 as f64 >= 0.9 * n);
+    assert_eq!(in_20_70, nodes.len(), "every scan has 20-70 nodes");
+    let median = sorted[sorted.len() / 2];
+    assert!((30..=40).contains(&median), "median {median} nodes");
     check_mix(&mix);
 }
