@@ -15,6 +15,10 @@ use std::path::Path;
 /// The CPU backend used where a caller names none (burn-ndarray, f32).
 pub type CpuBackend = burn_ndarray::NdArray<f32>;
 
+/// The GPU backend (burn-wgpu, f32), with the `wgpu` feature.
+#[cfg(feature = "wgpu")]
+pub type GpuBackend = burn_wgpu::Wgpu<f32, i32>;
+
 /// Rows of a `[rows, cols]` tensor as vectors.
 pub(crate) fn rows<B: Backend>(t: Tensor<B, 2>) -> Vec<Vec<f32>> {
     let [_, cols] = t.dims();

@@ -33,6 +33,8 @@ pub use edge_conv::{EdgeConv, EdgeConvConfig};
 pub use encoder::{Encoder, EncoderConfig, Fusion, FusionConv, Geometry};
 pub use error::{Error, Result};
 pub use gat::{GatConv, GatConvConfig};
+#[cfg(feature = "wgpu")]
+pub use inference::GpuBackend;
 pub use inference::{CpuBackend, PairScores, score_pairs, score_pairs_file};
 pub use model::{Model, ModelConfig, ModelKind};
 pub use pooling::{Pooling, PoolingConfig, PoolingKind};
