@@ -57,10 +57,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     };
     let report = reproduce::<Autodiff<CpuBackend>>(&config, &Default::default(), &progress)?;
-    if let Ok(mut current) = current.lock() {
-        if let Some((_, b)) = current.take() {
-            b.finish_and_clear();
-        }
+    if let Ok(mut current) = current.lock()
+        && let Some((_, b)) = current.take()
+    {
+        b.finish_and_clear();
     }
     print!("{}", report.to_markdown());
     println!("report: {}", args.out.join("report.md").display());
