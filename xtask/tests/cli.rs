@@ -77,20 +77,26 @@ fn write_dataset(root: &Path, frames: usize) {
     write_calib(&seq.calib(), &Iso3::identity()).unwrap();
 }
 
+/// `graphs --dataset DATASET --sequence 00 --out OUT`.
+fn graphs_args<'a>(dataset: &'a Path, out: &'a Path) -> [&'a str; 7] {
+    let path = |p: &'a Path| p.to_str().expect("temp paths are UTF-8");
+    [
+        "graphs",
+        "--dataset",
+        path(dataset),
+        "--sequence",
+        "00",
+        "--out",
+        path(out),
+    ]
+}
+
 #[test]
 fn graphs_and_pairs_run_and_resume() {
     let dir = tempfile::tempdir().unwrap();
     let (dataset, graphs) = (dir.path().join("data"), dir.path().join("graphs"));
     write_dataset(&dataset, 3);
-    let args = [
-        "graphs",
-        "--dataset",
-        dataset.to_str().unwrap(),
-        "--sequence",
-        "00",
-        "--out",
-        graphs.to_str().unwrap(),
-    ];
+    let args = graphs_args(&dataset, &graphs);
     let first = String::from_utf8(xtask(&args).stdout).unwrap();
     assert!(
         first.contains("3 graphs written, 0 already present"),
@@ -134,15 +140,7 @@ fn bad_input_fails_with_the_file_named() {
     let bin = semgraph::dataset::SequenceDir::new(&dataset, "00").velodyne(0);
     std::fs::write(&bin, [0u8; 21]).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args([
-            "graphs",
-            "--dataset",
-            dataset.to_str().unwrap(),
-            "--sequence",
-            "00",
-            "--out",
-        ])
-        .arg(dir.path().join("g"))
+        .args(graphs_args(&dataset, &dir.path().join("g")))
         .output()
         .unwrap();
     assert!(!out.status.success());

@@ -4,18 +4,7 @@ use std::path::PathBuf;
 
 /// The shared data folder (`SEMLOOP_SHARED`, else `<workspace>/../shared`), when present.
 pub fn shared() -> Option<PathBuf> {
-    let dir = std::env::var_os("SEMLOOP_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    if dir.join("reference").is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "skipping: shared data not found at {} (set SEMLOOP_SHARED)",
-            dir.display()
-        );
-        None
-    }
+    semgraph::shared::shared_path_or_skip("reference").map(|r| r.join(".."))
 }
 
 /// A file under `shared/reference/`, when the shared folder is present.

@@ -11,20 +11,8 @@ use std::path::PathBuf;
 
 /// `../shared` (or `$SEMLOOP_SHARED`), when it holds the KITTI poses.
 pub fn shared_kitti() -> Option<PathBuf> {
-    let root = std::env::var_os("SEMLOOP_SHARED").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"),
-        PathBuf::from,
-    );
-    let kitti = root.join("kitti");
-    if kitti.join("poses/00.txt").is_file() {
-        Some(kitti)
-    } else {
-        eprintln!(
-            "skipping the KITTI part: no {} (set SEMLOOP_SHARED)",
-            kitti.display()
-        );
-        None
-    }
+    semgraph::shared::shared_path_or_skip("kitti/poses/00.txt")
+        .map(|_| semgraph::shared::shared_dir().join("kitti"))
 }
 
 /// KITTI 00 when `../shared` is there, else the generated loop "00".
