@@ -1,13 +1,15 @@
 //! The figures of a suburban KITTI scan: points, class mix, graph nodes.
 
-use crate::sequence_00;
+use crate::kitti_00;
 use semgraph::{ClassMap, GraphConfig, LabelledScan, build_graph};
 use semsim::{LidarConfig, World, WorldConfig, simulate_scan};
 use std::collections::BTreeMap;
 
 /// Points per scan, the class mix and nodes per scan over `frames` of sequence 00.
-fn figures(frames: &[usize]) -> (Vec<usize>, BTreeMap<u16, usize>, Vec<usize>) {
-    let trajectory = sequence_00();
+fn figures(
+    trajectory: &semsim::Trajectory,
+    frames: &[usize],
+) -> (Vec<usize>, BTreeMap<u16, usize>, Vec<usize>) {
     let poses = trajectory.lidar_poses();
     let lidar = LidarConfig::hdl64();
     let world = World::new(&poses, lidar.mount_height, WorldConfig::default());
@@ -63,7 +65,8 @@ fn check_mix(mix: &BTreeMap<u16, usize>) {
 
 #[test]
 fn a_few_scans_of_00_look_suburban() {
-    let (points, mix, nodes) = figures(&[0, 900, 1800, 2700, 3600]);
+    let Some(trajectory) = kitti_00() else { return };
+    let (points, mix, nodes) = figures(&trajectory, &[0, 900, 1800, 2700, 3600]);
     eprintln!("points {points:?}, nodes {nodes:?}");
     assert!(
         points.iter().all(|p| (60_000..=140_000).contains(p)),
@@ -80,8 +83,9 @@ fn a_few_scans_of_00_look_suburban() {
 #[test]
 #[ignore]
 fn every_10th_frame_of_00() {
+    let Some(trajectory) = kitti_00() else { return };
     let frames: Vec<usize> = (0..4541).step_by(10).collect();
-    let (points, mix, nodes) = figures(&frames);
+    let (points, mix, nodes) = figures(&trajectory, &frames);
     let n = points.len() as f64;
     let mut sorted = nodes.clone();
     sorted.sort_unstable();

@@ -17,8 +17,14 @@ pub fn shared_kitti() -> Option<PathBuf> {
 
 /// KITTI 00 when `../shared` is there, else the generated loop "00".
 pub fn sequence_00() -> Trajectory {
-    let source = shared_kitti().map_or(TrajectorySource::Generated, TrajectorySource::Kitti);
-    Trajectory::load(&source, "00").expect("trajectory 00")
+    kitti_00().unwrap_or_else(|| Trajectory::generated("00"))
+}
+
+/// The KITTI 00 ground truth, on which the acceptance figures are defined; `None` (with a
+/// message) when `../shared` is absent. The generated loops are not held to those figures.
+pub fn kitti_00() -> Option<Trajectory> {
+    let kitti = shared_kitti()?;
+    Some(Trajectory::load(&TrajectorySource::Kitti(kitti), "00").expect("trajectory 00"))
 }
 
 /// A cheap sensor for tests: HDL-64E beams at a quarter of the azimuth resolution.

@@ -4,7 +4,7 @@
 //! heading difference removed: a node of one scan matches a node of the other of the same
 //! class whose centroid is within 2.5 m (one-to-one, greedy by distance).
 
-use crate::sequence_00;
+use crate::kitti_00;
 use nalgebra::Vector3;
 use semgraph::math::Iso3;
 use semgraph::{GraphConfig, LabelledScan, SemanticGraph, build_graph};
@@ -89,7 +89,7 @@ fn revisit_pairs(poses: &[Iso3], n: usize) -> Vec<(usize, usize)> {
 
 #[test]
 fn revisits_share_nodes_and_distant_places_do_not() {
-    let trajectory = sequence_00();
+    let Some(trajectory) = kitti_00() else { return };
     let poses = trajectory.lidar_poses();
     let lidar = LidarConfig::hdl64();
     let world = World::new(&poses, lidar.mount_height, WorldConfig::default());
