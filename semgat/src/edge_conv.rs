@@ -61,11 +61,7 @@ impl<B: Backend> EdgeConv<B> {
         let (w_centre, w_neighbour) = order.split(w, d_in);
         let p = h.clone().matmul(w_centre); // [rows, F']
         let q = h.matmul(w_neighbour); // [rows, F']
-        let idx = Tensor::<B, 1, Int>::from_data(
-            TensorData::new(neighbours.indices.clone(), [rows * k]),
-            &p.device(),
-        );
-        let edges = p.unsqueeze_dim::<3>(1) + q.select(0, idx).reshape([rows, k, d_out]);
+        let edges = p.unsqueeze_dim::<3>(1) + neighbours.gather(q); // [rows, k, F']
         edges.reshape([rows * k, d_out]) // [rows * k, F']
     }
 

@@ -88,14 +88,11 @@ impl<B: Backend> GatConv<B> {
             * head_mask::<B>(heads, head_channels, &device);
         let score_p = p.clone().matmul(a.clone()); // [rows, heads]
         let score_q = q.clone().matmul(a); // [rows, heads]
-        let idx = Tensor::<B, 1, Int>::from_data(
-            TensorData::new(neighbours.indices.clone(), [rows * k]),
-            &device,
-        );
-        let score = score_p.unsqueeze_dim::<3>(1)
-            + score_q.select(0, idx.clone()).reshape([rows, k, heads]); // [rows, k, heads]
+        let score = score_p.unsqueeze_dim::<3>(1) + neighbours.gather(score_q); // [rows, k, heads]
         let alpha = softmax(leaky_relu(score, SLOPE), 1); // [rows, k, heads]
-        let q_nb = q.select(0, idx).reshape([rows, k, heads, head_channels]);
+        let q_nb = neighbours
+            .gather(q)
+            .reshape([rows, k, heads, head_channels]);
         let mixed = (q_nb * alpha.unsqueeze_dim::<4>(3))
             .sum_dim(1)
             .reshape([rows, d_out]); // [rows, F']

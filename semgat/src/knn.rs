@@ -16,6 +16,22 @@ pub(crate) struct Neighbours {
     pub k: usize,
 }
 
+impl Neighbours {
+    /// Gathers the rows of each node's neighbours.
+    ///
+    /// # Shapes
+    /// - t: `[rows, C]`
+    /// - output: `[rows, k, C]`
+    pub(crate) fn gather<B: Backend>(&self, t: Tensor<B, 2>) -> Tensor<B, 3> {
+        let [rows, cols] = t.dims();
+        let idx = Tensor::<B, 1, Int>::from_data(
+            TensorData::new(self.indices.clone(), [self.indices.len()]),
+            &t.device(),
+        );
+        t.select(0, idx).reshape([rows, self.k, cols])
+    }
+}
+
 /// The Gram matrices `x x^T` of a batch of graphs, one burn matmul.
 ///
 /// # Shapes
