@@ -565,23 +565,7 @@ impl World {
             won.insert((ix, iy), false);
             return false;
         };
-        let mut rivals: Vec<(u64, i64, i64)> = Vec::new();
-        for jx in ix - rings..=ix + rings {
-            for jy in iy - rings..=iy + rings {
-                if (jx, jy) == (ix, iy) {
-                    continue;
-                }
-                let q = cache
-                    .entry((jx, jy))
-                    .or_insert_with(|| self.place(layer, jx, jy));
-                if let Some(q) = q {
-                    let d = (q.at[0] - p.at[0]).hypot(q.at[1] - p.at[1]);
-                    if q.priority > p.priority && d < p.radius + q.radius {
-                        rivals.push((q.priority, jx, jy));
-                    }
-                }
-            }
-        }
+        let mut rivals = self.rivals(layer, &p, ix, iy, rings, cache);
         rivals.sort_unstable_by(|a, b| b.cmp(a));
         let w = !rivals
             .iter()
@@ -600,6 +584,21 @@ impl World {
         rings: i64,
         cache: &mut HashMap<(i64, i64), Option<Placement>>,
     ) -> bool {
+        !self.rivals(layer, p, ix, iy, rings, cache).is_empty()
+    }
+
+    /// The neighbouring placements (priority, cell) within `rings` cells of `(ix, iy)` that
+    /// have a higher priority than `p` and overlap it.
+    fn rivals(
+        &self,
+        layer: Layer,
+        p: &Placement,
+        ix: i64,
+        iy: i64,
+        rings: i64,
+        cache: &mut HashMap<(i64, i64), Option<Placement>>,
+    ) -> Vec<(u64, i64, i64)> {
+        let mut rivals = Vec::new();
         for jx in ix - rings..=ix + rings {
             for jy in iy - rings..=iy + rings {
                 if (jx, jy) == (ix, iy) {
@@ -611,12 +610,12 @@ impl World {
                 if let Some(q) = q {
                     let d = (q.at[0] - p.at[0]).hypot(q.at[1] - p.at[1]);
                     if q.priority > p.priority && d < p.radius + q.radius {
-                        return true;
+                        rivals.push((q.priority, jx, jy));
                     }
                 }
             }
         }
-        false
+        rivals
     }
 
     /// Turns a placement into primitives.
