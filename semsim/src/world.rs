@@ -816,11 +816,7 @@ impl World {
                 }
                 push(
                     out,
-                    Shape::Box {
-                        center: Vector::new(x, y, z + h * 0.5 - 0.3),
-                        yaw: p.yaw,
-                        half: Vector::new(len * 0.5, depth * 0.5, h * 0.5 + 0.3),
-                    },
+                    building_box([x, y], z, p.yaw, [len * 0.5, depth * 0.5], h),
                     class::BUILDING,
                     0,
                 );
@@ -831,11 +827,7 @@ impl World {
                     let ah = h * dice.range(0.4, 0.8);
                     push(
                         out,
-                        Shape::Box {
-                            center: Vector::new(ax, ay, z + ah * 0.5 - 0.3),
-                            yaw: p.yaw,
-                            half: Vector::new(2.5, depth * 0.35, ah * 0.5 + 0.3),
-                        },
+                        building_box([ax, ay], z, p.yaw, [2.5, depth * 0.35], ah),
                         class::BUILDING,
                         1,
                     );
@@ -850,11 +842,7 @@ impl World {
                     );
                     push(
                         out,
-                        Shape::Box {
-                            center: Vector::new(x, y, z + h * 0.5 - 0.3),
-                            yaw: p.yaw,
-                            half: Vector::new(l * 0.5, d * 0.5, h * 0.5 + 0.3),
-                        },
+                        building_box([x, y], z, p.yaw, [l * 0.5, d * 0.5], h),
                         class::BUILDING,
                         0,
                     );
@@ -983,6 +971,20 @@ fn vehicle(
         });
     }
 }
+
+/// A building block standing on the ground at `z`: `height` tall above it, sunk
+/// `BUILDING_FOOTING` metres below (so slopes never show a gap), with horizontal half extents
+/// `half` and heading `yaw`.
+fn building_box(at: [f32; 2], z: f32, yaw: f32, half: [f32; 2], height: f32) -> Shape {
+    Shape::Box {
+        center: Vector::new(at[0], at[1], z + height * 0.5 - BUILDING_FOOTING),
+        yaw,
+        half: Vector::new(half[0], half[1], height * 0.5 + BUILDING_FOOTING),
+    }
+}
+
+/// Depth (metres) a building's box reaches below the ground.
+const BUILDING_FOOTING: f32 = 0.3;
 
 #[cfg(test)]
 mod tests {
