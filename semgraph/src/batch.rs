@@ -49,37 +49,70 @@ pub fn build_sequence_graphs(
             ),
         ));
     }
+    let tally = for_each_frame(&frames, jobs, progress, |frame| {
+        let path = graph_path(out, name, frame);
+        if path.exists() {
+            return Ok(None);
+        }
+        let scan = sequence.read_frame(frame)?;
+        let graph = build_graph(&scan, config, Some(poses[frame]));
+        write_graph(&path, &graph)?;
+        Ok(Some(scan.dropped_non_finite))
+    })?;
+    Ok(BatchReport {
+        written: tally.done,
+        skipped: tally.skipped,
+        dropped_non_finite: tally.sum,
+    })
+}
+
+/// What a resumable per-frame job did (see [`for_each_frame`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameTally {
+    /// Frames the job processed.
+    pub done: usize,
+    /// Frames it skipped (their output existed).
+    pub skipped: usize,
+    /// Sum of the counts the processed frames returned.
+    pub sum: usize,
+}
+
+/// Runs `job` on every frame on `jobs` threads (0: all cores), calling `progress` once per
+/// frame. `job` returns `Some(count)` for a frame it processed and `None` for one it skipped
+/// (resuming); the counts are summed.
+///
+/// # Errors
+/// The first error of any frame (all frames are attempted), or an [`Error::Invalid`] when the
+/// thread pool cannot be built.
+pub fn for_each_frame<E: From<Error> + Send>(
+    frames: &[usize],
+    jobs: usize,
+    progress: &(dyn Fn(usize) + Sync),
+    job: impl Fn(usize) -> Result<Option<usize>, E> + Sync,
+) -> Result<FrameTally, E> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
         .map_err(|e| Error::invalid("--jobs", e.to_string()))?;
-    let results: Vec<Result<Option<usize>>> = pool.install(|| {
+    let results: Vec<Result<Option<usize>, E>> = pool.install(|| {
         frames
             .par_iter()
             .map(|&frame| {
-                let path = graph_path(out, name, frame);
-                let result = if path.exists() {
-                    Ok(None)
-                } else {
-                    sequence.read_frame(frame).and_then(|scan| {
-                        let graph = build_graph(&scan, config, Some(poses[frame]));
-                        write_graph(&path, &graph).map(|()| Some(scan.dropped_non_finite))
-                    })
-                };
+                let result = job(frame);
                 progress(frame);
                 result
             })
             .collect()
     });
-    let mut report = BatchReport::default();
+    let mut tally = FrameTally::default();
     for r in results {
         match r? {
-            Some(dropped) => {
-                report.written += 1;
-                report.dropped_non_finite += dropped;
+            Some(count) => {
+                tally.done += 1;
+                tally.sum += count;
             }
-            None => report.skipped += 1,
+            None => tally.skipped += 1,
         }
     }
-    Ok(report)
+    Ok(tally)
 }

@@ -7,7 +7,7 @@ use crate::scan::simulate_scan;
 use crate::trajectory::Trajectory;
 use crate::world::{World, WorldConfig};
 use crate::{Error, Result};
-use rayon::prelude::*;
+use semgraph::batch::for_each_frame;
 use semgraph::calib::write_calib;
 use semgraph::dataset::SequenceDir;
 use semgraph::labels::{read_labels, write_labels};
@@ -145,32 +145,14 @@ pub fn simulate_sequence(
         .predicted_labels
         .then(|| dir.clone().with_labels_dir(PREDICTIONS_DIR));
     let frames = options.frame_list(trajectory.len());
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .build()
-        .map_err(|e| Error::config("jobs", e.to_string()))?;
-    let results: Vec<Result<Option<usize>>> = pool.install(|| {
-        frames
-            .par_iter()
-            .map(|&frame| {
-                let result =
-                    simulate_frame(&world, &lidar_poses, options, &dir, &predictions, frame);
-                progress(frame);
-                result
-            })
-            .collect()
-    });
-    let mut report = SequenceReport::default();
-    for r in results {
-        match r? {
-            Some(points) => {
-                report.written += 1;
-                report.points += points;
-            }
-            None => report.skipped += 1,
-        }
-    }
-    Ok(report)
+    let tally = for_each_frame(&frames, options.jobs, progress, |frame| {
+        simulate_frame(&world, &lidar_poses, options, &dir, &predictions, frame)
+    })?;
+    Ok(SequenceReport {
+        written: tally.done,
+        skipped: tally.skipped,
+        points: tally.sum,
+    })
 }
 
 /// The seed of the per-point corruption of a frame's predicted labels.
