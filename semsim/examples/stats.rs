@@ -1,10 +1,13 @@
 //! Simulates some frames of a sequence and prints points, class mix, graph nodes (per scan
 //! and per node class) and time per scan:
-//! `cargo run -p semsim --release --example stats -- [SEQ] [STRIDE] [COUNT]`
-//! (`VERBOSE=1` prints every scan).
+//! `cargo run -p semsim --release --example stats -- [SEQ] [STRIDE] [COUNT] [PHENOMENA]`
+//! (PHENOMENA: `all` (default), `none` or a list such as `ray-drop,terrain`; `VERBOSE=1`
+//! prints every scan).
 
 use semgraph::{ClassMap, GraphConfig, LabelledScan, build_graph};
-use semsim::{LidarConfig, Trajectory, TrajectorySource, World, WorldConfig, simulate_scan};
+use semsim::{
+    Phenomenon, SensorPath, SequenceOptions, Trajectory, TrajectorySource, World, simulate_sweep,
+};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -14,6 +17,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seq = args.get(1).map_or("00", String::as_str);
     let stride: usize = args.get(2).map_or(Ok(10), |s| s.parse())?;
     let count: usize = args.get(3).map_or(Ok(usize::MAX), |s| s.parse())?;
+    let on = Phenomenon::parse_list(args.get(4).map_or("all", String::as_str))?;
+    let mut options = SequenceOptions::new("unused", seq);
+    options.set_phenomena(&on);
     let shared = std::env::var("SEMLOOP_SHARED").map_or_else(
         |_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"),
         PathBuf::from,
@@ -24,10 +30,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         TrajectorySource::Generated
     };
     let trajectory = Trajectory::load(&source, seq)?;
-    let lidar = LidarConfig::hdl64();
+    let lidar = &options.lidar;
     let poses = trajectory.lidar_poses();
     let t0 = Instant::now();
-    let world = World::new(&poses, lidar.mount_height, WorldConfig::default());
+    let world = World::new(&poses, lidar.mount_height, options.world.clone());
+    let path = SensorPath::new(&trajectory, &options.body_motion, 0);
     println!(
         "{}: {} poses, world in {:.2?}",
         trajectory.name,
@@ -44,13 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut class_nodes: BTreeMap<&str, usize> = BTreeMap::new();
     for frame in (0..poses.len()).step_by(stride).take(count) {
         let t = Instant::now();
-        let sim = simulate_scan(
-            &world,
-            &lidar,
-            &poses[frame],
-            frame as f32 / 10.0,
-            frame as u64,
-        );
+        let sim = simulate_sweep(&world, lidar, &path, frame, frame as u64);
         sim_time += t.elapsed().as_secs_f64();
         for l in &sim.labels {
             *class_points.entry(l.semantic()).or_default() += 1;

@@ -15,9 +15,14 @@ pub(crate) struct Ground {
 }
 
 impl Ground {
-    /// Heights of the nearest of `samples` (x, y, ground height), over their bounding box
-    /// grown by `margin` metres.
-    pub(crate) fn new(samples: &[[f32; 3]], margin: f32) -> Ground {
+    /// Heights over the bounding box of `samples` (x, y, ground height) grown by `margin`
+    /// metres: `near(x, y)` where it answers (the path's height at its nearest point), else
+    /// the height of the nearest sample.
+    pub(crate) fn new(
+        samples: &[[f32; 3]],
+        margin: f32,
+        near: impl Fn(f32, f32) -> Option<f32>,
+    ) -> Ground {
         if samples.is_empty() {
             return Ground {
                 origin: [0.0; 2],
@@ -46,7 +51,7 @@ impl Ground {
                 ((y - origin[1]) / coarse).floor() as i64,
             )
         };
-        let mut buckets: std::collections::HashMap<(i64, i64), Vec<u32>> = Default::default();
+        let mut buckets: rustc_hash::FxHashMap<(i64, i64), Vec<u32>> = Default::default();
         for (i, p) in samples.iter().enumerate() {
             buckets.entry(key(p[0], p[1])).or_default().push(i as u32);
         }
@@ -55,6 +60,10 @@ impl Ground {
         for j in 0..ny {
             for i in 0..nx {
                 let (x, y) = (origin[0] + i as f32 * CELL, origin[1] + j as f32 * CELL);
+                if let Some(h) = near(x, y) {
+                    heights[j * nx + i] = h;
+                    continue;
+                }
                 let (cx, cy) = key(x, y);
                 let mut best: Option<(f32, f32)> = None;
                 let mut found_ring = None;
@@ -107,24 +116,31 @@ impl Ground {
         a + (b - a) * ty
     }
 
-    /// First intersection of the ray `o + t d` with the ground within `max_t`.
+    /// First intersection of the ray `o + t d` with the ground within `max_t`, and whether
+    /// it converged (the last step moved it less than 1 cm).
     ///
     /// Intersects the plane at the height under the sensor, then refines with the height
     /// under the hit point (fixed-point iterations, exact on flat ground).
-    pub(crate) fn cast(&self, o: [f32; 3], d: [f32; 3], max_t: f32) -> Option<f32> {
+    pub(crate) fn cast(&self, o: [f32; 3], d: [f32; 3], max_t: f32) -> Option<(f32, bool)> {
         if d[2] > -1e-4 {
             return None;
         }
         let mut h = self.height(o[0], o[1]);
         let mut t = (h - o[2]) / d[2];
+        let mut step = f32::INFINITY;
         for _ in 0..3 {
             if !(0.0..=max_t * 1.2).contains(&t) {
                 return None;
             }
             h = self.height(o[0] + t * d[0], o[1] + t * d[1]);
-            t = (h - o[2]) / d[2];
+            let next = (h - o[2]) / d[2];
+            step = (next - t).abs();
+            t = next;
+            if step < 0.001 {
+                break;
+            }
         }
-        (t > 0.0 && t <= max_t).then_some(t)
+        (t > 0.0 && t <= max_t).then_some((t, step < 0.01))
     }
 }
 
@@ -135,10 +151,11 @@ mod tests {
     #[test]
     fn flat_ground_is_hit_exactly() {
         let samples: Vec<[f32; 3]> = (0..50).map(|i| [i as f32 * 2.0, 0.0, -1.73]).collect();
-        let g = Ground::new(&samples, 50.0);
+        let g = Ground::new(&samples, 50.0, |_, _| None);
         assert!((g.height(30.0, 20.0) + 1.73).abs() < 1e-5);
         let d = [0.8f32, 0.0, -0.6];
-        let t = g.cast([10.0, 0.0, 0.0], d, 100.0).unwrap();
+        let (t, converged) = g.cast([10.0, 0.0, 0.0], d, 100.0).unwrap();
+        assert!(converged);
         assert!((t * 0.6 - 1.73).abs() < 1e-4, "{t}");
         assert!(g.cast([10.0, 0.0, 0.0], [1.0, 0.0, 0.0], 100.0).is_none());
     }
@@ -148,11 +165,11 @@ mod tests {
         let samples: Vec<[f32; 3]> = (0..100)
             .map(|i| [i as f32 * 2.0, 0.0, i as f32 * 0.1])
             .collect();
-        let g = Ground::new(&samples, 40.0);
+        let g = Ground::new(&samples, 40.0, |_, _| None);
         assert!((g.height(100.0, 10.0) - 5.0).abs() < 0.3);
         let d = [0.0f32, 0.6, -0.8];
         let o = [100.0, 0.0, 7.0];
-        let t = g.cast(o, d, 100.0).unwrap();
+        let (t, _) = g.cast(o, d, 100.0).unwrap();
         let z = o[2] + t * d[2];
         assert!((z - g.height(o[0], o[1] + t * d[1])).abs() < 0.05);
     }

@@ -10,8 +10,8 @@
 //!
 //! Like the network, the predictions have no instance ids and no moving classes.
 
+use crate::classes::class;
 use crate::noise::{Dice, cell_hash, mix};
-use crate::shapes::class;
 use semgraph::Label;
 
 /// Options of [`predict_labels`].

@@ -5,39 +5,58 @@
 //! sequences unchanged; a user with the real dataset only points `--dataset` elsewhere.
 //!
 //! - [`Trajectory`]: the real KITTI ground-truth poses (with their calibration) or a built-in
-//!   generated loop;
+//!   generated drive through a street grid;
 //! - [`World`]: roads, sidewalks, buildings, fences, vegetation, poles, signs, parked and
 //!   moving vehicles and people, generated deterministically from the trajectory's geometry
-//!   and a seed, so that a place looks the same whenever and from whichever direction it is
-//!   revisited;
+//!   and a seed, so that a place looks the same from whichever direction it is revisited,
+//!   except for what changes with time (parked cars come and go, traffic moves);
 //! - [`LidarConfig`]: the sensor (HDL-64E by default, presets, or a JSON file);
-//! - [`simulate_scan`]: ray casts one scan (parry3d BVH, analytic ground);
+//! - [`SensorPath`]: the sensor's pose at any time, with the car's body motion;
+//! - [`simulate_sweep`], [`simulate_scan`]: ray cast one scan (azimuth sectors, analytic
+//!   shapes and ground);
 //! - [`predict_labels`]: corrupts labels the way a segmentation network does;
 //! - [`simulate_sequence`]: writes a whole sequence, in parallel and resumably;
 //! - [`render_bev`]: a bird's-eye PNG coloured by the SemanticKITTI colour map.
+//!
+//! The phenomena of real scans that make place recognition and odometry hard are modelled,
+//! each with a switch ([`Phenomenon`]) and parameters whose doc comments give their source:
+//! motion distortion ([`MotionDistortion`]), body motion ([`BodyMotion`]), signal-driven ray
+//! drop and noise ([`RayDrop`]), physical remission ([`Remission`]), porous foliage
+//! ([`PorousVegetation`]), parked cars that come and go ([`ParkedCars`]), repeated houses and
+//! trees ([`Repetition`]) and terrain ([`Terrain`]).
 #![warn(missing_docs)]
 
+mod body;
+mod classes;
 mod error;
 mod ground;
 mod labels_noise;
 mod lidar;
 mod noise;
+mod phenomena;
 mod raycast;
 mod render;
+mod returns;
 mod road;
 mod scan;
+mod sectors;
 mod sequence;
 mod shapes;
+mod sweep;
 mod trajectory;
 mod world;
 
+pub use body::{BodyMotion, FRAME_RATE, SensorPath};
 pub use error::{Error, Result};
 pub use labels_noise::{PredictionConfig, predict_labels};
 pub use lidar::LidarConfig;
-pub use raycast::Scene;
+pub use phenomena::Phenomenon;
+pub use raycast::{Hit, Scene};
 pub use render::{BevOptions, render_bev, semantic_kitti_colour};
-pub use scan::{SimulatedScan, simulate_scan};
+pub use returns::{RayDrop, Remission};
+pub use scan::{SimulatedScan, simulate_scan, simulate_sweep};
 pub use sequence::{SequenceOptions, SequenceReport, simulate_sequence};
-pub use shapes::{Primitive, Shape};
+pub use shapes::{Primitive, Shape, Span, Surface};
+pub use sweep::{MotionDistortion, SweepTimestamp};
 pub use trajectory::{Trajectory, TrajectorySource};
-pub use world::{World, WorldConfig};
+pub use world::{ParkedCars, PorousVegetation, Repetition, Terrain, World, WorldConfig};

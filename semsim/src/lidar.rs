@@ -1,5 +1,9 @@
-//! The LiDAR sensor model: beam elevations, azimuth resolution, range, noise and dropouts.
+//! The LiDAR sensor model: beam elevations, azimuth resolution, range, noise and dropouts,
+//! and the sensor's phenomena (motion distortion, signal-driven ray drop and noise,
+//! physical remission).
 
+use crate::returns::{RayDrop, Remission};
+use crate::sweep::MotionDistortion;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -28,14 +32,24 @@ pub struct LidarConfig {
     pub max_range: f32,
     /// Returns closer than this (metres) are dropped (the sensor's blind zone).
     pub min_range: f32,
-    /// Standard deviation of the range noise (metres).
+    /// Standard deviation of the range noise (metres); HDL-64E datasheet: below 2 cm.
     pub range_noise: f32,
-    /// Probability that a return is dropped, independent of range.
+    /// Probability that a return is dropped, whatever its signal.
     pub dropout: f32,
-    /// Extra dropout probability reached at `max_range`, growing linearly with range.
+    /// With ray drop off: extra dropout probability reached at `max_range`, growing
+    /// linearly with range.
     pub far_dropout: f32,
     /// Height of the sensor above the ground (metres); KITTI's Velodyne is at 1.73 m.
     pub mount_height: f32,
+    /// Columns cast at their own time along the trajectory.
+    #[serde(default)]
+    pub motion_distortion: MotionDistortion,
+    /// Drop and range noise that follow the signal.
+    #[serde(default)]
+    pub ray_drop: RayDrop,
+    /// Remission from reflectance, incidence and range.
+    #[serde(default)]
+    pub remission: Remission,
 }
 
 impl Default for LidarConfig {
@@ -71,6 +85,9 @@ impl LidarConfig {
             dropout: 0.01,
             far_dropout: 0.25,
             mount_height: 1.73,
+            motion_distortion: MotionDistortion::default(),
+            ray_drop: RayDrop::default(),
+            remission: Remission::default(),
         }
     }
 
@@ -198,20 +215,30 @@ impl LidarConfig {
     }
 
     /// Unit ray directions in the sensor frame, beam-major (beam 0 at every azimuth, then
-    /// beam 1, ...), azimuth starting backwards (-x) and turning counter-clockwise as the
-    /// Velodyne's column order in KITTI files.
+    /// beam 1, ...), column `a` at azimuth `pi - 2 pi a / azimuth_steps`: starting backwards
+    /// (-x), then left, forwards and right (clockwise seen from above), the Velodyne's
+    /// column order in KITTI files.
     pub fn directions(&self) -> Vec<[f32; 3]> {
-        let mut dirs = Vec::with_capacity(self.rays_per_scan());
-        for e in &self.elevations_deg {
-            let (se, ce) = e.to_radians().sin_cos();
-            for a in 0..self.azimuth_steps {
+        self.direction_iter().collect()
+    }
+
+    /// The directions of [`LidarConfig::directions`], one sine and cosine per beam and per
+    /// column.
+    pub(crate) fn direction_iter(&self) -> impl Iterator<Item = [f32; 3]> + '_ {
+        let columns: Vec<(f32, f32)> = (0..self.azimuth_steps)
+            .map(|a| {
                 let az = std::f32::consts::PI
                     - std::f32::consts::TAU * a as f32 / self.azimuth_steps as f32;
-                let (sa, ca) = az.sin_cos();
-                dirs.push([ce * ca, ce * sa, se]);
-            }
-        }
-        dirs
+                az.sin_cos()
+            })
+            .collect();
+        self.elevations_deg.iter().flat_map(move |e| {
+            let (se, ce) = e.to_radians().sin_cos();
+            columns
+                .clone()
+                .into_iter()
+                .map(move |(sa, ca)| [ce * ca, ce * sa, se])
+        })
     }
 }
 

@@ -60,16 +60,28 @@ impl Dice {
     }
 }
 
+/// `x` rounded down to an integer (without a call into libm, which `f32::floor` makes on
+/// x86-64 without SSE4.1).
+pub(crate) fn floor_i(x: f32) -> i64 {
+    let i = x as i64;
+    if (i as f32) > x { i - 1 } else { i }
+}
+
 /// Smooth value noise in `[0, 1)` at world position `(x, y)`, with features of about
 /// `scale` metres.
 pub(crate) fn value_noise(seed: u64, layer: u64, x: f32, y: f32, scale: f32) -> f32 {
     let (fx, fy) = (x / scale, y / scale);
-    let (ix, iy) = (fx.floor(), fy.floor());
-    let (tx, ty) = (fx - ix, fy - iy);
+    let (ix, iy) = (floor_i(fx), floor_i(fy));
+    let (tx, ty) = (fx - ix as f32, fy - iy as f32);
     let smooth = |t: f32| t * t * (3.0 - 2.0 * t);
     let (sx, sy) = (smooth(tx), smooth(ty));
+    // One hash of seed and layer, then one mix per corner.
+    let base = mix(seed ^ layer.wrapping_mul(0x1000_0000_01b3));
     let corner = |dx: i64, dy: i64| {
-        let h = cell_hash(seed, layer, ix as i64 + dx, iy as i64 + dy);
+        let (cx, cy) = ((ix + dx) as u64, (iy + dy) as u64);
+        let h = mix(base
+            ^ cx.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ cy.wrapping_mul(0xc2b2_ae3d_27d4_eb4f));
         (h >> 40) as f32 / (1u64 << 24) as f32
     };
     let a = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * sx;
@@ -92,6 +104,20 @@ mod tests {
         assert!((mean - 0.5).abs() < 0.05, "{mean}");
         assert!(xs.iter().all(|&x| (0.0..1.0).contains(&x)));
         assert_ne!(Dice::for_cell(7, 1, -3, 5).unit(), xs[0]);
+    }
+
+    #[test]
+    fn floor_rounds_down() {
+        for (x, f) in [
+            (1.5f32, 1),
+            (-1.5, -2),
+            (-2.0, -2),
+            (0.0, 0),
+            (-0.1, -1),
+            (3.0, 3),
+        ] {
+            assert_eq!(floor_i(x), f, "{x}");
+        }
     }
 
     #[test]

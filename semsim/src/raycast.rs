@@ -1,13 +1,14 @@
-//! Ray casting against the world: a parry3d BVH over the primitives near the sensor, and
-//! the analytic ground.
+//! Ray casting against the world: the primitives near the sensor indexed by azimuth sector,
+//! and the analytic ground.
 
-use crate::shapes::{Primitive, class};
+use crate::classes::class;
+use crate::noise::{Dice, mix};
+use crate::sectors::Sectors;
+use crate::shapes::{Prepared, Primitive, Surface};
 use crate::world::World;
 use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector;
-use parry3d::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d::query::Ray;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// What a ray hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,23 +19,31 @@ pub struct Hit {
     pub semantic: u16,
     /// Instance id (0 for stuff and the ground).
     pub instance: u16,
+    /// Diffuse reflectance of the surface hit.
+    pub reflectance: f32,
+    /// Cosine of the incidence angle, in `[0, 1]`.
+    pub cos_incidence: f32,
 }
 
-/// The primitives near one sensor position in a BVH, with per-scan instance ids.
+/// The primitives near one sensor position, indexed for the rays of a sweep, with per-scan
+/// instance ids.
 pub struct Scene<'w> {
     world: &'w World,
     primitives: Vec<Primitive>,
+    prepared: Vec<Prepared>,
     instances: Vec<u16>,
-    bvh: Bvh,
+    sectors: Sectors,
+    /// Mean free path in foliage (metres); `None`: foliage is solid.
+    free_path: Option<f32>,
 }
 
 impl<'w> Scene<'w> {
     /// Gathers the world's primitives within `radius` metres of `center` at `time` seconds
-    /// and builds their BVH (PLOC). Things get instance ids 1, 2, ... in primitive order;
-    /// primitives of one object share one.
+    /// and indexes them by azimuth as seen from `center`. Things get instance ids 1, 2, ...
+    /// in primitive order; primitives of one object share one.
     pub fn new(world: &'w World, center: [f32; 2], radius: f32, time: f32) -> Scene<'w> {
         let primitives = world.primitives_near(center, radius, time);
-        let mut ids: HashMap<u64, u16> = HashMap::new();
+        let mut ids: HashMap<u64, u16> = HashMap::default();
         let instances = primitives
             .iter()
             .map(|p| {
@@ -46,12 +55,16 @@ impl<'w> Scene<'w> {
             })
             .collect();
         let aabbs: Vec<Aabb> = primitives.iter().map(|p| p.shape.aabb()).collect();
-        let bvh = Bvh::from_leaves(BvhBuildStrategy::Ploc, &aabbs);
+        let sectors = Sectors::new(center, &aabbs);
+        let prepared = primitives.iter().map(|p| p.shape.prepare()).collect();
+        let porous = &world.config().porous_vegetation;
         Scene {
             world,
             primitives,
+            prepared,
             instances,
-            bvh,
+            sectors,
+            free_path: porous.enabled.then_some(porous.mean_free_path),
         }
     }
 
@@ -70,31 +83,79 @@ impl<'w> Scene<'w> {
         &self.primitives
     }
 
-    /// The first hit of the ray from `origin` along the unit direction `dir` (world frame)
-    /// within `max_t`: a primitive or the ground, whichever is nearer.
-    pub fn cast(&self, origin: [f32; 3], dir: [f32; 3], max_t: f32) -> Option<Hit> {
-        let ray = Ray::new(Vector::from(origin), Vector::from(dir));
-        let object = self
-            .bvh
-            .cast_ray(&ray, max_t, |i, best| {
-                self.primitives[i as usize].shape.cast(&ray, best)
-            })
-            .map(|(i, t)| Hit {
-                t,
-                semantic: self.primitives[i as usize].semantic,
-                instance: self.instances[i as usize],
-            });
-        let ground_max = object.map_or(max_t, |h| h.t);
-        match self.world.cast_ground(origin, dir, ground_max) {
-            Some(t) if object.is_none_or(|h| t < h.t) => {
-                let x = origin[0] + t * dir[0];
-                let y = origin[1] + t * dir[1];
-                Some(Hit {
-                    t,
-                    semantic: self.world.ground_class(x, y),
-                    instance: 0,
-                })
+    /// Where the ray meets primitive `i`, if before `max_t`: its entry, or in porous foliage
+    /// the depth where it meets a leaf (`None` when it passes through), and the entry
+    /// normal. `ray_key` identifies the ray, so a leaf depth is the same whenever asked.
+    fn meet(
+        &self,
+        i: usize,
+        o: Vector,
+        d: Vector,
+        max_t: f32,
+        ray_key: u64,
+    ) -> Option<(f32, Vector)> {
+        let p = &self.primitives[i];
+        let span = self.prepared[i].intersect(o, d, max_t)?;
+        match (p.surface, self.free_path) {
+            (Surface::Foliage(_), Some(path)) => {
+                let mut dice = Dice::new(ray_key ^ mix(p.object));
+                let depth = -path * (1.0 - dice.unit()).ln();
+                let t = span.t_in + depth;
+                (t < span.t_out && t <= max_t).then_some((t, span.normal))
             }
+            _ => Some((span.t_in, span.normal)),
+        }
+    }
+
+    /// The first hit of the ray from `origin` along the unit direction `dir` (world frame)
+    /// within `max_t`: a primitive or the ground, whichever is nearer. `ray_key` seeds the
+    /// depth a ray reaches into foliage. Rays from within 2 m of the scene's centre are fast;
+    /// others are tested against every primitive.
+    pub fn cast(&self, origin: [f32; 3], dir: [f32; 3], max_t: f32, ray_key: u64) -> Option<Hit> {
+        let (o, d) = (Vector::from(origin), Vector::from(dir));
+        // The ground bounds the search: nothing beyond it can be seen. A metre more covers
+        // the base cast's own error, when it converged.
+        let start = self.world.ground_start(origin, dir, max_t);
+        let ground_bound = match start {
+            Some((t, true)) => (t + self.world.ground_margin(dir) + 1.0).min(max_t),
+            _ => max_t,
+        };
+        let ground = start.map(|s| s.0);
+        let nearest = self.sectors.cast(
+            origin,
+            dir,
+            ground_bound,
+            self.primitives.len(),
+            |i, best| self.meet(i, o, d, best, ray_key).map(|m| m.0),
+        );
+        let object = nearest.and_then(|(i, t)| {
+            let (_, normal) = self.meet(i, o, d, t, ray_key)?;
+            let p = &self.primitives[i];
+            let cos = if matches!(p.surface, Surface::Foliage(_)) && self.free_path.is_some() {
+                // Leaves inside a crown face every way: |cos| is uniform on [0, 1] for a
+                // spherical leaf-angle distribution.
+                Dice::new(ray_key ^ mix(p.object ^ 0x1eaf)).unit()
+            } else {
+                (-normal.dot(d)).clamp(0.0, 1.0)
+            };
+            Some(Hit {
+                t,
+                semantic: p.semantic,
+                instance: self.instances[i],
+                reflectance: p.surface.reflectance(normal),
+                cos_incidence: cos,
+            })
+        });
+        let ground_max = object.map_or(max_t, |h| h.t);
+        let ground = ground.and_then(|t0| self.world.ground_hit(origin, dir, t0, ground_max));
+        match ground {
+            Some((t, semantic)) if object.is_none_or(|h| t < h.t) => Some(Hit {
+                t,
+                semantic,
+                instance: 0,
+                reflectance: class::reflectance(semantic),
+                cos_incidence: (-dir[2]).clamp(0.0, 1.0),
+            }),
             _ => object,
         }
     }

@@ -1,9 +1,11 @@
 //! Writing a whole simulated sequence in the SemanticKITTI layout: in parallel, resumable.
 
+use crate::body::{BodyMotion, SensorPath};
 use crate::labels_noise::{PredictionConfig, predict_labels};
 use crate::lidar::LidarConfig;
 use crate::noise::mix;
-use crate::scan::simulate_scan;
+use crate::phenomena::Phenomenon;
+use crate::scan::simulate_sweep;
 use crate::trajectory::Trajectory;
 use crate::world::{World, WorldConfig};
 use crate::{Error, Result};
@@ -15,9 +17,6 @@ use semgraph::poses::write_poses;
 use semgraph::{Scan, write_atomic};
 use std::ops::Range;
 use std::path::PathBuf;
-
-/// KITTI records 10 scans a second.
-pub const FRAME_RATE: f32 = 10.0;
 
 /// Name of the folder of predicted labels inside a sequence.
 pub const PREDICTIONS_DIR: &str = "predictions";
@@ -37,6 +36,8 @@ pub struct SequenceOptions {
     pub world: WorldConfig,
     /// The sensor.
     pub lidar: LidarConfig,
+    /// The body motion of the car carrying the sensor.
+    pub body_motion: BodyMotion,
     /// Also write predicted labels to `predictions/` (see [`predict_labels`]).
     pub predicted_labels: bool,
     /// Worker threads (0: all cores).
@@ -44,7 +45,8 @@ pub struct SequenceOptions {
 }
 
 impl SequenceOptions {
-    /// Default options for `sequence` into `out`: HDL-64E, every frame, seed 0.
+    /// Default options for `sequence` into `out`: HDL-64E, every frame, seed 0, every
+    /// phenomenon on.
     pub fn new(out: impl Into<PathBuf>, sequence: &str) -> SequenceOptions {
         SequenceOptions {
             out: out.into(),
@@ -53,6 +55,7 @@ impl SequenceOptions {
             frames: None,
             world: WorldConfig::default(),
             lidar: LidarConfig::hdl64(),
+            body_motion: BodyMotion::default(),
             predicted_labels: false,
             jobs: 0,
         }
@@ -78,18 +81,26 @@ pub struct SequenceReport {
     pub points: usize,
 }
 
-/// The settings a sequence folder was simulated with (`semsim.json`).
+/// The settings a sequence folder was simulated with (`semsim.json`): which phenomena
+/// were on, and every parameter (the doc comments of the structs name their sources).
 #[derive(serde::Serialize, serde::Deserialize, PartialEq)]
 struct Provenance {
     trajectory: String,
-    seed: u64,
-    moving_vehicles_per_km: f32,
-    moving_people_per_km: f32,
+    /// Each phenomenon and whether it was on.
+    phenomena: std::collections::BTreeMap<String, bool>,
+    /// Where a scan's timestamp (its pose in `poses.txt`) falls in its sweep.
+    scan_timestamp: String,
+    world: WorldConfig,
     lidar: LidarConfig,
+    body_motion: BodyMotion,
 }
 
 /// Simulates the frames of `trajectory` chosen by `options` and writes them with
-/// `poses.txt` (every camera-frame pose of the trajectory, unchanged) and `calib.txt`.
+/// `poses.txt` and `calib.txt`, and the settings in `semsim.json`.
+///
+/// `poses.txt` holds, for every frame of the trajectory, the camera-frame pose of the
+/// sensor at the scan's timestamp: the trajectory's own pose, moved by the body's motion
+/// when that is on. Scans are not deskewed (as KITTI's).
 ///
 /// Frames whose `.bin` and `.label` (and, when asked, predicted `.label`) exist are
 /// skipped: files are written atomically, so a run that was stopped resumes where it was.
@@ -111,12 +122,20 @@ pub fn simulate_sequence(
         return Err(Error::trajectory(&trajectory.name, "no poses"));
     }
     let dir = SequenceDir::new(&options.out, &options.sequence);
+    let timestamp = serde_json::to_value(options.lidar.motion_distortion.timestamp)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_default();
     let provenance = Provenance {
         trajectory: trajectory.name.clone(),
-        seed: options.world.seed,
-        moving_vehicles_per_km: options.world.moving_vehicles_per_km,
-        moving_people_per_km: options.world.moving_people_per_km,
+        phenomena: Phenomenon::ALL
+            .iter()
+            .map(|p| (p.name().to_owned(), options.phenomenon(*p)))
+            .collect(),
+        scan_timestamp: format!("{timestamp} of the sweep"),
+        world: options.world.clone(),
         lidar: options.lidar.clone(),
+        body_motion: options.body_motion.clone(),
     };
     let provenance_path = dir.root.join("semsim.json");
     if let Ok(text) = std::fs::read_to_string(&provenance_path) {
@@ -124,15 +143,24 @@ pub fn simulate_sequence(
         if !same {
             return Err(Error::config(
                 provenance_path.display().to_string(),
-                "this folder was simulated with other settings (trajectory, seed or sensor); \
-                 use another --out or delete it",
+                "this folder was simulated with other settings (trajectory, seed, sensor or \
+                 phenomena); use another --out or delete it",
             ));
         }
     }
     let json = serde_json::to_string_pretty(&provenance)
         .map_err(|e| Error::config("semsim.json", e.to_string()))?;
     write_atomic(&provenance_path, json.as_bytes())?;
-    write_poses(&dir.poses(), &trajectory.camera_poses)?;
+    let path = SensorPath::new(
+        trajectory,
+        &options.body_motion,
+        mix(options.world.seed ^ 0xb0d1),
+    );
+    let sensor_poses: Vec<_> = (0..path.len()).map(|k| path.frame_pose(k)).collect();
+    write_poses(
+        &dir.poses(),
+        &semgraph::calib::camera_poses(&sensor_poses, &trajectory.tr),
+    )?;
     write_calib(&dir.calib(), &trajectory.tr)?;
 
     let lidar_poses = trajectory.lidar_poses();
@@ -146,7 +174,7 @@ pub fn simulate_sequence(
         .then(|| dir.clone().with_labels_dir(PREDICTIONS_DIR));
     let frames = options.frame_list(trajectory.len());
     let tally = for_each_frame(&frames, options.jobs, progress, |frame| {
-        simulate_frame(&world, &lidar_poses, options, &dir, &predictions, frame)
+        simulate_frame(&world, &path, options, &dir, &predictions, frame)
     })?;
     Ok(SequenceReport {
         written: tally.done,
@@ -163,7 +191,7 @@ fn prediction_seed(seed: u64, frame: usize) -> u64 {
 /// Simulates and writes one frame; `None` when it was already there.
 fn simulate_frame(
     world: &World,
-    lidar_poses: &[semgraph::math::Iso3],
+    path: &SensorPath,
     options: &SequenceOptions,
     dir: &SequenceDir,
     predictions: &Option<SequenceDir>,
@@ -185,12 +213,11 @@ fn simulate_frame(
         }
         return Ok(None);
     }
-    let time = frame as f32 / FRAME_RATE;
-    let sim = simulate_scan(
+    let sim = simulate_sweep(
         world,
         &options.lidar,
-        &lidar_poses[frame],
-        time,
+        path,
+        frame,
         mix(seed ^ 0x5ca9) ^ frame as u64,
     );
     if let Some(path) = &pred_path {

@@ -1,70 +1,8 @@
-//! World primitives: yawed boxes, vertical cylinders and ellipsoids, each with a class.
+//! World primitives: yawed boxes, vertical cylinders and ellipsoids, each with a class and a
+//! surface, and their exact ray intersections (entry, exit and surface normal).
 
 use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector;
-use parry3d::query::{Ray, RayCast};
-use parry3d::shape::{Ball, Cuboid};
-
-/// SemanticKITTI raw class ids used by the simulator.
-pub(crate) mod class {
-    pub const CAR: u16 = 10;
-    pub const TRUCK: u16 = 18;
-    pub const OTHER_VEHICLE: u16 = 20;
-    pub const PERSON: u16 = 30;
-    pub const ROAD: u16 = 40;
-    pub const PARKING: u16 = 44;
-    pub const SIDEWALK: u16 = 48;
-    pub const OTHER_GROUND: u16 = 49;
-    pub const BUILDING: u16 = 50;
-    pub const FENCE: u16 = 51;
-    pub const LANE_MARKING: u16 = 60;
-    pub const VEGETATION: u16 = 70;
-    pub const TRUNK: u16 = 71;
-    pub const TERRAIN: u16 = 72;
-    pub const POLE: u16 = 80;
-    pub const TRAFFIC_SIGN: u16 = 81;
-    pub const MOVING_CAR: u16 = 252;
-    pub const MOVING_PERSON: u16 = 254;
-    pub const MOVING_TRUCK: u16 = 258;
-    pub const MOVING_OTHER_VEHICLE: u16 = 259;
-
-    /// Whether points of this class carry instance ids (SemanticKITTI "things").
-    pub fn is_thing(c: u16) -> bool {
-        matches!(
-            c,
-            CAR | TRUCK
-                | OTHER_VEHICLE
-                | PERSON
-                | POLE
-                | TRUNK
-                | TRAFFIC_SIGN
-                | MOVING_CAR
-                | MOVING_PERSON
-                | MOVING_TRUCK
-                | MOVING_OTHER_VEHICLE
-        )
-    }
-
-    /// Mean and spread of the remission of a class (KITTI-like values in `[0, 1]`).
-    pub fn remission(c: u16) -> (f32, f32) {
-        match c {
-            ROAD | PARKING => (0.22, 0.05),
-            LANE_MARKING => (0.65, 0.1),
-            SIDEWALK | OTHER_GROUND => (0.28, 0.06),
-            TERRAIN => (0.35, 0.08),
-            VEGETATION => (0.42, 0.12),
-            TRUNK => (0.32, 0.06),
-            BUILDING => (0.30, 0.10),
-            FENCE => (0.30, 0.10),
-            POLE => (0.38, 0.08),
-            TRAFFIC_SIGN => (0.85, 0.1),
-            CAR | TRUCK | OTHER_VEHICLE | MOVING_CAR | MOVING_TRUCK | MOVING_OTHER_VEHICLE => {
-                (0.25, 0.15)
-            }
-            _ => (0.3, 0.1),
-        }
-    }
-}
 
 /// The geometry of a primitive, in world coordinates (z up).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,8 +16,7 @@ pub enum Shape {
         /// Half extents along the box's own axes.
         half: Vector,
     },
-    /// A vertical cylinder standing on `base` (ray-cast analytically; parry casts cylinders
-    /// through GJK, about 15 times slower).
+    /// A vertical cylinder standing on `base`.
     Cylinder {
         /// Centre of the bottom disc.
         base: Vector,
@@ -97,6 +34,35 @@ pub enum Shape {
     },
 }
 
+/// How a primitive's surface returns a laser pulse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Surface {
+    /// A diffuse (Lambertian) surface of this near-infrared reflectance in `[0, 1]`.
+    Matte(f32),
+    /// Foliage of this leaf reflectance: with porous vegetation on, rays enter it and stop
+    /// at a random depth or pass through.
+    Foliage(f32),
+    /// A vehicle cabin: glass on its sides (hardly any diffuse return at 905 nm), paint of
+    /// this reflectance on its roof.
+    Glazed(f32),
+}
+
+impl Surface {
+    /// The diffuse reflectance a ray meets on a face with unit `normal`.
+    pub fn reflectance(&self, normal: Vector) -> f32 {
+        match *self {
+            Surface::Matte(r) | Surface::Foliage(r) => r,
+            Surface::Glazed(r) if normal.z > 0.7 => r,
+            Surface::Glazed(_) => GLASS_REFLECTANCE,
+        }
+    }
+}
+
+/// Diffuse reflectance of window glass at 905 nm. Clear glass transmits about 90% of a
+/// near-infrared pulse and mirrors most of the rest away (Fresnel reflection, about 4% per
+/// face at normal incidence), so little comes back diffusely; the value is assumed.
+pub const GLASS_REFLECTANCE: f32 = 0.02;
+
 /// One primitive of the world with its raw SemanticKITTI class.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Primitive {
@@ -106,6 +72,20 @@ pub struct Primitive {
     pub semantic: u16,
     /// The object it belongs to (primitives of one car share it); unique in the world.
     pub object: u64,
+    /// How its surface returns a pulse.
+    pub surface: Surface,
+}
+
+/// Where a ray crosses a shape: it enters at `t_in` (0 when it starts inside) through a face
+/// with unit outward `normal`, and leaves at `t_out`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    /// Ray parameter of the entry.
+    pub t_in: f32,
+    /// Ray parameter of the exit.
+    pub t_out: f32,
+    /// Outward unit normal at the entry (minus the ray direction when the ray starts inside).
+    pub normal: Vector,
 }
 
 impl Shape {
@@ -131,81 +111,200 @@ impl Shape {
         }
     }
 
-    /// The first hit of `ray` (unit direction) within `max_t`, as a ray parameter.
-    /// A ray starting inside hits at 0.
-    pub fn cast(&self, ray: &Ray, max_t: f32) -> Option<f32> {
+    /// Where the ray `o + t d` (unit `d`) crosses the shape, if it enters within `max_t`.
+    pub fn intersect(&self, o: Vector, d: Vector, max_t: f32) -> Option<Span> {
+        self.prepare().intersect(o, d, max_t)
+    }
+
+    /// The shape ready for many ray casts (a box's rotation as sine and cosine).
+    pub(crate) fn prepare(&self) -> Prepared {
         match *self {
             Shape::Box { center, yaw, half } => {
                 let (s, c) = yaw.sin_cos();
-                let rot = |v: Vector| Vector::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z);
-                let local = Ray::new(rot(ray.origin - center), rot(ray.dir));
-                Cuboid::new(half).cast_local_ray(&local, max_t, true)
+                Prepared::Box {
+                    center,
+                    sin: s,
+                    cos: c,
+                    half,
+                }
             }
             Shape::Cylinder {
                 base,
                 radius,
                 height,
-            } => cast_vertical_cylinder(ray, base, radius, height, max_t),
-            Shape::Ellipsoid { center, radii } => {
-                let local = Ray::new((ray.origin - center) / radii, ray.dir / radii);
-                Ball::new(1.0).cast_local_ray(&local, max_t, true)
-            }
+            } => Prepared::Cylinder {
+                base,
+                radius,
+                height,
+            },
+            Shape::Ellipsoid { center, radii } => Prepared::Ellipsoid { center, radii },
         }
+    }
+
+    /// The entry of the ray `o + t d` (unit `d`) within `max_t`, as a ray parameter; a ray
+    /// starting inside enters at 0.
+    pub fn cast(&self, o: Vector, d: Vector, max_t: f32) -> Option<f32> {
+        self.intersect(o, d, max_t).map(|s| s.t_in)
     }
 }
 
-/// Analytic ray / vertical capped-cylinder intersection.
-fn cast_vertical_cylinder(
-    ray: &Ray,
-    base: Vector,
-    radius: f32,
-    height: f32,
-    max_t: f32,
-) -> Option<f32> {
-    let o = ray.origin - base;
-    let d = ray.dir;
-    let inside_z = |z: f32| (0.0..=height).contains(&z);
-    let mut best: Option<f32> = None;
-    let mut keep = |t: f32| {
-        if (0.0..=max_t).contains(&t) && best.is_none_or(|b| t < b) {
-            best = Some(t);
+/// A shape prepared for ray casts.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Prepared {
+    Box {
+        center: Vector,
+        sin: f32,
+        cos: f32,
+        half: Vector,
+    },
+    Cylinder {
+        base: Vector,
+        radius: f32,
+        height: f32,
+    },
+    Ellipsoid {
+        center: Vector,
+        radii: Vector,
+    },
+}
+
+impl Prepared {
+    /// As [`Shape::intersect`].
+    pub(crate) fn intersect(&self, o: Vector, d: Vector, max_t: f32) -> Option<Span> {
+        let span = match *self {
+            Prepared::Box {
+                center,
+                sin,
+                cos,
+                half,
+            } => intersect_box(o - center, d, sin, cos, half),
+            Prepared::Cylinder {
+                base,
+                radius,
+                height,
+            } => intersect_cylinder(o - base, d, radius, height),
+            Prepared::Ellipsoid { center, radii } => intersect_ellipsoid(o - center, d, radii),
+        }?;
+        (span.t_in <= max_t).then_some(span)
+    }
+}
+
+/// Clips the parameter interval `[lo, hi]` of a ray to `t >= 0`; `None` when it is empty.
+/// `normal` is the entry normal; a ray starting inside gets `-d`.
+fn clip(lo: f32, hi: f32, normal: Vector, d: Vector) -> Option<Span> {
+    if !(hi >= lo && hi >= 0.0) {
+        return None;
+    }
+    Some(if lo >= 0.0 {
+        Span {
+            t_in: lo,
+            t_out: hi,
+            normal,
         }
-    };
+    } else {
+        Span {
+            t_in: 0.0,
+            t_out: hi,
+            normal: -d,
+        }
+    })
+}
+
+/// Slab test in the box's own frame, rotated by the yaw of sine `s` and cosine `c`; `o`
+/// relative to the centre.
+fn intersect_box(o: Vector, d: Vector, s: f32, c: f32, half: Vector) -> Option<Span> {
+    let to_local = |v: Vector| Vector::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z);
+    let (ol, dl) = (to_local(o), to_local(d));
+    let (mut lo, mut hi) = (f32::NEG_INFINITY, f32::INFINITY);
+    let mut axis = 0;
+    for k in 0..3 {
+        let inv = 1.0 / dl[k];
+        let t1 = (-half[k] - ol[k]) * inv;
+        let t2 = (half[k] - ol[k]) * inv;
+        let (near, far) = if t1 <= t2 { (t1, t2) } else { (t2, t1) };
+        if near.is_nan() || far.is_nan() {
+            // The ray runs inside the slab's plane: inside the slab or never in it.
+            if ol[k].abs() > half[k] {
+                return None;
+            }
+            continue;
+        }
+        if near > lo {
+            lo = near;
+            axis = k;
+        }
+        hi = hi.min(far);
+    }
+    let mut local_normal = Vector::ZERO;
+    local_normal[axis] = -dl[axis].signum();
+    let normal = Vector::new(
+        c * local_normal.x - s * local_normal.y,
+        s * local_normal.x + c * local_normal.y,
+        local_normal.z,
+    );
+    clip(lo, hi, normal, d)
+}
+
+/// Vertical capped cylinder; `o` relative to the centre of the bottom disc.
+fn intersect_cylinder(o: Vector, d: Vector, radius: f32, height: f32) -> Option<Span> {
     // Side: |o_xy + t d_xy| = r.
     let a = d.x * d.x + d.y * d.y;
     let b = o.x * d.x + o.y * d.y;
     let c = o.x * o.x + o.y * o.y - radius * radius;
-    if c <= 0.0 && inside_z(o.z) {
-        return Some(0.0);
-    }
-    if a > 1e-12 {
+    let (side_lo, side_hi) = if a > 1e-12 {
         let disc = b * b - a * c;
-        if disc >= 0.0 {
-            let t = (-b - disc.sqrt()) / a;
-            if inside_z(o.z + t * d.z) {
-                keep(t);
-            }
+        if disc < 0.0 {
+            return None;
         }
+        let root = disc.sqrt();
+        ((-b - root) / a, (-b + root) / a)
+    } else if c <= 0.0 {
+        (f32::NEG_INFINITY, f32::INFINITY)
+    } else {
+        return None;
+    };
+    // Caps: 0 <= o.z + t d.z <= height.
+    let (cap_lo, cap_hi) = if d.z.abs() > 1e-12 {
+        let (t1, t2) = (-o.z / d.z, (height - o.z) / d.z);
+        if t1 <= t2 { (t1, t2) } else { (t2, t1) }
+    } else if (0.0..=height).contains(&o.z) {
+        (f32::NEG_INFINITY, f32::INFINITY)
+    } else {
+        return None;
+    };
+    let (lo, hi) = (side_lo.max(cap_lo), side_hi.min(cap_hi));
+    let normal = if side_lo >= cap_lo {
+        let (x, y) = (o.x + side_lo * d.x, o.y + side_lo * d.y);
+        Vector::new(x / radius, y / radius, 0.0)
+    } else {
+        Vector::new(0.0, 0.0, -d.z.signum())
+    };
+    clip(lo, hi, normal, d)
+}
+
+/// Axis-aligned ellipsoid as a unit sphere in scaled coordinates; `o` relative to the centre.
+fn intersect_ellipsoid(o: Vector, d: Vector, radii: Vector) -> Option<Span> {
+    let (os, ds) = (o / radii, d / radii);
+    let a = ds.dot(ds);
+    let b = os.dot(ds);
+    let c = os.dot(os) - 1.0;
+    let disc = b * b - a * c;
+    if disc < 0.0 || a <= 0.0 {
+        return None;
     }
-    // Caps.
-    if d.z.abs() > 1e-9 {
-        for z in [0.0, height] {
-            let t = (z - o.z) / d.z;
-            let (x, y) = (o.x + t * d.x, o.y + t * d.y);
-            if x * x + y * y <= radius * radius {
-                keep(t);
-            }
-        }
-    }
-    best
+    let root = disc.sqrt();
+    let (lo, hi) = ((-b - root) / a, (-b + root) / a);
+    let p = o + d * lo;
+    let normal = (p / (radii * radii)).normalize_or(Vector::Z);
+    clip(lo, hi, normal, d)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn ray(o: [f32; 3], d: [f32; 3]) -> Ray {
-        Ray::new(Vector::from(o), Vector::from(d).normalize())
+    fn unit(d: [f32; 3]) -> Vector {
+        Vector::from(d).normalize()
     }
 
     #[test]
@@ -216,13 +315,21 @@ mod tests {
             half: Vector::new(2.0, 0.5, 1.0),
         };
         // Rotated by 90 degrees: 0.5 m deep along x.
-        let t = b
-            .cast(&ray([0.0, 0.0, 1.0], [1.0, 0.0, 0.0]), 100.0)
+        let s = b
+            .intersect(Vector::new(0.0, 0.0, 1.0), Vector::X, 100.0)
             .unwrap();
-        assert!((t - 9.5).abs() < 1e-4, "{t}");
+        assert!((s.t_in - 9.5).abs() < 1e-4, "{s:?}");
+        assert!((s.t_out - 10.5).abs() < 1e-4, "{s:?}");
+        assert!((s.normal - Vector::new(-1.0, 0.0, 0.0)).length() < 1e-5);
         assert!(
-            b.cast(&ray([0.0, 3.0, 1.0], [1.0, 0.0, 0.0]), 100.0)
+            b.cast(Vector::new(0.0, 3.0, 1.0), Vector::X, 100.0)
                 .is_none()
+        );
+        assert!(b.cast(Vector::new(0.0, 0.0, 1.0), Vector::X, 9.0).is_none());
+        // From inside: at 0.
+        assert_eq!(
+            b.cast(Vector::new(10.0, 0.0, 1.0), Vector::Y, 100.0),
+            Some(0.0)
         );
         let aabb = b.aabb();
         assert!((aabb.maxs.x - 10.5).abs() < 1e-4 && (aabb.maxs.y - 2.0).abs() < 1e-4);
@@ -235,24 +342,31 @@ mod tests {
             radius: 0.5,
             height: 3.0,
         };
-        let t = c
-            .cast(&ray([0.0, 0.0, 1.0], [1.0, 0.0, 0.0]), 100.0)
+        let s = c
+            .intersect(Vector::new(0.0, 0.0, 1.0), Vector::X, 100.0)
             .unwrap();
-        assert!((t - 4.5).abs() < 1e-4, "{t}");
+        assert!(
+            (s.t_in - 4.5).abs() < 1e-4 && (s.t_out - 5.5).abs() < 1e-4,
+            "{s:?}"
+        );
+        assert!((s.normal - Vector::new(-1.0, 0.0, 0.0)).length() < 1e-4);
         // Over the top: misses; from above: the cap.
         assert!(
-            c.cast(&ray([0.0, 0.0, 3.5], [1.0, 0.0, 0.0]), 100.0)
+            c.cast(Vector::new(0.0, 0.0, 3.5), Vector::X, 100.0)
                 .is_none()
         );
-        let t = c
-            .cast(&ray([5.0, 0.0, 10.0], [0.0, 0.0, -1.0]), 100.0)
+        let s = c
+            .intersect(Vector::new(5.0, 0.0, 10.0), -Vector::Z, 100.0)
             .unwrap();
-        assert!((t - 7.0).abs() < 1e-4, "{t}");
+        assert!((s.t_in - 7.0).abs() < 1e-4 && (s.t_out - 10.0).abs() < 1e-4);
+        assert_eq!(s.normal, Vector::Z);
         // Grazing past the side.
         assert!(
-            c.cast(&ray([0.0, 0.6, 1.0], [1.0, 0.0, 0.0]), 100.0)
+            c.cast(Vector::new(0.0, 0.6, 1.0), Vector::X, 100.0)
                 .is_none()
         );
+        let slanted = c.cast(Vector::new(0.0, 0.0, 1.0), unit([1.0, 0.0, 0.3]), 100.0);
+        assert!(slanted.is_some_and(|t| (t * unit([1.0, 0.0, 0.3]).x - 4.5).abs() < 1e-3));
     }
 
     #[test]
@@ -261,13 +375,25 @@ mod tests {
             center: Vector::new(0.0, 10.0, 5.0),
             radii: Vector::new(1.0, 2.0, 3.0),
         };
-        let t = e
-            .cast(&ray([0.0, 0.0, 5.0], [0.0, 1.0, 0.0]), 100.0)
+        let s = e
+            .intersect(Vector::new(0.0, 0.0, 5.0), Vector::Y, 100.0)
             .unwrap();
-        assert!((t - 8.0).abs() < 1e-4, "{t}");
+        assert!(
+            (s.t_in - 8.0).abs() < 1e-4 && (s.t_out - 12.0).abs() < 1e-4,
+            "{s:?}"
+        );
+        assert!((s.normal + Vector::Y).length() < 1e-4);
         let t = e
-            .cast(&ray([0.0, 10.0, 0.0], [0.0, 0.0, 1.0]), 100.0)
+            .cast(Vector::new(0.0, 10.0, 0.0), Vector::Z, 100.0)
             .unwrap();
         assert!((t - 2.0).abs() < 1e-4, "{t}");
+    }
+
+    #[test]
+    fn glazed_cabins_have_glass_sides_and_a_painted_roof() {
+        let s = Surface::Glazed(0.4);
+        assert_eq!(s.reflectance(Vector::Z), 0.4);
+        assert_eq!(s.reflectance(Vector::X), GLASS_REFLECTANCE);
+        assert_eq!(Surface::Matte(0.3).reflectance(Vector::X), 0.3);
     }
 }

@@ -1,8 +1,8 @@
 //! The figures of a suburban KITTI scan: points, class mix, graph nodes.
 
-use crate::kitti_00;
+use crate::{Simulation, kitti_00};
 use semgraph::{ClassMap, GraphConfig, LabelledScan, build_graph};
-use semsim::{LidarConfig, World, WorldConfig, simulate_scan};
+use semsim::LidarConfig;
 use std::collections::BTreeMap;
 
 /// Points per scan, the class mix and nodes per scan over `frames` of sequence 00.
@@ -10,12 +10,10 @@ fn figures(
     trajectory: &semsim::Trajectory,
     frames: &[usize],
 ) -> (Vec<usize>, BTreeMap<u16, usize>, Vec<usize>) {
-    let poses = trajectory.lidar_poses();
-    let lidar = LidarConfig::hdl64();
-    let world = World::new(&poses, lidar.mount_height, WorldConfig::default());
+    let simulation = Simulation::new(trajectory, LidarConfig::hdl64());
     let (mut points, mut mix, mut nodes) = (Vec::new(), BTreeMap::new(), Vec::new());
-    for &f in frames.iter().filter(|&&f| f < poses.len()) {
-        let sim = simulate_scan(&world, &lidar, &poses[f], f as f32 / 10.0, f as u64);
+    for &f in frames.iter().filter(|&&f| f < trajectory.len()) {
+        let sim = simulation.scan(f);
         for l in &sim.labels {
             *mix.entry(l.semantic()).or_insert(0) += 1;
         }

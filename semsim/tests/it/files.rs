@@ -3,7 +3,17 @@
 use crate::coarse_lidar;
 use semgraph::calib::read_calib;
 use semgraph::dataset::SequenceDir;
-use semsim::{SequenceOptions, Trajectory, simulate_sequence};
+use semgraph::math::Iso3;
+use semsim::{Phenomenon, SequenceOptions, Trajectory, simulate_sequence};
+
+/// Largest difference in position (metres) and rotation (degrees) between two pose lists.
+fn pose_gap(a: &[Iso3], b: &[Iso3]) -> (f64, f64) {
+    a.iter().zip(b).fold((0.0, 0.0), |(dp, dr), (p, q)| {
+        let t = (p.translation.vector - q.translation.vector).norm();
+        let r = (p.rotation.inverse() * q.rotation).angle().to_degrees();
+        (dp.max(t), dr.max(r))
+    })
+}
 
 fn options(out: &std::path::Path) -> SequenceOptions {
     SequenceOptions {
@@ -26,12 +36,21 @@ fn sequence_files_round_trip_through_semgraph() {
 
     let seq = SequenceDir::new(dir.path(), "03");
     assert_eq!(seq.frames().unwrap(), vec![0, 40, 80, 120, 160]);
+    // The poses are the sensor's: the trajectory's, moved by the body's pitch, roll and
+    // vibration (a few tenths of a degree, millimetres).
     let poses = seq.camera_poses().unwrap();
     assert_eq!(poses.len(), trajectory.len());
-    for (a, b) in poses.iter().zip(&trajectory.camera_poses) {
-        let d = (a.to_homogeneous() - b.to_homogeneous()).abs().max();
-        assert!(d < 1e-6, "{d}");
+    let (dp, dr) = pose_gap(&poses, &trajectory.camera_poses);
+    eprintln!("poses.txt vs the trajectory: {dp:.4} m, {dr:.3} deg");
+    assert!(dp < 0.05 && dr < 2.0 && dr > 0.01, "{dp} m, {dr} deg");
+    // semsim.json says what was on.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(seq.root.join("semsim.json")).unwrap())
+            .unwrap();
+    for p in Phenomenon::ALL {
+        assert_eq!(json["phenomena"][p.name()], true, "{p}");
     }
+    assert_eq!(json["scan_timestamp"], "middle of the sweep");
     let tr = read_calib(&seq.calib()).unwrap();
     assert!(
         (tr.to_homogeneous() - trajectory.tr.to_homogeneous())
@@ -121,25 +140,33 @@ fn runs_resume_and_refuse_other_settings() {
 }
 
 #[test]
-fn kitti_poses_and_calib_are_written_unchanged() {
+fn kitti_poses_are_written_unchanged_but_for_vibration_and_calib_unchanged() {
     let Some(kitti) = crate::shared_kitti() else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
     let trajectory = Trajectory::kitti(&kitti, "08").unwrap();
-    let opts = SequenceOptions {
+    let source = semgraph::poses::read_poses(&kitti.join("poses/08.txt")).unwrap();
+    let mut opts = SequenceOptions {
         frames: Some(0..1),
         lidar: coarse_lidar(),
-        ..SequenceOptions::new(dir.path(), "08")
+        ..SequenceOptions::new(dir.path().join("still"), "08")
     };
+    opts.set_phenomenon(Phenomenon::BodyMotion, false);
+    simulate_sequence(&trajectory, &opts, &|_| {}).unwrap();
+    let still = SequenceDir::new(&dir.path().join("still"), "08");
+    let written = still.camera_poses().unwrap();
+    assert_eq!(written.len(), 4071);
+    let (dp, dr) = pose_gap(&written, &source);
+    assert!(dp < 1e-4 && dr < 1e-3, "{dp} m, {dr} deg");
+    // KITTI's poses carry the measured attitude: body motion only adds the vibration.
+    opts.set_phenomenon(Phenomenon::BodyMotion, true);
+    opts.out = dir.path().to_path_buf();
     simulate_sequence(&trajectory, &opts, &|_| {}).unwrap();
     let seq = SequenceDir::new(dir.path(), "08");
-    let source = semgraph::poses::read_poses(&kitti.join("poses/08.txt")).unwrap();
-    let written = seq.camera_poses().unwrap();
-    assert_eq!(written.len(), 4071);
-    for (a, b) in written.iter().zip(&source) {
-        assert!((a.to_homogeneous() - b.to_homogeneous()).abs().max() < 1e-6);
-    }
+    let (dp, dr) = pose_gap(&seq.camera_poses().unwrap(), &source);
+    eprintln!("KITTI 08 with vibration vs its poses: {dp:.4} m, {dr:.3} deg");
+    assert!(dp < 0.02 && dr < 0.25, "{dp} m, {dr} deg");
     let tr = read_calib(&kitti.join("calib/08.txt")).unwrap();
     let back = read_calib(&seq.calib()).unwrap();
     let d = (tr.to_homogeneous() - back.to_homogeneous()).abs().max();

@@ -6,7 +6,10 @@ mod files;
 mod predictions;
 mod revisit;
 
-use semsim::{LidarConfig, Trajectory, TrajectorySource};
+use semsim::{
+    LidarConfig, SensorPath, SequenceOptions, SimulatedScan, Trajectory, TrajectorySource, World,
+    simulate_sweep,
+};
 use std::path::PathBuf;
 
 /// `../shared` (or `$SEMLOOP_SHARED`), when it holds the KITTI poses.
@@ -33,5 +36,34 @@ pub fn coarse_lidar() -> LidarConfig {
         name: "hdl64-coarse".into(),
         azimuth_steps: 520,
         ..LidarConfig::hdl64()
+    }
+}
+
+/// A trajectory's world and sensor path with the default options (every phenomenon on), as
+/// `simulate_sequence` sets them up.
+pub struct Simulation {
+    /// The world.
+    pub world: World,
+    /// The sensor.
+    pub lidar: LidarConfig,
+    /// The sensor's path.
+    pub path: SensorPath,
+}
+
+impl Simulation {
+    /// The simulation of `trajectory` with `lidar` and the default options otherwise.
+    pub fn new(trajectory: &Trajectory, lidar: LidarConfig) -> Simulation {
+        let options = SequenceOptions::new("unused", "00");
+        let poses = trajectory.lidar_poses();
+        Simulation {
+            world: World::new(&poses, lidar.mount_height, options.world.clone()),
+            path: SensorPath::new(trajectory, &options.body_motion, 0),
+            lidar,
+        }
+    }
+
+    /// The scan of `frame`.
+    pub fn scan(&self, frame: usize) -> SimulatedScan {
+        simulate_sweep(&self.world, &self.lidar, &self.path, frame, frame as u64)
     }
 }

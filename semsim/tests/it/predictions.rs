@@ -1,8 +1,8 @@
 //! Predicted labels reach about the mIoU of RangeNet++ (52% on SemanticKITTI).
 
-use crate::{coarse_lidar, sequence_00};
+use crate::{Simulation, coarse_lidar, sequence_00};
 use semgraph::ClassMap;
-use semsim::{PredictionConfig, World, WorldConfig, predict_labels, simulate_scan};
+use semsim::{PredictionConfig, predict_labels};
 
 /// Mean IoU over the learning classes present in the ground truth.
 fn miou(truth: &[u8], predicted: &[u8], classes: usize) -> f64 {
@@ -29,13 +29,11 @@ fn miou(truth: &[u8], predicted: &[u8], classes: usize) -> f64 {
 #[test]
 fn predicted_labels_have_about_half_miou() {
     let trajectory = sequence_00();
-    let poses = trajectory.lidar_poses();
-    let lidar = coarse_lidar();
-    let world = World::new(&poses, lidar.mount_height, WorldConfig::default());
+    let simulation = Simulation::new(&trajectory, coarse_lidar());
     let map = ClassMap::semantic_kitti();
     let (mut truth, mut predicted) = (Vec::new(), Vec::new());
     for (k, frame) in [0usize, 600, 1200, 1800].into_iter().enumerate() {
-        let sim = simulate_scan(&world, &lidar, &poses[frame], frame as f32 / 10.0, k as u64);
+        let sim = simulation.scan(frame);
         let config = PredictionConfig {
             seed: k as u64,
             ..Default::default()

@@ -4,20 +4,14 @@
 //! heading difference removed: a node of one scan matches a node of the other of the same
 //! class whose centroid is within 2.5 m (one-to-one, greedy by distance).
 
-use crate::kitti_00;
+use crate::{Simulation, kitti_00};
 use nalgebra::Vector3;
 use semgraph::math::Iso3;
 use semgraph::{GraphConfig, LabelledScan, SemanticGraph, build_graph};
-use semsim::{LidarConfig, World, WorldConfig, simulate_scan};
+use semsim::LidarConfig;
 
-fn graph(world: &World, lidar: &LidarConfig, poses: &[Iso3], frame: usize) -> SemanticGraph {
-    let sim = simulate_scan(
-        world,
-        lidar,
-        &poses[frame],
-        frame as f32 / 10.0,
-        frame as u64,
-    );
+fn graph(simulation: &Simulation, frame: usize) -> SemanticGraph {
+    let sim = simulation.scan(frame);
     let scan = LabelledScan {
         scan: sim.scan,
         labels: sim.labels,
@@ -91,23 +85,19 @@ fn revisit_pairs(poses: &[Iso3], n: usize) -> Vec<(usize, usize)> {
 fn revisits_share_nodes_and_distant_places_do_not() {
     let Some(trajectory) = kitti_00() else { return };
     let poses = trajectory.lidar_poses();
-    let lidar = LidarConfig::hdl64();
-    let world = World::new(&poses, lidar.mount_height, WorldConfig::default());
+    let simulation = Simulation::new(&trajectory, LidarConfig::hdl64());
     let near = revisit_pairs(&poses, 3);
     assert_eq!(near.len(), 3, "sequence 00 has revisits");
     let mut near_rates = Vec::new();
     let mut far_rates = Vec::new();
     for &(i, j) in &near {
-        let (gi, gj) = (
-            graph(&world, &lidar, &poses, i),
-            graph(&world, &lidar, &poses, j),
-        );
+        let (gi, gj) = (graph(&simulation, i), graph(&simulation, j));
         near_rates.push(match_rate(&gi, &gj, yaw_between(&poses[i], &poses[j]), 2.5));
         // The place 50 m further along the first visit.
         let k = (i..poses.len())
             .find(|&k| distance(&poses[i], &poses[k]) >= 50.0)
             .expect("50 m further");
-        let gk = graph(&world, &lidar, &poses, k);
+        let gk = graph(&simulation, k);
         far_rates.push(match_rate(&gi, &gk, yaw_between(&poses[i], &poses[k]), 2.5));
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;

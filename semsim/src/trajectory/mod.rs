@@ -1,5 +1,7 @@
 //! Trajectories to simulate along: the real KITTI ground truth, or built-in generated loops.
 
+mod route;
+
 use crate::noise::mix;
 use crate::{Error, Result};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
@@ -14,8 +16,8 @@ pub enum TrajectorySource {
     /// The KITTI odometry ground truth: `DIR/poses/NN.txt` and `DIR/calib/NN.txt` (a
     /// `calib.txt` with a `Tr:` line), e.g. `../shared/kitti`.
     Kitti(PathBuf),
-    /// A built-in generated loop (two laps and a reverse lap of a city block), needing no
-    /// files.
+    /// A built-in generated drive through a street grid (see [`Trajectory::generated`]),
+    /// needing no files.
     Generated,
 }
 
@@ -28,6 +30,9 @@ pub struct Trajectory {
     pub camera_poses: Vec<Iso3>,
     /// LiDAR to camera (`Tr` of `calib.txt`).
     pub tr: Iso3,
+    /// Whether the poses carry the car's measured attitude (KITTI's GPS/IMU), so that body
+    /// pitch and roll are not derived again from the accelerations.
+    pub measured_attitude: bool,
 }
 
 /// A KITTI-like LiDAR-to-camera transform (x forward, y left, z up to the camera's x right,
@@ -72,28 +77,31 @@ impl Trajectory {
             name: poses_path.display().to_string(),
             camera_poses,
             tr,
+            measured_attitude: true,
         })
     }
 
-    /// A generated loop for `sequence`: a rounded-rectangle block (size varying with the
-    /// sequence name) driven twice counter-clockwise at 8 m/s, then once clockwise in the
-    /// opposite lane (a reverse loop, as in KITTI 08), with gentle hills. 10 poses a second.
+    /// A generated drive for `sequence` through a grid of 3 x 3 junctions (block sizes
+    /// varying with the sequence name): once round the outside, then through the middle
+    /// streets, partly in the same direction as before and partly in the opposite one, and
+    /// back round part of the outside the other way. Straight streets run through
+    /// junctions; corners are 10 m arcs; the car keeps 1.25 m right of a street's centre
+    /// line (so opposite-direction revisits are 2.5 m apart, inside the protocol's 3 m),
+    /// cruises at 8 m/s, slows to take corners at 2 m/s^2 of lateral acceleration, and
+    /// brakes and accelerates at 1.5 m/s^2, over gentle hills. 10 poses a second.
     pub fn generated(sequence: &str) -> Trajectory {
         let h = sequence
             .bytes()
             .fold(0x5eed_u64, |acc, b| mix(acc ^ u64::from(b)));
-        let a = 90.0 + (h % 61) as f64; // half length, metres
-        let b = 60.0 + ((h >> 8) % 41) as f64; // half width
-        let lidar = generated_lidar_poses(a, b, 0.8, 3.2);
+        let a = 90.0 + (h % 61) as f64; // block length, metres
+        let b = 70.0 + ((h >> 8) % 41) as f64; // block width
+        let lidar = route::drive(&route::GRID_ROUTE, [a, b]);
         let tr = default_tr();
         Trajectory {
-            name: format!(
-                "generated loop {sequence} ({:.0} x {:.0} m)",
-                2.0 * a,
-                2.0 * b
-            ),
+            name: format!("generated drive {sequence} ({:.0} x {:.0} m blocks)", a, b),
             camera_poses: camera_poses(&lidar, &tr),
             tr,
+            measured_attitude: false,
         }
     }
 
@@ -107,80 +115,55 @@ impl Trajectory {
         self.camera_poses.is_empty()
     }
 
+    /// A straight drive along x at `speed(t)` m/s, `frames` poses at 10 Hz (test scenes).
+    #[cfg(test)]
+    pub(crate) fn straight(frames: usize, speed: impl Fn(f64) -> f64) -> Trajectory {
+        let mut x = 0.0;
+        let lidar: Vec<Iso3> = (0..frames)
+            .map(|k| {
+                let p = Isometry3::translation(x, 0.0, 0.0);
+                x += speed(k as f64 / 10.0) / 10.0;
+                p
+            })
+            .collect();
+        let tr = default_tr();
+        Trajectory {
+            name: "straight".into(),
+            camera_poses: camera_poses(&lidar, &tr),
+            tr,
+            measured_attitude: false,
+        }
+    }
+
     /// The LiDAR poses (`Tr^-1 * P * Tr`), in the world of the first LiDAR frame (z up).
     pub fn lidar_poses(&self) -> Vec<Iso3> {
         lidar_poses(&self.camera_poses, &self.tr)
     }
 }
 
-/// LiDAR poses of two laps and a reverse lap of the superellipse `|x/a|^4 + |y/b|^4 = 1`,
-/// one pose every `step` metres, the reverse lap shifted `lane` metres outwards; expressed
-/// relative to the first pose.
-fn generated_lidar_poses(a: f64, b: f64, step: f64, lane: f64) -> Vec<Iso3> {
-    let n = 20_000;
-    let curve = |scale: f64| -> Vec<[f64; 2]> {
-        (0..=n)
-            .map(|i| {
-                let th = std::f64::consts::TAU * i as f64 / n as f64;
-                let (s, c) = th.sin_cos();
-                let f = |v: f64| v.signum() * v.abs().sqrt();
-                [(a + scale) * f(c), (b + scale) * f(s)]
-            })
-            .collect()
-    };
-    let resample = |pts: &[[f64; 2]]| -> Vec<[f64; 2]> {
-        let mut out = vec![pts[0]];
-        let mut carry = 0.0;
-        for w in pts.windows(2) {
-            let seg = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
-            let mut s = step - carry;
-            while s <= seg {
-                let t = s / seg;
-                out.push([
-                    w[0][0] + t * (w[1][0] - w[0][0]),
-                    w[0][1] + t * (w[1][1] - w[0][1]),
-                ]);
-                s += step;
-            }
-            carry = seg - (s - step);
-        }
-        out.pop(); // the closing point repeats the first
-        out
-    };
-    let lap = resample(&curve(0.0));
-    let mut reverse = resample(&curve(lane));
-    reverse.reverse();
-    let mut path: Vec<[f64; 2]> = lap.iter().chain(&lap).copied().collect();
-    path.extend(reverse);
-    let m = path.len();
-    let hill = |p: [f64; 2]| 1.5 * (p[0] / 70.0).sin() + 1.0 * (p[1] / 45.0).cos();
-    let poses: Vec<Iso3> = (0..m)
-        .map(|i| {
-            let (p, q) = (path[i], path[(i + 1) % m]);
-            let yaw = (q[1] - p[1]).atan2(q[0] - p[0]);
-            let pitch = -(hill(q) - hill(p)).atan2(step);
-            Isometry3::from_parts(
-                Translation3::new(p[0], p[1], hill(p)),
-                UnitQuaternion::from_euler_angles(0.0, pitch, yaw),
-            )
-        })
-        .collect();
-    let first_inv = poses[0].inverse();
-    poses.iter().map(|p| first_inv * p).collect()
-}
-
-/// Position of a pose.
-#[cfg(test)]
-fn position(p: &Iso3) -> nalgebra::Vector3<f64> {
-    p.translation.vector
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use semgraph::pairs::protocol_distance;
+
+    /// Pairs of frames at least 100 apart within the protocol's 3 m, with the cosine of
+    /// their heading difference.
+    fn revisits(t: &Trajectory) -> Vec<(usize, usize, f64)> {
+        let heading = |p: &Iso3| p.rotation * nalgebra::Vector3::x();
+        let lidar = t.lidar_poses();
+        let mut out = Vec::new();
+        for i in (0..t.len()).step_by(5) {
+            for j in (i + 100..t.len()).step_by(5) {
+                if protocol_distance(&t.camera_poses[i], &t.camera_poses[j]) <= 3.0 {
+                    out.push((i, j, heading(&lidar[i]).dot(&heading(&lidar[j]))));
+                }
+            }
+        }
+        out
+    }
 
     #[test]
-    fn generated_loop_revisits_in_both_directions() {
+    fn generated_drives_revisit_in_both_directions_and_cross_at_junctions() {
         let t = Trajectory::generated("00");
         assert!(t.len() > 1500, "{}", t.len());
         assert!(
@@ -189,23 +172,19 @@ mod tests {
                 .max()
                 < 1e-9
         );
+        let pairs = revisits(&t);
+        let same = pairs.iter().filter(|p| p.2 > 0.95).count();
+        let opposite = pairs.iter().filter(|p| p.2 < -0.95).count();
+        let crossing = pairs.iter().filter(|p| p.2.abs() < 0.3).count();
+        eprintln!("revisits: {same} same direction, {opposite} opposite, {crossing} crossing");
+        assert!(
+            same >= 50 && opposite >= 20 && crossing >= 2,
+            "{same} {opposite} {crossing}"
+        );
+        // Straight streets at cruising speed: 0.8 m a frame.
         let lidar = t.lidar_poses();
-        let heading = |p: &Iso3| p.rotation * nalgebra::Vector3::x();
-        // A later lap passes the first lap's poses in the same direction.
-        let same = lidar[200..].iter().any(|p| {
-            (position(p) - position(&lidar[10])).norm() < 0.5
-                && heading(p).dot(&heading(&lidar[10])) > 0.99
-        });
-        assert!(same);
-        // Steps of 0.8 m.
-        let step = (position(&lidar[1]) - position(&lidar[0])).norm();
-        assert!((step - 0.8).abs() < 0.05, "{step}");
-        // The last lap runs the other way: some pose near frame 10 heads opposite.
-        let opposite = lidar[200..].iter().any(|p| {
-            (position(p) - position(&lidar[10])).norm() < 5.0
-                && heading(p).dot(&heading(&lidar[10])) < -0.9
-        });
-        assert!(opposite);
+        let step = (lidar[20].translation.vector - lidar[19].translation.vector).norm();
+        assert!((step - 0.8).abs() < 0.01, "{step}");
         assert_ne!(Trajectory::generated("05").len(), t.len());
     }
 }
