@@ -118,26 +118,14 @@ impl Shape {
 
     /// The shape ready for many ray casts (a box's rotation as sine and cosine).
     pub(crate) fn prepare(&self) -> Prepared {
-        match *self {
-            Shape::Box { center, yaw, half } => {
-                let (s, c) = yaw.sin_cos();
-                Prepared::Box {
-                    center,
-                    sin: s,
-                    cos: c,
-                    half,
-                }
-            }
-            Shape::Cylinder {
-                base,
-                radius,
-                height,
-            } => Prepared::Cylinder {
-                base,
-                radius,
-                height,
-            },
-            Shape::Ellipsoid { center, radii } => Prepared::Ellipsoid { center, radii },
+        let (sin, cos) = match *self {
+            Shape::Box { yaw, .. } => yaw.sin_cos(),
+            _ => (0.0, 1.0),
+        };
+        Prepared {
+            shape: *self,
+            sin,
+            cos,
         }
     }
 
@@ -148,42 +136,27 @@ impl Shape {
     }
 }
 
-/// A shape prepared for ray casts.
+/// A shape prepared for ray casts: a box's yaw as sine and cosine.
 #[derive(Clone, Copy, Debug)]
-pub(crate) enum Prepared {
-    Box {
-        center: Vector,
-        sin: f32,
-        cos: f32,
-        half: Vector,
-    },
-    Cylinder {
-        base: Vector,
-        radius: f32,
-        height: f32,
-    },
-    Ellipsoid {
-        center: Vector,
-        radii: Vector,
-    },
+pub(crate) struct Prepared {
+    shape: Shape,
+    sin: f32,
+    cos: f32,
 }
 
 impl Prepared {
     /// As [`Shape::intersect`].
     pub(crate) fn intersect(&self, o: Vector, d: Vector, max_t: f32) -> Option<Span> {
-        let span = match *self {
-            Prepared::Box {
-                center,
-                sin,
-                cos,
-                half,
-            } => intersect_box(o - center, d, sin, cos, half),
-            Prepared::Cylinder {
+        let span = match self.shape {
+            Shape::Box { center, half, .. } => {
+                intersect_box(o - center, d, self.sin, self.cos, half)
+            }
+            Shape::Cylinder {
                 base,
                 radius,
                 height,
             } => intersect_cylinder(o - base, d, radius, height),
-            Prepared::Ellipsoid { center, radii } => intersect_ellipsoid(o - center, d, radii),
+            Shape::Ellipsoid { center, radii } => intersect_ellipsoid(o - center, d, radii),
         }?;
         (span.t_in <= max_t).then_some(span)
     }

@@ -3,7 +3,8 @@
 use crate::progress::bar;
 use anyhow::{Context, bail};
 use semsim::{
-    LidarConfig, SequenceOptions, Trajectory, TrajectorySource, WorldConfig, simulate_sequence,
+    LidarConfig, Phenomenon, SequenceOptions, Trajectory, TrajectorySource, WorldConfig,
+    simulate_sequence,
 };
 use std::ops::Range;
 use std::path::PathBuf;
@@ -23,9 +24,15 @@ pub struct Args {
     /// Frames to consider, `A..B` (end exclusive), before the stride.
     #[arg(long, value_parser = parse_range)]
     frames: Option<Range<usize>>,
-    /// Seed of the world and the sensor noise.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the world and the sensor noise (give each sequence its own, so that no two
+    /// sequences share a place).
+    #[arg(long, alias = "world-seed", default_value_t = 0)]
     seed: u64,
+    /// The phenomena of real scans to model: `all`, `none`, or a comma-separated list of
+    /// motion-distortion, body-motion, ray-drop, remission, porous-vegetation,
+    /// parked-turnover, repetition, terrain.
+    #[arg(long, default_value = "all")]
+    phenomena: String,
     /// Sensor: `hdl64`, `hdl32`, `vlp16`, `os1-64`, or a JSON file of `semsim::LidarConfig`.
     #[arg(long, default_value = "hdl64")]
     lidar: String,
@@ -85,7 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         other => bail!("--trajectory {other}: expected kitti, generated or auto"),
     };
     let trajectory = Trajectory::load(&source, &args.sequence)?;
-    let options = SequenceOptions {
+    let mut options = SequenceOptions {
         stride: args.stride.max(1),
         frames: args.frames.clone(),
         world: WorldConfig {
@@ -97,6 +104,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         jobs: args.jobs,
         ..SequenceOptions::new(&args.out, &args.sequence)
     };
+    let phenomena = Phenomenon::parse_list(&args.phenomena)
+        .map_err(|e| anyhow::anyhow!("--phenomena {}: {e}", args.phenomena))?;
+    options.set_phenomena(&phenomena);
     let frames = options.frame_list(trajectory.len());
     if frames.is_empty() {
         bail!(

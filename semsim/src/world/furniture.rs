@@ -7,6 +7,20 @@ use crate::noise::{Dice, value_noise};
 use crate::shapes::{Primitive, Shape};
 use parry3d::math::Vector;
 
+/// With probability `chance`, a spot `inset` metres beyond the road edge of a site near the
+/// street, keeping others `radius` metres away.
+fn edge_spot(site: &Site, dice: &mut Dice, chance: f32, inset: f32, radius: f32) -> Option<Spot> {
+    if site.hit.dist > site.profile.curb_out() + 6.0 || !dice.chance(chance) {
+        return None;
+    }
+    Some(Spot {
+        at: site.snap(site.profile.road_half + inset),
+        radius,
+        yaw: site.street_yaw(),
+        form: Form::Free,
+    })
+}
+
 impl World {
     /// A fence or hedge section along the property line, where the side has one.
     pub(super) fn boundary_spot(&self, site: &Site) -> Option<Spot> {
@@ -22,30 +36,14 @@ impl World {
         })
     }
 
-    /// A lamp pole at the road edge.
+    /// A lamp pole at the road edge, in 85% of the cells near a street.
     pub(super) fn pole_spot(&self, site: &Site, dice: &mut Dice) -> Option<Spot> {
-        if site.hit.dist > site.profile.curb_out() + 6.0 || !dice.chance(0.85) {
-            return None;
-        }
-        Some(Spot {
-            at: site.snap(site.profile.road_half + 0.5),
-            radius: 10.0,
-            yaw: site.street_yaw(),
-            form: Form::Free,
-        })
+        edge_spot(site, dice, 0.85, 0.5, 10.0)
     }
 
-    /// A traffic sign at the road edge.
+    /// A traffic sign at the road edge, in 55% of the cells near a street.
     pub(super) fn sign_spot(&self, site: &Site, dice: &mut Dice) -> Option<Spot> {
-        if site.hit.dist > site.profile.curb_out() + 6.0 || !dice.chance(0.55) {
-            return None;
-        }
-        Some(Spot {
-            at: site.snap(site.profile.road_half + 0.9),
-            radius: 7.0,
-            yaw: site.street_yaw(),
-            form: Form::Free,
-        })
+        edge_spot(site, dice, 0.55, 0.9, 7.0)
     }
 
     /// A 16 m section of fence or hedge, unless one of its ends would reach a street.
