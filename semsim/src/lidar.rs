@@ -206,6 +206,40 @@ impl LidarConfig {
         if !(self.mount_height.is_finite() && self.mount_height > 0.0) {
             return Err(format!("mount height {}", self.mount_height));
         }
+        let positive = [
+            ("motion_distortion.rate_hz", self.motion_distortion.rate_hz),
+            (
+                "ray_drop.range_at_80_percent",
+                self.ray_drop.range_at_80_percent,
+            ),
+            ("ray_drop.threshold_spread", self.ray_drop.threshold_spread),
+            ("remission.reference_range", self.remission.reference_range),
+        ];
+        if let Some((name, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+            return Err(format!("{name} {v} must be positive"));
+        }
+        let non_negative = [
+            (
+                "ray_drop.incidence_exponent",
+                self.ray_drop.incidence_exponent,
+            ),
+            (
+                "ray_drop.noise_at_threshold",
+                self.ray_drop.noise_at_threshold,
+            ),
+            (
+                "remission.incidence_exponent",
+                self.remission.incidence_exponent,
+            ),
+            ("remission.range_exponent", self.remission.range_exponent),
+            ("remission.noise", self.remission.noise),
+        ];
+        if let Some((name, v)) = non_negative
+            .iter()
+            .find(|(_, v)| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(format!("{name} {v} must be at least 0"));
+        }
         Ok(())
     }
 
@@ -286,5 +320,17 @@ mod tests {
         let err = LidarConfig::from_file(&path).unwrap_err();
         assert!(err.to_string().contains("sensor.json"), "{err}");
         assert!(err.to_string().contains("dropout"), "{err}");
+        c.dropout = 0.0;
+        c.motion_distortion.rate_hz = 0.0;
+        std::fs::write(&path, c.to_json()).unwrap();
+        let err = LidarConfig::from_file(&path).unwrap_err();
+        assert!(err.to_string().contains("rate_hz"), "{err}");
+        // A file written before the phenomena existed still reads, with them on.
+        let old = r#"{"name": "old", "elevations_deg": [0.0, -10.0], "azimuth_steps": 100,
+            "max_range": 100.0, "min_range": 1.0, "range_noise": 0.02, "dropout": 0.0,
+            "far_dropout": 0.0, "mount_height": 1.73}"#;
+        std::fs::write(&path, old).unwrap();
+        let read = LidarConfig::from_file(&path).unwrap();
+        assert!(read.motion_distortion.enabled && read.ray_drop.enabled);
     }
 }

@@ -118,6 +118,10 @@ pub fn simulate_sequence(
         .lidar
         .validate()
         .map_err(|reason| Error::config("lidar", reason))?;
+    options
+        .world
+        .validate()
+        .map_err(|reason| Error::config("world", reason))?;
     if trajectory.is_empty() {
         return Err(Error::trajectory(&trajectory.name, "no poses"));
     }

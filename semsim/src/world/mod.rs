@@ -74,6 +74,51 @@ impl Default for WorldConfig {
     }
 }
 
+impl WorldConfig {
+    /// Checks that the values make sense.
+    ///
+    /// # Errors
+    /// A message naming the first bad field.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let p = &self.parked_cars;
+        if !(0.0..=1.0).contains(&p.occupancy) {
+            return Err(format!(
+                "parked_cars.occupancy {} is not a probability",
+                p.occupancy
+            ));
+        }
+        let positive = [
+            ("parked_cars.mean_stay_s", p.mean_stay_s),
+            ("repetition.tree_spacing", self.repetition.tree_spacing),
+            (
+                "porous_vegetation.mean_free_path",
+                self.porous_vegetation.mean_free_path,
+            ),
+            ("terrain.roughness_scale", self.terrain.roughness_scale),
+        ];
+        if let Some((name, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+            return Err(format!("{name} {v} must be positive"));
+        }
+        let non_negative = [
+            ("moving_vehicles_per_km", self.moving_vehicles_per_km),
+            ("moving_people_per_km", self.moving_people_per_km),
+            ("terrain.camber", self.terrain.camber),
+            ("terrain.curb_height", self.terrain.curb_height),
+            ("terrain.roughness", self.terrain.roughness),
+        ];
+        if let Some((name, v)) = non_negative
+            .iter()
+            .find(|(_, v)| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(format!("{name} {v} must be at least 0"));
+        }
+        if self.repetition.designs == 0 {
+            return Err("repetition.designs must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
 /// The world around a trajectory.
 #[derive(Clone, Debug)]
 pub struct World {

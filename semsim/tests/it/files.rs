@@ -137,6 +137,10 @@ fn runs_resume_and_refuse_other_settings() {
     };
     let err = simulate_sequence(&trajectory, &other, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("semsim.json"), "{err}");
+    let mut bad = options(dir.path());
+    bad.world.parked_cars.occupancy = 1.5;
+    let err = simulate_sequence(&trajectory, &bad, &|_| {}).unwrap_err();
+    assert!(err.to_string().contains("occupancy"), "{err}");
 }
 
 #[test]
