@@ -3,14 +3,19 @@
 error against the sequence's poses.txt.
 
     pip install kiss-icp
-    python3 scripts/kiss_icp_ate.py --dataset DIR --sequence 00 [--frames 0:1000] --out FILE
+    python3 scripts/kiss_icp_ate.py --dataset DIR --sequence 00 [--frames 0:1000] [--deskew] --out FILE
 
 Reads DIR/sequences/NN/velodyne/NNNNNN.bin (x, y, z, remission as float32), runs KISS-ICP
-(its default configuration: 100 m range, voxel size 1 m, adaptive threshold) with deskewing,
-each point stamped by its azimuth as a spinning LiDAR records it (0 at the start of the sweep,
-behind the sensor, 0.5 facing forward, KISS-ICP's convention for KITTI; the simulated scans'
-timestamp is the middle of the sweep, as KITTI's), and writes the estimated LiDAR poses in
-the camera frame, in the KITTI poses format (12 numbers a line), to FILE.
+(its default configuration: 100 m range, voxel size 1 m, adaptive threshold), and writes the
+estimated LiDAR poses in the camera frame, in the KITTI poses format (12 numbers a line), to
+FILE.
+
+Without `--deskew` the scans are registered as they are, as KISS-ICP runs on KITTI odometry
+(its KITTI loader gives no point times: KITTI's odometry scans are already compensated for
+the ego-motion, says the devkit's readme). With `--deskew` each point is stamped by its
+azimuth as a spinning LiDAR records it (0 at the start of the sweep, behind the sensor, 0.5
+facing forward; the simulated scans' timestamp is the middle of the sweep) and KISS-ICP
+deskews it with its constant-velocity model.
 
 KITTI's own scans need KISS-ICP's vertical-angle correction (a calibration error of the real
 sensor); simulated scans do not have that error, so it is not applied.
@@ -69,6 +74,7 @@ def main():
     parser.add_argument("--dataset", required=True)
     parser.add_argument("--sequence", required=True)
     parser.add_argument("--frames", default=None, help="A:B, end exclusive")
+    parser.add_argument("--deskew", action="store_true")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
 
@@ -88,6 +94,7 @@ def main():
         sys.exit(f"{seq}/velodyne: {len(missing)} of {len(frames)} scans missing (first {missing[0]:06d})")
 
     config = KISSConfig()
+    config.data.deskew = args.deskew
     config.mapping.voxel_size = config.data.max_range / 100.0
     config.registration.max_num_threads = 1
     odometry = KissICP(config)
@@ -95,7 +102,8 @@ def main():
     for k, f in enumerate(frames):
         scan = np.fromfile(os.path.join(seq, "velodyne", f"{f:06d}.bin"), dtype=np.float32)
         points = scan.reshape(-1, 4)[:, :3].astype(np.float64)
-        odometry.register_frame(points, azimuth_timestamps(points))
+        stamps = azimuth_timestamps(points) if args.deskew else np.array([])
+        odometry.register_frame(points, stamps)
         estimated.append(odometry.last_pose.copy())
         if k % 100 == 0:
             print(f"frame {f}", file=sys.stderr)
@@ -122,7 +130,7 @@ def main():
         "ate_rmse_m": ate,
         "end_point_error_m": end,
         "alignment": "SE(3) Umeyama, no scale",
-        "deskew": True,
+        "deskew": args.deskew,
     }
     with open(args.out + ".json", "w") as f:
         json.dump(result, f, indent=2)

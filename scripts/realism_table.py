@@ -11,7 +11,8 @@ For each row it simulates, along the real KITTI trajectories in ../shared/kitti 
     frames were simulated) with the released checkpoint
     (../shared/reference/checkpoints/slc_fusion_best.pth), and reports max F1 on all pairs
     and on revisits only (positives at least 100 frames apart, negatives unchanged);
-  - 00, frames 0..1000, and runs KISS-ICP on it (scripts/kiss_icp_ate.py).
+  - 00, frames 0..1000, and runs KISS-ICP on it (scripts/kiss_icp_ate.py) as on KITTI
+    odometry (no deskewing), and for the rows with motion distortion also with deskewing.
 Scans are deleted once their graphs (or odometry) are done; graphs, pair lists, scores and
 results stay in DIR/ROW/. Every step is skipped when its output exists, so a stopped run
 resumes. Binaries: target/release/xtask (build it with `cargo build --release -p xtask`).
@@ -155,14 +156,29 @@ def place_recognition(row_dir, row, seq, stride):
 
 
 def odometry(row_dir, row):
-    out = os.path.join(row_dir, "kiss_icp_00.txt")
-    if not os.path.exists(out + ".json"):
-        simulate(row_dir, row, "00", 1, "0..1000")
-        run([sys.executable, os.path.join(ROOT, "scripts", "kiss_icp_ate.py"), "--dataset",
-             os.path.join(row_dir, "dataset"), "--sequence", "00", "--frames", "0:1000",
-             "--out", out], os.path.join(row_dir, "log.txt"))
-        drop_scans(row_dir, "00")
-    return json.load(open(out + ".json"))
+    """KISS-ICP's ATE without deskewing, and with it where the row has motion distortion."""
+    modes = [("", [])]
+    if row in ("motion-distortion", "all"):
+        modes.append(("_deskew", ["--deskew"]))
+    outs = [(os.path.join(row_dir, f"kiss_icp_00{tag}.txt"), flags) for tag, flags in modes]
+    for out, flags in outs:
+        if not os.path.exists(out + ".json"):
+            simulate(row_dir, row, "00", 1, "0..1000")
+            run([sys.executable, os.path.join(ROOT, "scripts", "kiss_icp_ate.py"), "--dataset",
+                 os.path.join(row_dir, "dataset"), "--sequence", "00", "--frames", "0:1000",
+                 "--out", out] + flags, os.path.join(row_dir, "log.txt"))
+    drop_scans(row_dir, "00")
+    result = json.load(open(outs[0][0] + ".json"))
+    if len(outs) > 1:
+        result["ate_rmse_m_deskewed"] = json.load(open(outs[1][0] + ".json"))["ate_rmse_m"]
+    return result
+
+
+def ate(r):
+    text = f"{r['ate_rmse_m']:.3f}"
+    if "ate_rmse_m_deskewed" in r:
+        text += f" ({r['ate_rmse_m_deskewed']:.3f} deskewed)"
+    return text
 
 
 def table(work, rows):
@@ -180,7 +196,7 @@ def table(work, rows):
         lines.append(
             f"| {row} | {a['max_f1']:.3f} / {a['max_f1_revisits']:.3f} "
             f"| {b['max_f1']:.3f} / {b['max_f1_revisits']:.3f} | pending | pending "
-            f"| {r['00']['ate_rmse_m']:.3f} |"
+            f"| {ate(r['00'])} |"
         )
     return "\n".join(lines) + "\n"
 

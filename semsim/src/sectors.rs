@@ -43,6 +43,49 @@ fn sector_of(phi: f32) -> usize {
     ((f * SECTORS as f32) as isize).rem_euclid(SECTORS as isize) as usize
 }
 
+/// `atan2(y, x)` to within about 1e-5 radians (an odd minimax polynomial of `atan` on
+/// `[-1, 1]`, Abramowitz and Stegun 4.4.49's form), without a call into libm.
+fn approx_atan2(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    if den == 0.0 {
+        return y.atan2(x);
+    }
+    let t = num / den;
+    let t2 = t * t;
+    let mut a = t
+        * (0.999_977_26
+            + t2 * (-0.332_623_47
+                + t2 * (0.193_543_46
+                    + t2 * (-0.116_432_87 + t2 * (0.052_653_32 - 0.011_721_2 * t2)))));
+    if ay > ax {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    if y < 0.0 { -a } else { a }
+}
+
+/// How far (radians) [`approx_atan2`] may be from `atan2`, with a margin.
+const APPROX_ATAN_GUARD: f32 = 1e-4;
+
+/// The sector of the horizontal direction `(x, y)`: from the approximate angle, or from the
+/// exact one when the approximation lies within its error of a sector border (so the
+/// answer is always the exact angle's sector).
+fn sector_of_direction(x: f32, y: f32) -> usize {
+    let phi = approx_atan2(y, x);
+    let f = (phi + std::f32::consts::PI) / std::f32::consts::TAU * SECTORS as f32;
+    let frac = f - f.floor();
+    let guard = APPROX_ATAN_GUARD / std::f32::consts::TAU * SECTORS as f32;
+    if frac < guard || frac > 1.0 - guard {
+        sector_of(y.atan2(x))
+    } else {
+        sector_of(phi)
+    }
+}
+
 /// `a` wrapped into `(-pi, pi]`.
 fn wrap(a: f32) -> f32 {
     let t = (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU);
@@ -149,7 +192,7 @@ impl Sectors {
             }
             return found;
         }
-        let s = sector_of(d[1].atan2(d[0]));
+        let s = sector_of_direction(d[0], d[1]);
         let slope = d[2] / h;
         for e in &self.entries[self.offsets[s] as usize..self.offsets[s + 1] as usize] {
             if e.near >= best * h {
@@ -172,6 +215,28 @@ impl Sectors {
 mod tests {
     use super::*;
     use parry3d::math::Vector;
+
+    #[test]
+    fn the_approximate_angle_gives_the_exact_sector() {
+        let mut worst = 0.0f32;
+        for k in 0..200_000 {
+            let a = k as f32 * 0.000_031_4 - 3.2;
+            let r = 0.1 + (k % 7) as f32;
+            let (x, y) = (r * a.cos(), r * a.sin());
+            worst = worst.max((approx_atan2(y, x) - y.atan2(x)).abs());
+            assert_eq!(sector_of_direction(x, y), sector_of(y.atan2(x)), "{x} {y}");
+        }
+        assert!(worst < APPROX_ATAN_GUARD / 4.0, "{worst}");
+        for (x, y) in [
+            (1.0, 0.0),
+            (0.0, 1.0),
+            (-1.0, 0.0),
+            (0.0, -1.0),
+            (-1.0, -0.0),
+        ] {
+            assert_eq!(sector_of_direction(x, y), sector_of(f32::atan2(y, x)));
+        }
+    }
 
     #[test]
     fn sectors_find_what_a_brute_force_search_finds() {

@@ -81,26 +81,25 @@ impl World {
 
     /// Height and class of the ground at `(x, y)`.
     fn surface(&self, x: f32, y: f32) -> (f32, u16) {
-        let (h, hit) = self.height_at(x, y);
-        (h, self.class_of(hit.as_ref(), x, y))
+        let (h, street) = self.height_at(x, y);
+        (h, self.class_of(street.as_ref(), x, y))
     }
 
-    /// Height of the ground at `(x, y)`, and the street there.
-    fn height_at(&self, x: f32, y: f32) -> (f32, Option<RoadHit>) {
+    /// Height of the ground at `(x, y)`, and the street there with its profile.
+    fn height_at(&self, x: f32, y: f32) -> (f32, Option<(RoadHit, Profile)>) {
         let base = self.ground.height(x, y);
-        let hit = self.road.nearest(x, y);
+        let street = self.road.nearest(x, y).map(|h| (h, self.profile(&h)));
         let terrain = &self.config.terrain;
         if !terrain.enabled {
-            return (base, hit);
+            return (base, street);
         }
         let rough = || {
             let n = value_noise(self.config.seed, 70, x, y, terrain.roughness_scale);
             terrain.roughness * (n - 0.5)
         };
-        let offset = match &hit {
+        let offset = match &street {
             None => rough(),
-            Some(h) => {
-                let p = self.profile(h);
+            Some((h, p)) => {
                 let edge = -terrain.camber * p.road_half;
                 let curb = if p.sidewalk > 0.0 {
                     terrain.curb_height
@@ -118,16 +117,16 @@ impl World {
                 }
             }
         };
-        (base + offset, hit)
+        (base + offset, street)
     }
 
-    /// The class of the ground at `(x, y)`, on the street of `hit` if any.
-    fn class_of(&self, hit: Option<&RoadHit>, x: f32, y: f32) -> u16 {
-        let Some(hit) = hit else {
+    /// The class of the ground at `(x, y)`, on the street (a road hit and its profile) there
+    /// if any.
+    fn class_of(&self, street: Option<&(RoadHit, Profile)>, x: f32, y: f32) -> u16 {
+        let Some((hit, p)) = street else {
             return class::TERRAIN;
         };
-        let p = self.profile(hit);
-        match class_across(&p, hit.dist) {
+        match class_across(p, hit.dist) {
             class::TERRAIN
                 if p.urban > 0.75 && value_noise(self.config.seed, 41, x, y, 25.0) > 0.6 =>
             {
@@ -170,13 +169,13 @@ impl World {
         max_t: f32,
     ) -> Option<(f32, u16)> {
         let at = |t: f32| (o[0] + t * d[0], o[1] + t * d[1]);
-        let done = |t: f32, hit: Option<RoadHit>| {
+        let done = |t: f32, street: Option<(RoadHit, Profile)>| {
             let (x, y) = at(t);
-            (t > 0.0 && t <= max_t).then(|| (t, self.class_of(hit.as_ref(), x, y)))
+            (t > 0.0 && t <= max_t).then(|| (t, self.class_of(street.as_ref(), x, y)))
         };
         if !self.config.terrain.enabled {
             let (x, y) = at(t0);
-            return done(t0, self.road.nearest(x, y));
+            return done(t0, self.road.nearest(x, y).map(|h| (h, self.profile(&h))));
         }
         // g(t) > 0: the ray is above the ground.
         let (mut above, mut below) = (0.0f32, f32::INFINITY);
@@ -185,11 +184,11 @@ impl World {
         let mut previous: Option<(f32, f32)> = None;
         for _ in 0..8 {
             let (x, y) = at(t);
-            let (h, hit) = self.height_at(x, y);
-            last = hit;
+            let (h, street) = self.height_at(x, y);
+            last = street;
             let g = o[2] + t * d[2] - h;
             if g.abs() < 0.01 {
-                return done(t, hit);
+                return done(t, street);
             }
             if g > 0.0 {
                 above = above.max(t);
