@@ -2,11 +2,13 @@
 //! model on some sequences and evaluate it on others with the paper's protocol, and write the
 //! measured table.
 
-use crate::protocol::{PairEvaluation, encode_pair_frames, frame_input, score_cached_pairs};
+use crate::protocol::{PairEvaluation, encode_pair_frames, score_cached_pairs};
 use crate::{Error, Result};
 use burn::module::AutodiffModule;
 use burn::tensor::backend::AutodiffBackend;
-use semgat::training::{TrainingConfig, TrainingPair, train};
+use semgat::training::{
+    GraphPair, GraphPairs, Progress as TrainingProgress, Run, TrainingConfig, train,
+};
 use semgat::{ModelConfig, checkpoint};
 use semgraph::batch::{build_sequence_graphs, graph_path};
 use semgraph::dataset::SequenceDir;
@@ -158,26 +160,31 @@ pub fn reproduce<B: AutodiffBackend>(
     lap("simulate + graphs + pairs", &mut seconds);
 
     let model_config = ModelConfig::paper();
-    let mut training_pairs = Vec::new();
+    let mut training_pairs = GraphPairs::new();
     for name in &config.train_sequences {
         let s = &sequences[name];
+        let mut index = BTreeMap::new();
         for p in &s.pairs.pairs {
-            if let (Some(a), Some(b)) = (s.graphs.get(&p.i), s.graphs.get(&p.j)) {
-                training_pairs.push(TrainingPair {
-                    first: frame_input(a, &model_config.encoder, p.i, config.seed),
-                    second: frame_input(b, &model_config.encoder, p.j, config.seed),
+            for f in [p.i, p.j] {
+                if let (None, Some(g)) = (index.get(&f), s.graphs.get(&f)) {
+                    index.insert(f, training_pairs.push_graph(g.clone()));
+                }
+            }
+            if let (Some(&first), Some(&second)) = (index.get(&p.i), index.get(&p.j)) {
+                training_pairs.push_pair(GraphPair {
+                    first,
+                    second,
                     positive: p.positive,
-                });
+                })?;
             }
         }
     }
-    let trained = train::<B>(
-        &model_config,
-        &training_pairs,
-        &config.training,
-        device,
-        &|epoch, total| progress("training", epoch, total),
-    )?;
+    let run = Run::new(&model_config, &config.training, &training_pairs);
+    let trained = train::<B>(&run, device, &mut |p| {
+        if let TrainingProgress::Epoch { report, .. } = p {
+            progress("training", report.epoch, config.training.epochs);
+        }
+    })?;
     checkpoint::save(
         &trained.model,
         &model_config,
@@ -217,7 +224,7 @@ pub fn reproduce<B: AutodiffBackend>(
     let report = Report {
         sequences: results,
         training_pairs: training_pairs.len(),
-        final_loss: trained.final_loss,
+        final_loss: trained.final_loss(),
         parameters: checkpoint::parameter_count(&model),
         seconds,
     };

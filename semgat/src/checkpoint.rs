@@ -4,7 +4,7 @@ use crate::model::{Model, ModelConfig, ModelKind};
 use crate::{Error, Result};
 use burn::module::Module;
 use burn::prelude::*;
-use burn::record::{FullPrecisionSettings, NamedMpkFileRecorder};
+use burn::record::{FullPrecisionSettings, NamedMpkBytesRecorder, Record, Recorder};
 use burn_store::{ApplyError, ModuleSnapshot, PytorchStore};
 use std::path::{Path, PathBuf};
 
@@ -226,52 +226,90 @@ pub fn record_paths(stem: &Path) -> (PathBuf, PathBuf) {
     (stem.with_extension("mpk"), stem.with_extension("json"))
 }
 
-/// Saves `model` in the project's format: a burn named MessagePack record (full precision)
-/// at `stem.mpk` and its configuration at `stem.json`. Returns the record's path.
+/// A burn record as named MessagePack bytes (full precision), the content of a `.mpk` file;
+/// `path` names the file in errors.
+pub(crate) fn record_to_bytes<B: Backend, R: Record<B>>(record: R, path: &Path) -> Result<Vec<u8>> {
+    Recorder::<B>::record(
+        &NamedMpkBytesRecorder::<FullPrecisionSettings>::new(),
+        record,
+        (),
+    )
+    .map_err(|e| Error::Record {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+/// Writes a burn record to `path` atomically (temporary file, then rename).
 ///
 /// # Errors
-/// [`Error::Record`] or [`Error::Io`] naming the file that could not be written.
+/// [`Error::Record`] or [`Error::Graph`] (I/O) naming the file.
+pub(crate) fn write_record<B: Backend, R: Record<B>>(record: R, path: &Path) -> Result<()> {
+    let bytes = record_to_bytes::<B, R>(record, path)?;
+    Ok(semgraph::write_atomic(path, &bytes)?)
+}
+
+/// Reads a burn record written by [`write_record`].
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be read, [`Error::Record`] when it holds no record of
+/// this type.
+pub(crate) fn read_record<B: Backend, R: Record<B>>(path: &Path, device: &B::Device) -> Result<R> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Recorder::<B>::load(
+        &NamedMpkBytesRecorder::<FullPrecisionSettings>::new(),
+        bytes,
+        device,
+    )
+    .map_err(|e| Error::Record {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+/// Saves `model` in the project's format: a burn named MessagePack record (full precision)
+/// at `stem.mpk` and its configuration at `stem.json`, each written atomically. Returns the
+/// record's path.
+///
+/// # Errors
+/// [`Error::Record`] or [`Error::Graph`] (I/O) naming the file that could not be written.
 pub fn save<B: Backend>(model: &Model<B>, config: &ModelConfig, stem: &Path) -> Result<PathBuf> {
     let (record, json) = record_paths(stem);
+    write_record::<B, _>(model.clone().into_record(), &record)?;
     semgraph::write_atomic(&json, config.to_string().as_bytes())?;
-    model
-        .clone()
-        .save_file(
-            stem.with_extension(""),
-            &NamedMpkFileRecorder::<FullPrecisionSettings>::new(),
-        )
-        .map_err(|e| Error::Record {
-            path: record.clone(),
-            reason: e.to_string(),
-        })?;
     Ok(record)
+}
+
+/// Reads the model configuration saved beside a record (`stem.json`).
+///
+/// # Errors
+/// [`Error::Io`] / [`Error::Json`] naming the file.
+pub fn load_config(stem: &Path) -> Result<ModelConfig> {
+    let (_, json) = record_paths(stem);
+    let text = std::fs::read_to_string(&json).map_err(|source| Error::Io {
+        path: json.clone(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| Error::Json {
+        path: json.clone(),
+        reason: e.to_string(),
+    })
 }
 
 /// Loads a model saved by [`save`] from `stem.mpk` and `stem.json`.
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Json`] for the config, [`Error::Record`] for the record.
+/// [`Error::Io`] / [`Error::Json`] for the config, [`Error::Io`] / [`Error::Record`] for the
+/// record.
 pub fn load<B: Backend>(stem: &Path, device: &B::Device) -> Result<(Model<B>, ModelConfig)> {
-    let (record, json) = record_paths(stem);
-    let text = std::fs::read_to_string(&json).map_err(|source| Error::Io {
-        path: json.clone(),
-        source,
-    })?;
-    let config: ModelConfig = serde_json::from_str(&text).map_err(|e| Error::Json {
-        path: json.clone(),
-        reason: e.to_string(),
-    })?;
+    let config = load_config(stem)?;
+    let (record, _) = record_paths(stem);
     let model = config
         .init::<B>(device)
-        .load_file(
-            stem.with_extension(""),
-            &NamedMpkFileRecorder::<FullPrecisionSettings>::new(),
-            device,
-        )
-        .map_err(|e| Error::Record {
-            path: record,
-            reason: e.to_string(),
-        })?;
+        .load_record(read_record::<B, _>(&record, device)?);
     Ok((model, config))
 }
 

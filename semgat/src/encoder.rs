@@ -80,6 +80,9 @@ pub struct EncoderConfig {
     /// Heads of the self-attentions.
     #[config(default = 8)]
     pub attention_heads: usize,
+    /// Dropout probability in training (0: none, the paper; the released config uses 0.05).
+    #[config(default = 0.0)]
+    pub dropout: f64,
 }
 
 impl EncoderConfig {

@@ -77,6 +77,53 @@ pub enum Error {
         /// What the parser reported.
         reason: String,
     },
+    /// A training setting is out of its range.
+    #[error("training setting `{setting}` is {reason}")]
+    Setting {
+        /// The setting's name (a field of `TrainingConfig`).
+        setting: String,
+        /// The value and what is wrong with it.
+        reason: String,
+    },
+    /// A set of pairs to train or validate on is empty.
+    #[error("no {set} pairs{detail}")]
+    NoPairs {
+        /// Which set (`training`, `validation`).
+        set: String,
+        /// Where the pairs were looked for, as `: ...`, or empty.
+        detail: String,
+    },
+    /// A pair names a frame whose graph file does not exist.
+    #[error("{list}: pair ({i}, {j}) needs {graph}, which does not exist")]
+    MissingGraph {
+        /// Where the pair came from (a pair list, a generated set).
+        list: String,
+        /// The pair's first frame.
+        i: usize,
+        /// The pair's second frame.
+        j: usize,
+        /// The missing graph file.
+        graph: PathBuf,
+    },
+    /// A run cannot be resumed from its checkpoint (another model, other settings or data,
+    /// no checkpoint), or a fresh run would overwrite one.
+    #[error("{path}: {reason}")]
+    Resume {
+        /// The checkpoint's state file (or the run folder).
+        path: PathBuf,
+        /// What does not match.
+        reason: String,
+    },
+    /// The training loss stopped being a finite number.
+    #[error(
+        "training diverged: the loss of epoch {epoch}, step {step} is not finite (try a lower learning rate)"
+    )]
+    Diverged {
+        /// The epoch, from 1.
+        epoch: usize,
+        /// The step within the epoch, from 1.
+        step: usize,
+    },
     /// An input does not fit the model (wrong layout, missing descriptor, ...).
     #[error("invalid input: {0}")]
     Input(String),

@@ -202,17 +202,54 @@ impl Default for PairGeneration {
 }
 
 /// Generates a labelled pair list the way SG_PR's published lists are made: every revisit
-/// pair `i <= j` (the same frame included unless `min_frame_gap` > 0), then non-revisit pairs drawn at random (with the
-/// seed, without repeats) until `negatives_per_positive` times as many; random draws that fall
-/// in the ambiguous band are skipped and counted.
+/// pair `i <= j` (the same frame included unless `min_frame_gap` > 0), then non-revisit pairs
+/// drawn at random (with the seed, without repeats) until `negatives_per_positive` times as
+/// many; random draws that fall in the ambiguous band are skipped and counted.
 pub fn generate_pairs(poses: &[Iso3], config: &PairGeneration) -> PairSet {
+    let frames: Vec<usize> = (0..poses.len()).collect();
+    generate_over(poses, &frames, config)
+}
+
+/// Generates pairs as [`generate_pairs`] over the frames `frames` of a sequence only (e.g.
+/// the scans of a strided simulation); pairs and `min_frame_gap` are in frame numbers.
+/// `source` names the poses in errors.
+///
+/// # Errors
+/// [`Error::Invalid`] when a frame has no pose.
+pub fn generate_frame_pairs(
+    source: &str,
+    poses: &[Iso3],
+    frames: &[usize],
+    config: &PairGeneration,
+) -> Result<PairSet> {
+    let mut frames = frames.to_vec();
+    frames.sort_unstable();
+    frames.dedup();
+    if let Some(&last) = frames.last().filter(|&&f| f >= poses.len()) {
+        return Err(Error::invalid(
+            source,
+            format!("frame {last} has no pose ({} poses)", poses.len()),
+        ));
+    }
+    Ok(generate_over(poses, &frames, config))
+}
+
+/// [`generate_pairs`] over ascending, distinct `frames`, each with a pose.
+fn generate_over(poses: &[Iso3], frames: &[usize], config: &PairGeneration) -> PairSet {
     let t = config.thresholds;
     let mut set = PairSet::default();
     let gap = config.min_frame_gap;
-    for i in 0..poses.len() {
-        for j in i + gap..poses.len() {
-            let distance = protocol_distance(&poses[i], &poses[j]);
-            if distance <= t.positive {
+    let pair = |i: usize, j: usize| {
+        (
+            frames[i],
+            frames[j],
+            protocol_distance(&poses[frames[i]], &poses[frames[j]]),
+        )
+    };
+    for a in 0..frames.len() {
+        for b in a..frames.len() {
+            let (i, j, distance) = pair(a, b);
+            if j - i >= gap && distance <= t.positive {
                 set.pairs.push(LabelledPair {
                     i,
                     j,
@@ -222,7 +259,7 @@ pub fn generate_pairs(poses: &[Iso3], config: &PairGeneration) -> PairSet {
             }
         }
     }
-    let n = poses.len();
+    let n = frames.len();
     let wanted = (set.pairs.len() as f64 * config.negatives_per_positive).round() as usize;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(config.seed);
     let mut seen = std::collections::HashSet::new();
@@ -231,11 +268,10 @@ pub fn generate_pairs(poses: &[Iso3], config: &PairGeneration) -> PairSet {
     while n > 1 && set.negatives() < wanted && budget > 0 {
         budget -= 1;
         let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
-        let (i, j) = (a.min(b), a.max(b));
+        let (i, j, distance) = pair(a.min(b), a.max(b));
         if j - i < gap || !seen.insert((i, j)) {
             continue;
         }
-        let distance = protocol_distance(&poses[i], &poses[j]);
         match t.label(distance) {
             Some(false) => set.pairs.push(LabelledPair {
                 i,
@@ -344,6 +380,31 @@ mod tests {
                 .map(|i: usize| (200 - i).saturating_sub(3).min(4))
                 .sum::<usize>()
         );
+    }
+
+    #[test]
+    fn generation_over_some_frames_pairs_frame_numbers() {
+        // Every 2nd frame of a line with 0.5 m steps: frames 1 m apart.
+        let poses = line_poses(60, 0.5);
+        let frames: Vec<usize> = (0..60).step_by(2).collect();
+        let config = PairGeneration {
+            min_frame_gap: 4,
+            ..Default::default()
+        };
+        let set = generate_frame_pairs("poses", &poses, &frames, &config).unwrap();
+        assert!(
+            set.pairs
+                .iter()
+                .all(|p| p.i % 2 == 0 && p.j % 2 == 0 && p.j - p.i >= 4)
+        );
+        // Revisits within 3 m = 6 frames, at least 4 frames apart: j - i in {4, 6}.
+        let expected: usize = frames
+            .iter()
+            .map(|&i| [4, 6].iter().filter(|&&d| i + d < 60).count())
+            .sum();
+        assert_eq!(set.positives(), expected);
+        assert_eq!(set.negatives(), expected);
+        assert!(generate_frame_pairs("poses", &poses, &[3, 60], &config).is_err());
     }
 
     #[test]

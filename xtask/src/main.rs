@@ -9,6 +9,7 @@ mod reproduce;
 mod score;
 mod sequence_args;
 mod simulate;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -38,6 +39,8 @@ enum Command {
     Render(render::Args),
     /// Score graph pairs with a checkpoint of the paper's model or SGPR.
     Score(score::Args),
+    /// Train a model (the paper's, SGPR, an ablation) with the published recipe.
+    Train(train::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -48,5 +51,6 @@ fn main() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Score(args) => score::run(args),
+        Command::Train(args) => train::run(args),
     }
 }

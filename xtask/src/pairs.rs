@@ -2,11 +2,12 @@
 
 use crate::sequence_args::SequenceArgs;
 use anyhow::Context;
+use semgraph::dataset::SequenceDir;
 use semgraph::pairs::{
-    PairGeneration, PairThresholds, generate_pairs, label_pairs, read_pair_list,
-    write_labelled_pairs,
+    PairCounts, PairGeneration, PairSet, PairThresholds, generate_frame_pairs, label_pairs,
+    read_pair_list, write_labelled_pairs,
 };
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Flags of `cargo xtask pairs`.
 #[derive(clap::Args)]
@@ -22,6 +23,13 @@ pub struct Args {
     /// Seed of a generated list.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    #[command(flatten)]
+    generation: GenerationArgs,
+}
+
+/// How a pair list is generated when none is given.
+#[derive(clap::Args, Clone, Copy)]
+pub struct GenerationArgs {
     /// Negatives per positive in a generated list.
     #[arg(long, default_value_t = 1.0)]
     negatives_per_positive: f64,
@@ -31,30 +39,57 @@ pub struct Args {
     min_frame_gap: usize,
 }
 
-/// Runs the command.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let sequence = args.input.dir();
+impl GenerationArgs {
+    /// The generation settings, drawing with `seed`.
+    fn generation(self, seed: u64) -> PairGeneration {
+        PairGeneration {
+            thresholds: PairThresholds::default(),
+            negatives_per_positive: self.negatives_per_positive,
+            seed,
+            min_frame_gap: self.min_frame_gap,
+        }
+    }
+}
+
+/// The labelled pairs of `sequence`: the published `list` labelled by the sequence's poses,
+/// or, without a list, pairs generated over the frames that have a scan (drawn with `seed`).
+/// Returns the pairs, their counts and a name of where they came from.
+///
+/// # Errors
+/// A missing or malformed poses file or list, a list naming a frame without a pose, a
+/// sequence without scans.
+pub fn sequence_pairs(
+    sequence: &SequenceDir,
+    list: Option<&Path>,
+    (generation, seed): (GenerationArgs, u64),
+) -> anyhow::Result<(PairSet, PairCounts, String)> {
     let poses = sequence.camera_poses()?;
     let thresholds = PairThresholds::default();
-    let (set, seed) = match &args.list {
+    Ok(match list {
         Some(list) => {
-            let pairs = read_pair_list(list)?;
-            (
-                label_pairs(&list.display().to_string(), &pairs, &poses, thresholds)?,
-                None,
-            )
+            let source = list.display().to_string();
+            let set = label_pairs(&source, &read_pair_list(list)?, &poses, thresholds)?;
+            let counts = set.counts(thresholds, None);
+            (set, counts, source)
         }
         None => {
-            let config = PairGeneration {
-                thresholds,
-                negatives_per_positive: args.negatives_per_positive,
-                seed: args.seed,
-                min_frame_gap: args.min_frame_gap,
-            };
-            (generate_pairs(&poses, &config), Some(args.seed))
+            let frames = sequence.frames()?;
+            let source = format!("pairs generated over {}", sequence.root.display());
+            let config = generation.generation(seed);
+            let set = generate_frame_pairs(&source, &poses, &frames, &config)?;
+            let counts = set.counts(thresholds, Some(config.seed));
+            (set, counts, source)
         }
-    };
-    let counts = set.counts(thresholds, seed);
+    })
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (set, counts, _) = sequence_pairs(
+        &args.input.dir(),
+        args.list.as_deref(),
+        (args.generation, args.seed),
+    )?;
     write_labelled_pairs(&args.out, &set, &counts)
         .with_context(|| format!("writing {}", args.out.display()))?;
     println!(

@@ -1,27 +1,11 @@
 //! The command line as a user runs it: `--help` everywhere, and `graphs` / `pairs` on a small
 //! dataset written here (resumable, outputs readable by the libraries).
 
-use semgraph::calib::write_calib;
-use semgraph::labels::write_labels;
-use semgraph::math::Iso3;
-use semgraph::poses::write_poses;
-use semgraph::{Label, Scan};
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn xtask(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .expect("run xtask");
-    assert!(
-        out.status.success(),
-        "xtask {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use common::{write_dataset, xtask};
+use std::path::Path;
+use std::process::Command;
 
 #[test]
 fn every_command_has_help() {
@@ -33,48 +17,12 @@ fn every_command_has_help() {
         "render",
         "score",
         "reproduce",
+        "train",
     ] {
         assert!(top.contains(command), "`{command}` missing from:\n{top}");
         let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();
         assert!(help.contains("Usage"), "{command}: {help}");
     }
-}
-
-/// A sequence of `frames` scans of one car instance and a wall, 10 m apart along z.
-fn write_dataset(root: &Path, frames: usize) {
-    let seq = semgraph::dataset::SequenceDir::new(root, "00");
-    for f in 0..frames {
-        let mut xyz: Vec<[f32; 3]> = (0..200)
-            .map(|i| {
-                [
-                    5.0 + (i % 20) as f32 * 0.1,
-                    2.0 + (i / 20) as f32 * 0.1,
-                    -1.0,
-                ]
-            })
-            .collect();
-        let mut labels = vec![Label::new(10, 1); xyz.len()];
-        xyz.extend((0..400).map(|i| {
-            [
-                -10.0 + (i % 40) as f32 * 0.5,
-                12.0,
-                -1.5 + (i / 40) as f32 * 0.5,
-            ]
-        }));
-        labels.resize(xyz.len(), Label::new(50, 0));
-        Scan {
-            remission: vec![0.2; xyz.len()],
-            xyz,
-        }
-        .write(&seq.velodyne(f))
-        .unwrap();
-        write_labels(&seq.labels(f), &labels).unwrap();
-    }
-    let poses: Vec<Iso3> = (0..frames)
-        .map(|f| Iso3::translation(0.0, 0.0, f as f64 * 10.0))
-        .collect();
-    write_poses(&seq.poses(), &poses).unwrap();
-    write_calib(&seq.calib(), &Iso3::identity()).unwrap();
 }
 
 /// `graphs --dataset DATASET --sequence 00 --out OUT`.
@@ -95,7 +43,7 @@ fn graphs_args<'a>(dataset: &'a Path, out: &'a Path) -> [&'a str; 7] {
 fn graphs_and_pairs_run_and_resume() {
     let dir = tempfile::tempdir().unwrap();
     let (dataset, graphs) = (dir.path().join("data"), dir.path().join("graphs"));
-    write_dataset(&dataset, 3);
+    write_dataset(&dataset, "00", 3);
     let args = graphs_args(&dataset, &graphs);
     let first = String::from_utf8(xtask(&args).stdout).unwrap();
     assert!(
@@ -136,7 +84,7 @@ fn graphs_and_pairs_run_and_resume() {
 fn bad_input_fails_with_the_file_named() {
     let dir = tempfile::tempdir().unwrap();
     let dataset = dir.path().join("data");
-    write_dataset(&dataset, 1);
+    write_dataset(&dataset, "00", 1);
     let bin = semgraph::dataset::SequenceDir::new(&dataset, "00").velodyne(0);
     std::fs::write(&bin, [0u8; 21]).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_xtask"))

@@ -46,21 +46,6 @@ pub fn random_input(rng: &mut ChaCha8Rng, node_num: usize, valid: usize, fpfh: b
     input
 }
 
-/// `input` with every centroid and box moved by up to `jitter` metres (a revisit).
-pub fn jittered(rng: &mut ChaCha8Rng, input: &ModelInput, jitter: f32) -> ModelInput {
-    let mut out = input.clone();
-    let n = input.node_num;
-    for col in 0..input.valid {
-        for axis in 0..3 {
-            let t: f32 = rng.random_range(-jitter..jitter);
-            out.centroid[axis * n + col] += t;
-            out.bbox[2 * axis * n + col] += t;
-            out.bbox[(2 * axis + 1) * n + col] += t;
-        }
-    }
-    out
-}
-
 /// A seeded generator.
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)

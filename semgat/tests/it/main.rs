@@ -3,5 +3,4 @@
 mod checkpoints;
 mod common;
 mod parity;
-mod training;
 mod variants;

@@ -1,0 +1,149 @@
+//! Labelled pairs of semantic graphs: what training draws from and validation scores.
+
+use crate::{Error, Result};
+use semgraph::SemanticGraph;
+use semgraph::batch::graph_path;
+use semgraph::graph_file::read_graph;
+use semgraph::pairs::LabelledPair;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::hash::{Hash, Hasher};
+use std::path::Path;
+
+/// One labelled pair, as indices into [`GraphPairs::graphs`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct GraphPair {
+    /// The first graph.
+    pub first: usize,
+    /// The second graph.
+    pub second: usize,
+    /// Whether the pair is a revisit.
+    pub positive: bool,
+}
+
+/// Graphs and the labelled pairs between them; a graph used by several pairs is stored once.
+/// Graphs are kept whole: training lays them out (and subsamples them) anew at every draw.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GraphPairs {
+    graphs: Vec<SemanticGraph>,
+    pairs: Vec<GraphPair>,
+}
+
+impl GraphPairs {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a graph and returns its index.
+    pub fn push_graph(&mut self, graph: SemanticGraph) -> usize {
+        self.graphs.push(graph);
+        self.graphs.len() - 1
+    }
+
+    /// Adds a pair of graphs already added.
+    ///
+    /// # Errors
+    /// [`Error::Input`] when the pair names a graph index that is not there.
+    pub fn push_pair(&mut self, pair: GraphPair) -> Result<()> {
+        let n = self.graphs.len();
+        if pair.first >= n || pair.second >= n {
+            return Err(Error::Input(format!(
+                "pair ({}, {}) names a graph beyond the {n} added",
+                pair.first, pair.second
+            )));
+        }
+        self.pairs.push(pair);
+        Ok(())
+    }
+
+    /// Adds the labelled `pairs` of sequence `sequence`, reading each frame's graph once from
+    /// `graphs/NN/NNNNNN.json` (the layout of [`semgraph::batch::graph_path`]); `list` names
+    /// where the pairs came from, for errors.
+    ///
+    /// # Errors
+    /// [`Error::MissingGraph`] naming the pair and the graph file when a frame has no graph;
+    /// the reader's error naming the file when a graph cannot be read.
+    pub fn add_sequence(
+        &mut self,
+        graphs: &Path,
+        sequence: &str,
+        pairs: &[LabelledPair],
+        list: &str,
+    ) -> Result<()> {
+        let mut index: BTreeMap<usize, usize> = BTreeMap::new();
+        for p in pairs {
+            for frame in [p.i, p.j] {
+                if index.contains_key(&frame) {
+                    continue;
+                }
+                let path = graph_path(graphs, sequence, frame);
+                if !path.is_file() {
+                    return Err(Error::MissingGraph {
+                        list: list.to_string(),
+                        i: p.i,
+                        j: p.j,
+                        graph: path,
+                    });
+                }
+                index.insert(frame, self.push_graph(read_graph(&path)?));
+            }
+            self.pairs.push(GraphPair {
+                first: index[&p.i],
+                second: index[&p.j],
+                positive: p.positive,
+            });
+        }
+        Ok(())
+    }
+
+    /// The graphs.
+    pub fn graphs(&self) -> &[SemanticGraph] {
+        &self.graphs
+    }
+
+    /// The labelled pairs.
+    pub fn pairs(&self) -> &[GraphPair] {
+        &self.pairs
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// Whether there is no pair.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// Number of revisit pairs.
+    pub fn positives(&self) -> usize {
+        self.pairs.iter().filter(|p| p.positive).count()
+    }
+
+    /// The pairs' labels, in order.
+    pub fn labels(&self) -> Vec<bool> {
+        self.pairs.iter().map(|p| p.positive).collect()
+    }
+
+    /// A hash of the pairs and of every graph value the networks read (classes, centroids,
+    /// boxes, descriptors): a resumed run checks that it trains on the same data.
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = rustc_hash::FxHasher::default();
+        self.pairs.hash(&mut h);
+        for g in &self.graphs {
+            g.nodes.len().hash(&mut h);
+            for node in &g.nodes {
+                node.class.hash(&mut h);
+                let bbox = node.bbox_channels();
+                let floats = node.centroid.iter().chain(&bbox);
+                floats.for_each(|v| v.to_bits().hash(&mut h));
+                if let Some(d) = &node.descriptor {
+                    d.iter().for_each(|v| v.to_bits().hash(&mut h));
+                }
+            }
+        }
+        h.finish()
+    }
+}

@@ -1,0 +1,62 @@
+//! Helpers shared by the command-line tests: running xtask, writing a small dataset.
+#![allow(dead_code)] // each test binary uses its own part
+
+use semgraph::calib::write_calib;
+use semgraph::labels::write_labels;
+use semgraph::math::Iso3;
+use semgraph::poses::write_poses;
+use semgraph::{Label, Scan};
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs xtask with `args`; panics with its output when it fails.
+pub fn xtask(args: &[&str]) -> Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .output()
+        .expect("run xtask");
+    assert!(
+        out.status.success(),
+        "xtask {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Sequence `sequence` of `frames` scans of one car instance and a wall, 10 m apart along z.
+pub fn write_dataset(root: &Path, sequence: &str, frames: usize) {
+    let seq = semgraph::dataset::SequenceDir::new(root, sequence);
+    for f in 0..frames {
+        let mut xyz: Vec<[f32; 3]> = (0..200)
+            .map(|i| {
+                [
+                    5.0 + (i % 20) as f32 * 0.1,
+                    2.0 + (i / 20) as f32 * 0.1,
+                    -1.0,
+                ]
+            })
+            .collect();
+        let mut labels = vec![Label::new(10, 1); xyz.len()];
+        xyz.extend((0..400).map(|i| {
+            [
+                -10.0 + (i % 40) as f32 * 0.5,
+                12.0,
+                -1.5 + (i / 40) as f32 * 0.5,
+            ]
+        }));
+        labels.resize(xyz.len(), Label::new(50, 0));
+        Scan {
+            remission: vec![0.2; xyz.len()],
+            xyz,
+        }
+        .write(&seq.velodyne(f))
+        .unwrap();
+        write_labels(&seq.labels(f), &labels).unwrap();
+    }
+    let poses: Vec<Iso3> = (0..frames)
+        .map(|f| Iso3::translation(0.0, 0.0, f as f64 * 10.0))
+        .collect();
+    write_poses(&seq.poses(), &poses).unwrap();
+    write_calib(&seq.calib(), &Iso3::identity()).unwrap();
+}
