@@ -2,7 +2,7 @@
 
 use crate::model::{Model, ModelConfig, ModelKind};
 use crate::{Error, Result};
-use burn::module::Module;
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::prelude::*;
 use burn::record::{FullPrecisionSettings, NamedMpkBytesRecorder, Record, Recorder};
 use burn_store::{ApplyError, ModuleSnapshot, PytorchStore};
@@ -311,6 +311,31 @@ pub fn load<B: Backend>(stem: &Path, device: &B::Device) -> Result<(Model<B>, Mo
         .init::<B>(device)
         .load_record(read_record::<B, _>(&record, device)?);
     Ok((model, config))
+}
+
+/// Every float tensor of `model`'s record (parameters and batch-norm statistics) as values,
+/// in module order: what two trained models are compared by.
+///
+/// # Errors
+/// [`Error::Input`] when a tensor cannot be read back as `f32`.
+pub fn tensor_values<B: Backend>(model: &Model<B>) -> Result<Vec<Vec<f32>>> {
+    struct Collect(Vec<TensorData>);
+    impl<B: Backend> ModuleVisitor<B> for Collect {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<B, D>>) {
+            self.0.push(param.val().into_data());
+        }
+    }
+    let mut collect = Collect(Vec::new());
+    model.visit(&mut collect);
+    collect
+        .0
+        .into_iter()
+        .map(|data| {
+            data.convert::<f32>()
+                .to_vec::<f32>()
+                .map_err(|e| Error::Input(format!("a model tensor: {e:?}")))
+        })
+        .collect()
 }
 
 /// Number of scalars in the model's record (parameters and batch-norm statistics).

@@ -86,12 +86,10 @@ pub enum Error {
         reason: String,
     },
     /// A set of pairs to train or validate on is empty.
-    #[error("no {set} pairs{detail}")]
+    #[error("no {set} pairs")]
     NoPairs {
         /// Which set (`training`, `validation`).
         set: String,
-        /// Where the pairs were looked for, as `: ...`, or empty.
-        detail: String,
     },
     /// A pair names a frame whose graph file does not exist.
     #[error("{list}: pair ({i}, {j}) needs {graph}, which does not exist")]

@@ -3,10 +3,8 @@
 
 mod common;
 
-use burn::module::{Module, ModuleVisitor, Param};
-use burn::prelude::*;
 use common::{write_dataset, xtask};
-use semgat::{ComparatorConfig, CpuBackend, EncoderConfig, Model, ModelConfig, checkpoint};
+use semgat::{ComparatorConfig, CpuBackend, EncoderConfig, ModelConfig, checkpoint};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -92,24 +90,15 @@ fn path(p: &Path) -> &str {
     p.to_str().expect("temp paths are UTF-8")
 }
 
-/// Every float parameter and batch-norm statistic of `model`, as bits.
-fn weights<B: Backend>(model: &Model<B>) -> Vec<Vec<u32>> {
-    struct Collect(Vec<Vec<u32>>);
-    impl<B: Backend> ModuleVisitor<B> for Collect {
-        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<B, D>>) {
-            let values: Vec<f32> = param.val().into_data().convert::<f32>().to_vec().unwrap();
-            self.0.push(values.iter().map(|v| v.to_bits()).collect());
-        }
-    }
-    let mut collect = Collect(Vec::new());
-    model.visit(&mut collect);
-    collect.0
-}
-
+/// The best model of a run, as bits.
 fn best_weights(run: &Path) -> Vec<Vec<u32>> {
     let (model, _) = checkpoint::load::<CpuBackend>(&run.join("best/model"), &Default::default())
         .expect("best model");
-    weights(&model)
+    let values = checkpoint::tensor_values(&model).unwrap();
+    values
+        .iter()
+        .map(|t| t.iter().map(|v| v.to_bits()).collect())
+        .collect()
 }
 
 #[test]

@@ -31,6 +31,7 @@ mod pairs;
 mod progress;
 mod run;
 mod seeds;
+mod session;
 mod state;
 mod validation;
 

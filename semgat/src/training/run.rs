@@ -1,24 +1,16 @@
 //! The training loop: shuffle, draw, step, validate, keep the best, checkpoint.
 
 use super::config::TrainingConfig;
-use super::draw::{DrawnBatch, draw_batch};
-use super::loss::binary_cross_entropy;
 use super::pairs::GraphPairs;
-use super::progress::{BestEpoch, EpochReport, Progress, StepReport};
-use super::seeds::{Stream, derive, step_seed};
-use super::state::{DataIdentity, RunFolder, RunState};
+use super::progress::{BestEpoch, EpochReport, Progress};
+use super::session::{Session, train_epoch};
+use super::state::{RunFolder, RunState};
 use super::validation::{ValidationSet, validation_scores};
 use crate::encoder::Geometry;
 use crate::model::{Model, ModelConfig};
 use crate::{Error, Result};
 use burn::module::AutodiffModule;
-use burn::optim::{AdamWConfig, GradientsParams, Optimizer};
-use burn::prelude::*;
 use burn::tensor::backend::AutodiffBackend;
-use rand::SeedableRng;
-use rand::seq::SliceRandom;
-use rand_chacha::ChaCha8Rng;
-use std::sync::Mutex;
 use std::time::Instant;
 
 /// One training run: the model, the settings, the pairs, and optionally a validation set and
@@ -90,31 +82,6 @@ impl<B: AutodiffBackend> Trained<B> {
     }
 }
 
-/// Serialises the steps that seed burn's backend generator and draw from it (a process-wide
-/// generator): weight initialisation, and forward passes with dropout.
-static BACKEND_RNG: Mutex<()> = Mutex::new(());
-
-/// Runs `f` with the backend generator seeded with `seed`, no other run drawing meanwhile.
-fn with_backend_seed<B: Backend, T>(device: &B::Device, seed: u64, f: impl FnOnce() -> T) -> T {
-    let _guard = BACKEND_RNG
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    B::seed(device, seed);
-    f()
-}
-
-/// AdamW with every field set from `training` (burn's defaults differ from PyTorch's).
-fn adamw(training: &TrainingConfig) -> AdamWConfig {
-    AdamWConfig::new()
-        .with_beta_1(training.beta_1)
-        .with_beta_2(training.beta_2)
-        .with_epsilon(training.epsilon)
-        .with_weight_decay(training.weight_decay)
-        .with_cautious_weight_decay(false)
-        .with_amsgrad(false)
-        .with_grad_clipping(None)
-}
-
 /// Trains `run.model` on `run.pairs` with the published recipe: every epoch shuffles the
 /// pairs, draws each pair anew (node subsampling, augmentation), takes AdamW steps on the
 /// binary cross-entropy, scores the validation pairs, keeps the best epoch, and checkpoints.
@@ -132,150 +99,75 @@ pub fn train<B: AutodiffBackend>(
     device: &B::Device,
     observer: &mut dyn FnMut(&Progress),
 ) -> Result<Trained<B>> {
-    let (config, training) = (run.model, run.training);
-    training.check()?;
-    check_pairs(run.pairs, config, "training")?;
+    run.training.check()?;
+    check_pairs(run.pairs, run.model, "training")?;
     if let Some(v) = &run.validation {
-        check_pairs(v.pairs, config, "validation")?;
+        check_pairs(v.pairs, run.model, "validation")?;
     }
-    let data = DataIdentity::of(run.pairs, run.validation.as_ref().map(|v| v.pairs));
-    let mut model: Model<B> =
-        with_backend_seed::<B, _>(device, derive(training.seed, Stream::Init, 0, 0), || {
-            config.init(device)
-        });
-    let mut optimizer = adamw(training).init::<B, Model<B>>();
-    let mut history = Vec::new();
-    let mut best: Option<BestEpoch> = None;
-    let mut best_model: Option<Model<B>> = None;
-    if let Some(folder) = &run.folder {
-        match folder.read_state()? {
-            Some(state) if folder.resume => {
-                state.check_matches(config, training, &data, &folder.state_path())?;
-                (model, optimizer) = folder.load(&state, model, optimizer, device)?;
-                if state.best.is_some() {
-                    best_model = Some(folder.load_best::<B>(device)?);
-                }
-                (history, best) = (state.history, state.best);
-            }
-            Some(_) => {
-                return Err(Error::Resume {
-                    path: folder.state_path(),
-                    reason: "a checkpoint is already there: resume it, or train into another \
-                             folder"
-                        .into(),
-                });
-            }
-            None => {}
-        }
-    }
-
-    let steps = run.pairs.len().div_ceil(training.batch_size);
+    let mut session = Session::<B>::start(run, device)?;
+    let (first, epochs) = (session.history.len(), run.training.epochs);
     observer(&Progress::Start {
-        first_epoch: history.len() + 1,
-        epochs: training.epochs,
-        steps,
+        first_epoch: first + 1,
+        epochs,
+        steps: session.steps,
     });
-    for epoch in history.len()..training.epochs {
+    for epoch in first..epochs {
         let started = Instant::now();
-        let mut order: Vec<usize> = (0..run.pairs.len()).collect();
-        let shuffle = derive(training.seed, Stream::Shuffle, epoch as u64, 0);
-        order.shuffle(&mut ChaCha8Rng::seed_from_u64(shuffle));
-        let mut loss_sum = 0.0;
-        for (step, chunk) in order.chunks(training.batch_size).enumerate() {
-            let step_started = Instant::now();
-            let draw = (training.seed, epoch, training.augment);
-            let batch = draw_batch::<B>(run.pairs, chunk, &config.encoder, draw, device)?;
-            let dropout_seed =
-                (config.encoder.dropout > 0.0).then(|| step_seed(training.seed, epoch, step));
-            let scores = forward_step(&model, &batch, dropout_seed, device);
-            let loss = binary_cross_entropy(scores, batch.targets);
-            let value = f64::from(loss.clone().into_scalar().elem::<f32>());
-            if !value.is_finite() {
-                return Err(Error::Diverged {
-                    epoch: epoch + 1,
-                    step: step + 1,
-                });
-            }
-            let grads = GradientsParams::from_grads(loss.backward(), &model);
-            model = optimizer.step(training.learning_rate, model, grads);
-            loss_sum += value;
-            observer(&Progress::Step(StepReport {
-                epoch: epoch + 1,
-                step: step + 1,
-                steps,
-                loss: value,
-                pairs_per_second: chunk.len() as f64 / step_started.elapsed().as_secs_f64(),
-            }));
-        }
-        let training_seconds = started.elapsed().as_secs_f64();
+        let (model, mean_loss) = train_epoch(
+            session.model,
+            &mut session.optimizer,
+            run,
+            (epoch, session.steps),
+            device,
+            observer,
+        )?;
+        session.model = model;
+        let pairs_per_second = run.pairs.len() as f64 / started.elapsed().as_secs_f64();
         let validation = match &run.validation {
             Some(v) => {
+                let model = session.model.valid();
                 let scores =
-                    validation_scores(&model.valid(), config, v.pairs, training.seed, device)?;
+                    validation_scores(&model, run.model, v.pairs, run.training.seed, device)?;
                 Some((v.metric)(&scores, &v.pairs.labels()))
             }
             None => None,
         };
-        history.push(EpochReport {
+        session.history.push(EpochReport {
             epoch: epoch + 1,
-            mean_loss: loss_sum / steps as f64,
+            mean_loss,
             validation,
-            pairs_per_second: run.pairs.len() as f64 / training_seconds,
+            pairs_per_second,
             seconds: started.elapsed().as_secs_f64(),
-            learning_rate: training.learning_rate,
+            learning_rate: run.training.learning_rate,
         });
-        if let Some(v) = validation
-            && best.is_none_or(|b| v.max_f1 >= b.validation.max_f1)
-        {
-            best = Some(BestEpoch {
-                epoch: epoch + 1,
-                validation: v,
-            });
-            best_model = Some(model.clone());
-            if let Some(folder) = &run.folder {
-                crate::checkpoint::save(&model, config, &folder.best_stem())?;
-            }
-        }
+        session.keep_best(run, validation)?;
         if let Some(folder) = &run.folder {
-            let state = RunState::new(config, training, &data, &history, best)?;
-            folder.save(&state, &model, &optimizer)?;
+            let state = RunState::new(
+                run.model,
+                run.training,
+                &session.data,
+                &session.history,
+                session.best,
+            )?;
+            folder.save(&state, &session.model, &session.optimizer)?;
         }
         observer(&Progress::Epoch {
-            report: &history[epoch],
-            best: best.as_ref(),
+            report: &session.history[epoch],
+            best: session.best.as_ref(),
         });
     }
     Ok(Trained {
-        best_model: best_model.unwrap_or_else(|| model.clone()),
-        model,
-        best,
-        epochs: history,
+        best_model: session.best_model.unwrap_or_else(|| session.model.clone()),
+        model: session.model,
+        best: session.best,
+        epochs: session.history,
     })
-}
-
-/// The scores of one training step's forward pass. With a dropout seed (a model with
-/// dropout), the backend generator is seeded with it first, so that the masks are a function
-/// of (seed, epoch, step).
-fn forward_step<B: AutodiffBackend>(
-    model: &Model<B>,
-    batch: &DrawnBatch<B>,
-    dropout_seed: Option<u64>,
-    device: &B::Device,
-) -> Tensor<B, 1> {
-    let forward = || model.forward(&batch.first, &batch.second).0;
-    match dropout_seed {
-        Some(seed) => with_backend_seed::<B, _>(device, seed, forward),
-        None => forward(),
-    }
 }
 
 /// Checks that `set` has pairs and that its graphs fit `config`.
 fn check_pairs(set: &GraphPairs, config: &ModelConfig, name: &str) -> Result<()> {
     if set.is_empty() {
-        return Err(Error::NoPairs {
-            set: name.into(),
-            detail: String::new(),
-        });
+        return Err(Error::NoPairs { set: name.into() });
     }
     if config.encoder.geometry == Some(Geometry::Fpfh) {
         let lacking = set.graphs().iter().position(|g| {

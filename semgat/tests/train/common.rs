@@ -2,7 +2,6 @@
 
 use crate::places::max_f1;
 use burn::backend::Autodiff;
-use burn::module::{Module, ModuleVisitor, Param};
 use burn::prelude::*;
 use semgat::training::Validation;
 use semgat::{ComparatorConfig, CpuBackend, EncoderConfig, Model, ModelConfig};
@@ -39,14 +38,9 @@ pub fn metric(scores: &[f64], labels: &[bool]) -> Validation {
 
 /// Every float parameter and batch-norm statistic of `model`, as bits.
 pub fn weights<B: Backend>(model: &Model<B>) -> Vec<Vec<u32>> {
-    struct Collect(Vec<Vec<u32>>);
-    impl<B: Backend> ModuleVisitor<B> for Collect {
-        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<B, D>>) {
-            let values: Vec<f32> = param.val().into_data().convert::<f32>().to_vec().unwrap();
-            self.0.push(values.iter().map(|v| v.to_bits()).collect());
-        }
-    }
-    let mut collect = Collect(Vec::new());
-    model.visit(&mut collect);
-    collect.0
+    let values = semgat::checkpoint::tensor_values(model).unwrap();
+    values
+        .iter()
+        .map(|t| t.iter().map(|v| v.to_bits()).collect())
+        .collect()
 }

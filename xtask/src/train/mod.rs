@@ -1,22 +1,22 @@
 //! `cargo xtask train`: train a model of the paper's tables with the published recipe.
 
+mod display;
+mod summary;
+
 use crate::pairs::{GenerationArgs, sequence_pairs};
-use crate::progress::bar;
 use anyhow::{Context, bail};
 use burn::backend::Autodiff;
-use indicatif::ProgressBar;
+use display::Shown;
 use semeval::PrCurve;
-use semgat::training::{
-    GraphPairs, Progress, Recipe, Run, Trained, TrainingConfig, Validation, ValidationSet, train,
-};
+use semgat::training::{GraphPairs, Recipe, Run, Validation, ValidationSet, train};
 use semgat::{CpuBackend, ModelConfig};
 use semgraph::dataset::SequenceDir;
-use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
+use summary::Summary;
 
 /// The backend training runs on.
-type TrainBackend = Autodiff<CpuBackend>;
+pub(crate) type TrainBackend = Autodiff<CpuBackend>;
 
 /// The recipes, as flags.
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -81,31 +81,6 @@ pub struct Args {
     seed: u64,
 }
 
-/// `OUT/summary.json`.
-#[derive(Serialize)]
-struct Summary<'a> {
-    model: &'a str,
-    config: serde_json::Value,
-    training: &'a TrainingConfig,
-    train_sequences: &'a [String],
-    validation_sequence: &'a str,
-    pair_source: String,
-    training_pairs: usize,
-    training_positives: usize,
-    validation_pairs: usize,
-    validation_positives: usize,
-    /// Max F1 and AP of a constant score on the validation pairs.
-    validation_chance: Validation,
-    best_epoch: Option<usize>,
-    best_validation: Option<Validation>,
-    epochs: usize,
-    final_loss: f64,
-    /// Mean training pairs per second over the epochs (validation excluded).
-    pairs_per_second: f64,
-    /// Wall-clock seconds of this invocation.
-    seconds: f64,
-}
-
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
@@ -144,11 +119,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.validation_sequence
         );
     }
-    let metric = |scores: &[f64], labels: &[bool]| validation_metric(scores, labels);
     let run = Run::new(&model, &training, &train_set)
         .with_validation(ValidationSet {
             pairs: &validation_set,
-            metric: &metric,
+            metric: &validation_metric,
         })
         .in_folder(&args.out, args.resume);
     let mut shown = Shown::default();
@@ -156,18 +130,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("training into {}", args.out.display()))?;
     shown.finish();
 
-    let summary = summary(&args, &run, &trained, source, started)?;
-    let json = serde_json::to_string_pretty(&summary)?;
-    semgraph::write_atomic(&args.out.join("summary.json"), json.as_bytes())?;
-    println!(
-        "{} epochs on {} pairs; best epoch {} with validation max F1 {:.3} (chance {:.3}) -> {}",
-        summary.epochs,
-        summary.training_pairs,
-        summary.best_epoch.map_or("-".into(), |e| e.to_string()),
-        summary.best_validation.map_or(f64::NAN, |v| v.max_f1),
-        summary.validation_chance.max_f1,
-        args.out.join("best").display()
-    );
+    let summary = Summary::of(&args, (&run, &validation_set), &trained, source, started)?;
+    summary.write(&args.out)?;
+    println!("{}", summary.line(&args.out));
     Ok(())
 }
 
@@ -220,102 +185,4 @@ fn validation_metric(scores: &[f64], labels: &[bool]) -> Validation {
         max_f1: curve.max_f1(),
         average_precision: curve.average_precision(),
     }
-}
-
-/// The progress bar over a run's steps, with a line per finished epoch.
-#[derive(Default)]
-struct Shown {
-    bar: Option<ProgressBar>,
-    last_f1: Option<f64>,
-}
-
-impl Shown {
-    /// Shows one event.
-    fn show(&mut self, progress: &Progress) {
-        match *progress {
-            Progress::Start {
-                first_epoch,
-                epochs,
-                steps,
-            } => {
-                let total = (epochs + 1).saturating_sub(first_epoch) * steps;
-                self.bar = Some(bar(total, &format!("epoch {first_epoch}/{epochs}")));
-            }
-            Progress::Step(s) => {
-                if let Some(bar) = &self.bar {
-                    let f1 = self.last_f1.map_or("-".into(), |f| format!("{f:.3}"));
-                    bar.set_message(format!(
-                        "epoch {} step {}/{} loss {:.4} {:.0} pairs/s val max F1 {f1}",
-                        s.epoch, s.step, s.steps, s.loss, s.pairs_per_second
-                    ));
-                    bar.inc(1);
-                }
-            }
-            Progress::Epoch { report, best } => {
-                self.last_f1 = report.validation.map(|v| v.max_f1);
-                let line = format!(
-                    "epoch {}: loss {:.4}, validation max F1 {:.3} AP {:.3}, {:.1} pairs/s, {:.0} s{}",
-                    report.epoch,
-                    report.mean_loss,
-                    report.validation.map_or(f64::NAN, |v| v.max_f1),
-                    report.validation.map_or(f64::NAN, |v| v.average_precision),
-                    report.pairs_per_second,
-                    report.seconds,
-                    if best.is_some_and(|b| b.epoch == report.epoch) {
-                        " (best)"
-                    } else {
-                        ""
-                    }
-                );
-                match &self.bar {
-                    Some(bar) if !bar.is_hidden() => bar.println(line),
-                    _ => eprintln!("{line}"),
-                }
-            }
-        }
-    }
-
-    /// Clears the bar.
-    fn finish(&self) {
-        if let Some(bar) = &self.bar {
-            bar.finish_and_clear();
-        }
-    }
-}
-
-/// The summary of a finished run.
-fn summary<'a>(
-    args: &'a Args,
-    run: &Run<'a>,
-    trained: &Trained<TrainBackend>,
-    pair_source: String,
-    started: Instant,
-) -> anyhow::Result<Summary<'a>> {
-    let validation = run.validation.map(|v| v.pairs).unwrap_or(run.pairs);
-    let labels = validation.labels();
-    // Each epoch's training time is its pairs over its rate (validation excluded).
-    let training_seconds: f64 = trained
-        .epochs
-        .iter()
-        .map(|e| run.pairs.len() as f64 / e.pairs_per_second)
-        .sum();
-    Ok(Summary {
-        model: &args.model,
-        config: serde_json::to_value(run.model)?,
-        training: run.training,
-        train_sequences: &args.train_sequences,
-        validation_sequence: &args.validation_sequence,
-        pair_source,
-        training_pairs: run.pairs.len(),
-        training_positives: run.pairs.positives(),
-        validation_pairs: validation.len(),
-        validation_positives: validation.positives(),
-        validation_chance: validation_metric(&vec![0.5; labels.len()], &labels),
-        best_epoch: trained.best.map(|b| b.epoch),
-        best_validation: trained.best.map(|b| b.validation),
-        epochs: trained.epochs.len(),
-        final_loss: trained.final_loss(),
-        pairs_per_second: (run.pairs.len() * trained.epochs.len()) as f64 / training_seconds,
-        seconds: started.elapsed().as_secs_f64(),
-    })
 }
