@@ -42,7 +42,8 @@ pub struct ReproduceConfig {
     pub frames: Option<Range<usize>>,
     /// The simulated sensor.
     pub lidar: LidarConfig,
-    /// Seed of the worlds, pair draws, node sampling and training.
+    /// Seed of the worlds, pair draws, node sampling and training (it replaces
+    /// `training.seed`).
     pub seed: u64,
     /// Training settings.
     pub training: TrainingConfig,
@@ -179,7 +180,8 @@ pub fn reproduce<B: AutodiffBackend>(
             }
         }
     }
-    let run = Run::new(&model_config, &config.training, &training_pairs);
+    let training = config.training.clone().with_seed(config.seed);
+    let run = Run::new(&model_config, &training, &training_pairs);
     let trained = train::<B>(&run, device, &mut |p| {
         if let TrainingProgress::Epoch { report, .. } = p {
             progress("training", report.epoch, config.training.epochs);
