@@ -11,6 +11,7 @@ mod reproduce;
 mod score;
 mod sequence_args;
 mod simulate;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -42,6 +43,8 @@ enum Command {
     Score(score::Args),
     /// Score a pair list with a checkpoint or Scan Context / ISC: scores.csv and metrics.json.
     Evaluate(evaluate::Args),
+    /// Train a model (the paper's, SGPR, an ablation) with the published recipe.
+    Train(train::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -53,5 +56,6 @@ fn main() -> anyhow::Result<()> {
         Command::Reproduce(args) => reproduce::run(args),
         Command::Score(args) => score::run(args),
         Command::Evaluate(args) => evaluate::run(args),
+        Command::Train(args) => train::run(args),
     }
 }

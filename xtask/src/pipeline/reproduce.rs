@@ -36,7 +36,8 @@ pub struct ReproduceConfig {
     pub frames: Option<Range<usize>>,
     /// The simulated sensor.
     pub lidar: LidarConfig,
-    /// Seed of the worlds, pair draws, node sampling and training.
+    /// Seed of the worlds, pair draws, node sampling and training (it replaces
+    /// `training.seed`).
     pub seed: u64,
     /// Training settings.
     pub training: TrainingConfig,
@@ -121,7 +122,7 @@ pub fn reproduce<B: AutodiffBackend>(
     let report = Report {
         sequences: results,
         training_pairs: trained.pairs,
-        final_loss: trained.trained.final_loss,
+        final_loss: trained.trained.final_loss(),
         parameters: checkpoint::parameter_count(&model),
         seconds,
     };

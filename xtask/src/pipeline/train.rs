@@ -2,11 +2,12 @@
 //! sequences and save it as `OUT/model/paper.{mpk,json}`.
 
 use super::Progress;
-use super::network::frame_input;
 use super::prepare::PreparedSequence;
 use super::reproduce::ReproduceConfig;
 use burn::tensor::backend::AutodiffBackend;
-use semgat::training::{Trained, TrainingPair, train};
+use semgat::training::{
+    GraphPair, GraphPairs, Progress as TrainingProgress, Run, Trained, train,
+};
 use semgat::{ModelConfig, checkpoint};
 use std::collections::BTreeMap;
 
@@ -30,29 +31,35 @@ pub fn train_on_sequences<B: AutodiffBackend>(
     device: &B::Device,
     progress: Progress,
 ) -> anyhow::Result<TrainedModel<B>> {
-    let mut training_pairs = Vec::new();
+    let mut training_pairs = GraphPairs::new();
     for s in config
         .train_sequences
         .iter()
         .filter_map(|name| sequences.get(name))
     {
+        let mut index = BTreeMap::new();
         for p in &s.pairs.pairs {
-            if let (Some(a), Some(b)) = (s.graphs.get(&p.i), s.graphs.get(&p.j)) {
-                training_pairs.push(TrainingPair {
-                    first: frame_input(a, &model_config.encoder, p.i, config.seed),
-                    second: frame_input(b, &model_config.encoder, p.j, config.seed),
+            for f in [p.i, p.j] {
+                if let (None, Some(g)) = (index.get(&f), s.graphs.get(&f)) {
+                    index.insert(f, training_pairs.push_graph(g.clone()));
+                }
+            }
+            if let (Some(&first), Some(&second)) = (index.get(&p.i), index.get(&p.j)) {
+                training_pairs.push_pair(GraphPair {
+                    first,
+                    second,
                     positive: p.positive,
-                });
+                })?;
             }
         }
     }
-    let trained = train::<B>(
-        model_config,
-        &training_pairs,
-        &config.training,
-        device,
-        &|epoch, total| progress("training", epoch, total),
-    )?;
+    let training = config.training.clone().with_seed(config.seed);
+    let run = Run::new(model_config, &training, &training_pairs);
+    let trained = train::<B>(&run, device, &mut |p| {
+        if let TrainingProgress::Epoch { report, .. } = p {
+            progress("training", report.epoch, training.epochs);
+        }
+    })?;
     checkpoint::save(
         &trained.model,
         model_config,
