@@ -134,6 +134,16 @@ impl<B: Backend> Comparator<B> {
     /// - vectors: `[M, V]`
     pub fn prepare(&self, vectors: Tensor<B, 2>) -> PreparedVectors<B> {
         let [v, _, s] = self.weight_matrix.dims();
+        let m = vectors.dims()[0];
+        if m == 0 {
+            // burn's matmul does not take empty operands.
+            let device = vectors.device();
+            return PreparedVectors {
+                vectors,
+                first: Tensor::zeros([0, s], &device),
+                second: Tensor::zeros([0, s], &device),
+            };
+        }
         let block = self.weight_matrix_block.val(); // [S, 2V]
         let w1 = block.clone().slice([0..s, 0..v]).transpose(); // [V, S]
         let w2 = block.slice([0..s, v..2 * v]).transpose(); // [V, S]

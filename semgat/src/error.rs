@@ -77,6 +77,9 @@ pub enum Error {
         /// What the parser reported.
         reason: String,
     },
+    /// A tensor's values could not be read back to the host.
+    #[error("reading a tensor back: {0}")]
+    TensorData(String),
     /// An input does not fit the model (wrong layout, missing descriptor, ...).
     #[error("invalid input: {0}")]
     Input(String),

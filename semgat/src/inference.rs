@@ -19,18 +19,33 @@ pub type CpuBackend = burn_ndarray::NdArray<f32>;
 #[cfg(feature = "wgpu")]
 pub type GpuBackend = burn_wgpu::Wgpu<f32, i32>;
 
+/// The values of a tensor on the host, as `f32`, in row-major order.
+///
+/// # Errors
+/// [`Error::TensorData`] when the backend cannot hand the values back.
+pub(crate) fn values<B: Backend, const D: usize>(t: Tensor<B, D>) -> Result<Vec<f32>> {
+    t.into_data()
+        .convert::<f32>()
+        .into_vec()
+        .map_err(|e| Error::TensorData(format!("{e:?}")))
+}
+
 /// Rows of a `[rows, cols]` tensor as vectors.
-pub(crate) fn rows<B: Backend>(t: Tensor<B, 2>) -> Vec<Vec<f32>> {
+///
+/// # Errors
+/// As [`values`].
+pub(crate) fn rows<B: Backend>(t: Tensor<B, 2>) -> Result<Vec<Vec<f32>>> {
     let [_, cols] = t.dims();
-    let data: Vec<f32> = t.into_data().convert::<f32>().to_vec().unwrap_or_default();
-    data.chunks(cols.max(1)).map(<[f32]>::to_vec).collect()
+    let data = values(t)?;
+    Ok(data.chunks(cols.max(1)).map(<[f32]>::to_vec).collect())
 }
 
 impl<B: Backend> Encoder<B> {
     /// Encodes graphs into graph vectors, `batch_size` graphs per forward pass.
     ///
     /// # Errors
-    /// [`Error::Input`] when inputs do not fit the model (see [`GraphBatch::new`]).
+    /// [`Error::Input`] when inputs do not fit the model (see [`GraphBatch::new`]);
+    /// [`Error::TensorData`] when the vectors cannot be read back.
     pub fn encode(
         &self,
         inputs: &[ModelInput],
@@ -42,7 +57,7 @@ impl<B: Backend> Encoder<B> {
         for chunk in inputs.chunks(batch_size.max(1)) {
             let refs: Vec<&ModelInput> = chunk.iter().collect();
             let batch = GraphBatch::new(&refs, config.geometry, device)?;
-            out.extend(rows(self.forward(&batch)));
+            out.extend(rows(self.forward(&batch))?);
         }
         Ok(out)
     }
@@ -52,7 +67,8 @@ impl<B: Backend> Comparator<B> {
     /// Scores cached graph vectors pairwise, `e1[i]` against `e2[i]`.
     ///
     /// # Errors
-    /// [`Error::Input`] when the lists differ in length or a vector has the wrong size.
+    /// [`Error::Input`] when the lists differ in length or a vector has the wrong size;
+    /// [`Error::TensorData`] when the scores cannot be read back.
     pub fn compare(
         &self,
         e1: &[Vec<f32>],
@@ -71,12 +87,7 @@ impl<B: Backend> Comparator<B> {
         }
         let a = self.stack(e1, device)?;
         let b = self.stack(e2, device)?;
-        Ok(self
-            .forward(a, b)
-            .into_data()
-            .convert::<f32>()
-            .to_vec()
-            .unwrap_or_default())
+        values(self.forward(a, b))
     }
 
     /// Vectors as a `[n, V]` tensor.
@@ -113,7 +124,8 @@ pub struct PairScores {
 /// Scores pairs of model inputs, `batch_size` pairs per forward pass.
 ///
 /// # Errors
-/// [`Error::Input`] when inputs do not fit the model.
+/// [`Error::Input`] when inputs do not fit the model; [`Error::TensorData`] when the results
+/// cannot be read back.
 pub fn score_pairs<B: Backend>(
     model: &Model<B>,
     config: &ModelConfig,
@@ -128,15 +140,9 @@ pub fn score_pairs<B: Backend>(
         let g1 = GraphBatch::new(&first, config.encoder.geometry, device)?;
         let g2 = GraphBatch::new(&second, config.encoder.geometry, device)?;
         let (scores, e1, e2) = model.forward(&g1, &g2);
-        out.scores.extend(
-            scores
-                .into_data()
-                .convert::<f32>()
-                .to_vec::<f32>()
-                .unwrap_or_default(),
-        );
-        out.graph_vectors_1.extend(rows(e1));
-        out.graph_vectors_2.extend(rows(e2));
+        out.scores.extend(values(scores)?);
+        out.graph_vectors_1.extend(rows(e1)?);
+        out.graph_vectors_2.extend(rows(e2)?);
     }
     Ok(out)
 }

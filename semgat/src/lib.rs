@@ -10,6 +10,7 @@
 
 mod attention;
 mod branch;
+mod cached;
 pub mod checkpoint;
 mod comparator;
 mod data;
@@ -20,6 +21,7 @@ mod gat;
 mod host;
 pub mod inference;
 mod knn;
+mod lanes;
 mod model;
 mod norm;
 mod pooling;
@@ -27,6 +29,7 @@ pub mod training;
 
 pub use attention::{SelfAttention, SelfAttentionConfig};
 pub use branch::{Branch, BranchConfig, Conv, EdgeOrder, GraphLayer, Kernels};
+pub use cached::{HostComparator, HostQuery, HostVectors, MAX_SLICES};
 pub use comparator::{Comparator, ComparatorConfig, PreparedVectors};
 pub use data::GraphBatch;
 pub use edge_conv::{EdgeConv, EdgeConvConfig};

@@ -1,13 +1,11 @@
 //! Graph building and scan loading for a 120k-point scan, on one core.
 
-mod common;
-
 use criterion::{Criterion, criterion_group, criterion_main};
 use semgraph::{GraphConfig, LabelledScan, build_graph};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let scan = common::suburban_scan(120_000, 1);
+    let scan = semgraph::synthetic::suburban_scan(120_000, 1);
     let config = GraphConfig::default();
     let graph = build_graph(&scan, &config, None);
     eprintln!(

@@ -7,8 +7,7 @@
 //! of the other cell's box are tried). Cells already in one component are never tested, so in
 //! dense regions almost every test succeeds on its first points.
 
-use crate::cells::{CellKey, Cells, aabb_distance_sq, distance_sq, pack, point_aabb_distance_sq};
-use rustc_hash::FxHashMap;
+use crate::cells::{CellKey, Cells, aabb_distance_sq, point_aabb_distance_sq};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of Euclidean clustering.
@@ -56,58 +55,48 @@ pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Ve
     let tol = params.tolerance;
     // Slightly below tol / sqrt(3) so that rounding never makes a cell's diagonal exceed tol.
     let side = tol / 3f32.sqrt() * (1.0 - 1e-5);
-    let binned = Cells::new(points, side);
+    let reach = (tol / side).ceil() as i32;
+    let binned = Cells::new(points, side, reach);
     let cells = &binned.cells;
 
-    let reach = (tol / side).ceil() as i32;
     let offsets = neighbour_offsets(reach, side, tol);
     let mut components = UnionFind::new(cells.len());
     let tol_sq = tol * tol;
-    for a in 0..cells.len() {
-        let k = cells[a].key;
-        for d in &offsets {
-            let Some(&b) = binned
-                .index
-                .get(&pack([k[0] + d[0], k[1] + d[1], k[2] + d[2]]))
-            else {
-                continue;
-            };
-            if components.find(a) == components.find(b)
-                || aabb_distance_sq(&cells[a].bounds, &cells[b].bounds) > tol_sq
-            {
-                continue;
-            }
-            let (cell_a, cell_b) = (&cells[a], &cells[b]);
-            let linked = binned.points(cell_a).iter().any(|p| {
-                point_aabb_distance_sq(p, &cell_b.bounds) <= tol_sq
-                    && binned
-                        .points(cell_b)
-                        .iter()
-                        .any(|q| distance_sq(p, q) <= tol_sq)
-            });
-            if linked {
-                components.union(a, b);
-            }
+    binned.for_each_neighbour(&offsets, |a, b| {
+        let (cell_a, cell_b) = (&cells[a], &cells[b]);
+        if components.find(a) == components.find(b)
+            || aabb_distance_sq(&cell_a.bounds, &cell_b.bounds) > tol_sq
+        {
+            return;
         }
-    }
+        let linked = (cell_a.start..cell_a.end).any(|k| {
+            let p = binned.point(k);
+            point_aabb_distance_sq(&p, &cell_b.bounds) <= tol_sq
+                && binned.nearest_sq(p, cell_b, tol_sq) <= tol_sq
+        });
+        if linked {
+            components.union(a, b);
+        }
+    });
 
-    let mut members: FxHashMap<usize, Vec<u32>> = FxHashMap::default();
-    for (c, cell) in cells.iter().enumerate() {
-        members
-            .entry(components.find(c))
-            .or_default()
-            .extend(&binned.order[cell.start..cell.end]);
+    // Members in input order, clusters in the order of their first point: no sorting.
+    let root_of_cell: Vec<usize> = (0..cells.len()).map(|c| components.find(c)).collect();
+    let mut size_of_root = vec![0usize; cells.len()];
+    for (cell, &root) in cells.iter().zip(&root_of_cell) {
+        size_of_root[root] += cell.end - cell.start;
     }
-    let mut clusters: Vec<Vec<u32>> = members
-        .into_values()
-        .filter(|m| (params.min_points..=params.max_points).contains(&m.len()))
-        .map(|mut m| {
-            m.sort_unstable();
-            m
-        })
-        .collect();
-    clusters.sort_unstable_by_key(|m| m[0]);
-    clusters
+    let mut cluster_of_root = vec![usize::MAX; cells.len()];
+    let mut members: Vec<Vec<u32>> = Vec::new();
+    for (i, &cell) in binned.cell_of_point.iter().enumerate() {
+        let root = root_of_cell[cell as usize];
+        if cluster_of_root[root] == usize::MAX {
+            cluster_of_root[root] = members.len();
+            members.push(Vec::with_capacity(size_of_root[root]));
+        }
+        members[cluster_of_root[root]].push(i as u32);
+    }
+    members.retain(|m| (params.min_points..=params.max_points).contains(&m.len()));
+    members
 }
 
 /// Cell offsets (one of each +/- pair) whose cells can hold points within `tol`.
@@ -205,6 +194,34 @@ mod tests {
                 "n={n} tol={tol}"
             );
         }
+    }
+
+    #[test]
+    fn matches_brute_force_on_far_apart_clumps() {
+        // Clumps a kilometre apart: the box of the cells is far too large for an array, so
+        // the cells are found through the hash map.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let points: Vec<[f32; 3]> = (0..400)
+            .map(|i| {
+                let centre = [-1000.0, 0.0, 1000.0][i % 3];
+                [
+                    centre + rng.random_range(-1.5..1.5),
+                    rng.random_range(-1.5..1.5),
+                    centre + rng.random_range(-0.5..0.5),
+                ]
+            })
+            .collect();
+        let params = ClusterParams {
+            tolerance: 0.3,
+            min_points: 1,
+            max_points: usize::MAX,
+        };
+        let side = 0.3 / 3f32.sqrt();
+        assert_eq!(Cells::new(&points, side, 2).index_kind(), "sparse");
+        assert_eq!(
+            euclidean_clusters(&points, &params),
+            brute_force(&points, 0.3)
+        );
     }
 
     #[test]

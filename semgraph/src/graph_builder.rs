@@ -1,6 +1,6 @@
 //! From a labelled scan to its semantic graph, as the paper's pipeline builds it.
 
-use crate::cells::{Cells, aabb_distance_sq, distance_sq, glam_vec};
+use crate::cells::{Cell, Cells, aabb_distance_sq, glam_vec, point_aabb_distance_sq};
 use crate::classes::{ClassMap, Segmentation};
 use crate::cluster::euclidean_clusters;
 use crate::fpfh::fpfh_descriptor;
@@ -151,7 +151,7 @@ fn proximity_edges(nodes: &[Node], point_sets: &[Vec<[f32; 3]>], max_distance: f
     let max_sq = max_distance * max_distance;
     let cells: Vec<Cells> = point_sets
         .iter()
-        .map(|p| Cells::new(p, EDGE_CELL_SIDE))
+        .map(|p| Cells::new(p, EDGE_CELL_SIDE, 0))
         .collect();
     let mut edges = Vec::new();
     for a in 0..nodes.len() {
@@ -184,23 +184,36 @@ fn proximity_edges(nodes: &[Node], point_sets: &[Vec<[f32; 3]>], max_distance: f
 /// cell pairs whose boxes are closer than the best distance so far are compared point by point,
 /// nearest first.
 fn closest_distance_sq(a: (&Cells, &Aabb), b: (&Cells, &Aabb), limit_sq: f32) -> f32 {
-    // Cells of one side within the limit of the other side's box, nearest first.
+    // Cells of one side within the limit of the other side's box, the nearest few first.
     let near = |cells: &Cells, other: &Aabb| {
         let mut near: Vec<(f32, usize)> = (cells.cells.iter().enumerate())
             .map(|(i, c)| (aabb_distance_sq(&c.bounds, other), i))
             .filter(|&(d, _)| d <= limit_sq)
             .collect();
-        near.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        if near.len() > SEED_CELLS {
+            near.select_nth_unstable_by(SEED_CELLS - 1, |x, y| x.0.total_cmp(&y.0));
+        }
         near
     };
-    let (near_a, near_b) = (near(a.0, b.1), near(b.0, a.1));
-    let cell_pair =
-        |i: usize, j: usize| min_distance_sq(a.0.points(&a.0.cells[i]), b.0.points(&b.0.cells[j]));
+    let (mut near_a, mut near_b) = (near(a.0, b.1), near(b.0, a.1));
+    let cell_pair = |i: usize, j: usize, best: f32| {
+        let (ca, cb) = (&a.0.cells[i], &b.0.cells[j]);
+        if ca.end - ca.start <= cb.end - cb.start {
+            closest_to_cell(a.0, ca, b.0, cb, best)
+        } else {
+            closest_to_cell(b.0, cb, a.0, ca, best)
+        }
+    };
     let mut best = f32::INFINITY;
     for &(_, i) in near_a.iter().take(SEED_CELLS) {
         for &(_, j) in near_b.iter().take(SEED_CELLS) {
-            best = best.min(cell_pair(i, j));
+            best = cell_pair(i, j, best);
         }
+    }
+    // Only cells within the bound so far of the other side's box can hold a closer pair.
+    for near in [&mut near_a, &mut near_b] {
+        near.retain(|&(d, _)| d <= best.min(limit_sq));
+        near.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     }
     let mut candidates: Vec<(f32, usize, usize)> = Vec::new();
     for &(da, i) in &near_a {
@@ -217,19 +230,42 @@ fn closest_distance_sq(a: (&Cells, &Aabb), b: (&Cells, &Aabb), limit_sq: f32) ->
             }
         }
     }
-    candidates.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-    for (d, i, j) in candidates {
+    // The closest few pairs of boxes first (a selection), so that sorting sees only the pairs
+    // that the bound then leaves.
+    let by_distance = |x: &(f32, usize, usize), y: &(f32, usize, usize)| x.0.total_cmp(&y.0);
+    let seeds = SEED_CELLS.min(candidates.len());
+    if candidates.len() > seeds {
+        candidates.select_nth_unstable_by(seeds, by_distance);
+    }
+    for &(d, i, j) in &candidates[..seeds] {
+        if d < best {
+            best = cell_pair(i, j, best);
+        }
+    }
+    let mut rest: Vec<(f32, usize, usize)> = candidates[seeds..]
+        .iter()
+        .copied()
+        .filter(|&(d, _, _)| d < best)
+        .collect();
+    rest.sort_unstable_by(by_distance);
+    for (d, i, j) in rest {
         if d >= best {
             break;
         }
-        best = best.min(cell_pair(i, j));
+        best = cell_pair(i, j, best);
     }
     best
 }
 
-/// The smallest squared distance between two point sets, by brute force.
-fn min_distance_sq(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
-    a.iter()
-        .flat_map(|p| b.iter().map(move |q| distance_sq(p, q)))
-        .fold(f32::INFINITY, f32::min)
+/// `best` lowered to the smallest squared distance between the points of cell `ca` of `a`
+/// and cell `cb` of `b`, if that is smaller: every point of `ca` that its distance to the box
+/// of `cb` does not rule out is compared with all points of `cb`.
+fn closest_to_cell(a: &Cells, ca: &Cell, b: &Cells, cb: &Cell, mut best: f32) -> f32 {
+    for k in ca.start..ca.end {
+        let p = a.point(k);
+        if point_aabb_distance_sq(&p, &cb.bounds) < best {
+            best = best.min(b.nearest_sq(p, cb, 0.0));
+        }
+    }
+    best
 }

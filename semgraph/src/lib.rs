@@ -32,6 +32,7 @@ pub mod poses;
 pub mod robustness;
 pub mod scan;
 pub mod shared;
+pub mod synthetic;
 
 pub use classes::{ClassMap, NodeClassSpec, Segmentation};
 pub use cluster::{ClusterParams, euclidean_clusters};

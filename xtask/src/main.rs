@@ -1,6 +1,7 @@
 //! `cargo xtask`: the semloop command line. It parses flags and dispatches; the work lives in
 //! the library crates.
 
+mod bench;
 mod graphs;
 mod pairs;
 mod progress;
@@ -38,6 +39,12 @@ enum Command {
     Render(render::Args),
     /// Score graph pairs with a checkpoint of the paper's model or SGPR.
     Score(score::Args),
+    /// Measure the performance figures (training, encoding, comparisons, graphs, simulation,
+    /// memory) on this machine.
+    Bench(bench::Args),
+    /// One figure of `bench`, measured in a child process.
+    #[command(hide = true)]
+    BenchRow(bench::RowArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -48,5 +55,7 @@ fn main() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Score(args) => score::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::BenchRow(args) => bench::run_row(args),
     }
 }

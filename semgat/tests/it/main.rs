@@ -1,5 +1,6 @@
 //! Integration tests of `semgat`, one module per topic.
 
+mod cached;
 mod checkpoints;
 mod common;
 mod parity;

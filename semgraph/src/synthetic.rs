@@ -1,26 +1,27 @@
-//! A seeded synthetic labelled scan shaped like a suburban SemanticKITTI scan, shared by the
-//! benches: road and sidewalk around the sensor, building walls, vegetation, terrain, fences,
-//! parked cars (with instance ids), poles, trunks and signs.
+//! Seeded synthetic inputs for benchmarks (criterion and `cargo xtask bench`): a labelled scan
+//! shaped like a suburban SemanticKITTI scan, and random model inputs.
 
+use crate::{Label, LabelledScan, ModelInput, Scan};
 use rand::{Rng, SeedableRng};
-use semgraph::{Label, LabelledScan, Scan};
 
-/// Appends `n` points drawn by `sample` with raw class `semantic` and `instance`.
-fn add(
-    scan: &mut LabelledScan,
-    n: usize,
-    semantic: u16,
-    instance: u16,
-    mut sample: impl FnMut() -> [f32; 3],
-) {
-    for _ in 0..n {
-        scan.scan.xyz.push(sample());
+/// Appends `points` with raw class `semantic` and `instance`, in reverse order.
+fn add(scan: &mut LabelledScan, points: Vec<[f32; 3]>, semantic: u16, instance: u16) {
+    for p in points.into_iter().rev() {
+        scan.scan.xyz.push(p);
         scan.scan.remission.push(0.3);
         scan.labels.push(Label::new(semantic, instance));
     }
 }
 
-/// A scan of about `total` points (the class shares of a KITTI scan), deterministic in `seed`.
+/// A scan of at least `total` points (about 6% more: the shares below add up to 1.06) with
+/// the class shares of a suburban KITTI scan, deterministic in `seed`: road and sidewalk around the sensor, building walls, vegetation, terrain, fences,
+/// parked cars (with instance ids), poles, trunks and signs.
+///
+/// ```
+/// let scan = semgraph::synthetic::suburban_scan(20_000, 1);
+/// assert!((20_000..21_500).contains(&scan.scan.len()));
+/// assert_eq!(scan, semgraph::synthetic::suburban_scan(20_000, 1));
+/// ```
 pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut scan = LabelledScan {
@@ -45,16 +46,14 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
     for _ in 0..share(0.30) {
         points.push(ground(r, 50.0, (-4.0, 4.0)));
     }
-    add(&mut scan, points.len(), 40, 0, || {
-        points.pop().unwrap_or_default()
-    });
+    add(&mut scan, points, 40, 0);
     for side in [-1.0f32, 1.0] {
         let mut s = Vec::new();
         for _ in 0..share(0.05) {
             let p = ground(r, 40.0, (-50.0, 50.0));
             s.push([p[0], side * (4.0 + (p[1].abs() % 3.0)), p[2] + 0.1]);
         }
-        add(&mut scan, s.len(), 48, 0, || s.pop().unwrap_or_default());
+        add(&mut scan, s, 48, 0);
         // Building facades every 25 m, vegetation between them, terrain behind the sidewalk.
         for b in 0..4 {
             let x0 = -45.0 + 25.0 * b as f32;
@@ -66,7 +65,7 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
                     r.random_range(-1.7..6.0),
                 ]);
             }
-            add(&mut scan, w.len(), 50, 0, || w.pop().unwrap_or_default());
+            add(&mut scan, w, 50, 0);
             let mut v = Vec::new();
             let c = [x0 + 19.0, side * 10.0, 1.0];
             for _ in 0..share(0.025) {
@@ -76,7 +75,7 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
                     c[2] + r.random_range(-1.5..2.5),
                 ]);
             }
-            add(&mut scan, v.len(), 70, 0, || v.pop().unwrap_or_default());
+            add(&mut scan, v, 70, 0);
         }
         let mut t = Vec::new();
         for _ in 0..share(0.04) {
@@ -86,7 +85,7 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
                 -1.6 + r.random_range(-0.05..0.05),
             ]);
         }
-        add(&mut scan, t.len(), 72, 0, || t.pop().unwrap_or_default());
+        add(&mut scan, t, 72, 0);
         let mut f = Vec::new();
         for _ in 0..share(0.02) {
             f.push([
@@ -95,7 +94,7 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
                 r.random_range(-1.6..-0.4),
             ]);
         }
-        add(&mut scan, f.len(), 51, 0, || f.pop().unwrap_or_default());
+        add(&mut scan, f, 51, 0);
     }
     // Parked cars with instance ids; poles, trunks and signs without.
     for k in 0..12u16 {
@@ -112,9 +111,7 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
                 c[2] + r.random_range(-0.7..0.7),
             ]);
         }
-        add(&mut scan, car.len(), 10, k + 1, || {
-            car.pop().unwrap_or_default()
-        });
+        add(&mut scan, car, 10, k + 1);
     }
     for (class, count, height) in [(80u16, 12, 6.0f32), (71, 10, 2.5), (81, 6, 0.8)] {
         for k in 0..count {
@@ -130,7 +127,7 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
                     r.random_range(-1.7..-1.7 + height),
                 ]);
             }
-            add(&mut scan, p.len(), class, 0, || p.pop().unwrap_or_default());
+            add(&mut scan, p, class, 0);
         }
     }
     // The rest of the budget: more road.
@@ -138,8 +135,42 @@ pub fn suburban_scan(total: usize, seed: u64) -> LabelledScan {
     while scan.scan.len() + rest.len() < total {
         rest.push(ground(r, 50.0, (-4.0, 4.0)));
     }
-    add(&mut scan, rest.len(), 40, 0, || {
-        rest.pop().unwrap_or_default()
-    });
+    add(&mut scan, rest, 40, 0);
     scan
+}
+
+/// `count` random graphs of `valid` nodes laid out in `node_num` columns (12 classes, boxes
+/// around centroids spread over 80 m), reproducible from `seed`.
+///
+/// ```
+/// let inputs = semgraph::synthetic::random_inputs(2, 50, 40, 7);
+/// assert_eq!((inputs.len(), inputs[0].node_num, inputs[0].valid), (2, 50, 40));
+/// assert_ne!(inputs[0], inputs[1]);
+/// ```
+pub fn random_inputs(count: usize, node_num: usize, valid: usize, seed: u64) -> Vec<ModelInput> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let n = node_num;
+            let mut input = ModelInput {
+                node_num: n,
+                valid,
+                bbox: vec![0.0; 6 * n],
+                centroid: vec![0.0; 3 * n],
+                one_hot: vec![0.0; 12 * n],
+                descriptor: None,
+            };
+            for col in 0..valid.min(n) {
+                for axis in 0..3 {
+                    let c: f32 = rng.random_range(-40.0..40.0);
+                    let half: f32 = rng.random_range(0.2..3.0);
+                    input.centroid[axis * n + col] = c;
+                    input.bbox[(2 * axis) * n + col] = c - half;
+                    input.bbox[(2 * axis + 1) * n + col] = c + half;
+                }
+                input.one_hot[rng.random_range(0..12) * n + col] = 1.0;
+            }
+            input
+        })
+        .collect()
 }
