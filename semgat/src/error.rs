@@ -122,6 +122,9 @@ pub enum Error {
         /// The step within the epoch, from 1.
         step: usize,
     },
+    /// A tensor's values could not be read back to the host.
+    #[error("reading a tensor back: {0}")]
+    TensorData(String),
     /// An input does not fit the model (wrong layout, missing descriptor, ...).
     #[error("invalid input: {0}")]
     Input(String),

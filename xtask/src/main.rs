@@ -1,6 +1,7 @@
 //! `cargo xtask`: the semloop command line. It parses flags and dispatches; the work lives in
 //! the library crates.
 
+mod bench;
 mod evaluate;
 mod graphs;
 mod model_arg;
@@ -45,6 +46,12 @@ enum Command {
     Evaluate(evaluate::Args),
     /// Train a model (the paper's, SGPR, an ablation) with the published recipe.
     Train(train::Args),
+    /// Measure the performance figures (training, encoding, comparisons, graphs, simulation,
+    /// memory) on this machine.
+    Bench(bench::Args),
+    /// One figure of `bench`, measured in a child process.
+    #[command(hide = true)]
+    BenchRow(bench::RowArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -57,5 +64,7 @@ fn main() -> anyhow::Result<()> {
         Command::Score(args) => score::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Train(args) => train::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::BenchRow(args) => bench::run_row(args),
     }
 }
