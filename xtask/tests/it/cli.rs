@@ -18,6 +18,7 @@ fn every_command_has_help() {
         "reproduce",
         "evaluate",
         "train",
+        "bench",
     ] {
         assert!(top.contains(command), "`{command}` missing from:\n{top}");
         let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();
@@ -110,4 +111,41 @@ fn bad_input_fails_with_the_file_named() {
         err.contains("000000.bin") && err.contains("not a multiple of 16"),
         "{err}"
     );
+}
+
+#[test]
+fn bench_quick_writes_every_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench.json");
+    let printed = xtask(&["bench", "--quick", "--out", out.to_str().unwrap()]);
+    let table = String::from_utf8(printed.stdout).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    for key in [
+        "train_pairs_per_s",
+        "encode_graphs_per_s",
+        "compare_per_s",
+        "graph_build_ms",
+        "sim_scans_per_s",
+        "train_peak_rss_bytes",
+    ] {
+        let value = json[key].as_f64().unwrap_or(f64::NAN);
+        assert!(value.is_finite() && value > 0.0, "{key} = {value}");
+    }
+    assert!(json["threads"].as_u64().unwrap() >= 1);
+    assert!(!json["cpu_model"].as_str().unwrap().is_empty());
+    assert_eq!(json["quick"], serde_json::Value::Bool(true));
+    // The one-core rows ran on one thread; the table shows each row's threads and target.
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    for row in rows {
+        let one_core = !matches!(
+            row["key"].as_str(),
+            Some("train_pairs_per_s" | "train_peak_rss_bytes")
+        );
+        if one_core {
+            assert_eq!(row["threads"], 1, "{row}");
+        }
+        assert!(table.contains(row["figure"].as_str().unwrap()), "{table}");
+    }
 }
