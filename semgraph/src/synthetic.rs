@@ -1,7 +1,9 @@
 //! Seeded synthetic inputs for benchmarks (criterion and `cargo xtask bench`): a labelled scan
-//! shaped like a suburban SemanticKITTI scan, and random model inputs.
+//! shaped like a suburban SemanticKITTI scan, random model inputs and random graphs.
 
-use crate::{Label, LabelledScan, ModelInput, Scan};
+use crate::graph::Node;
+use crate::math::Point3;
+use crate::{Label, LabelledScan, ModelInput, Scan, SemanticGraph};
 use rand::{Rng, SeedableRng};
 
 /// Appends `points` with raw class `semantic` and `instance`, in reverse order.
@@ -171,6 +173,44 @@ pub fn random_inputs(count: usize, node_num: usize, valid: usize, seed: u64) -> 
                 input.one_hot[rng.random_range(0..12) * n + col] = 1.0;
             }
             input
+        })
+        .collect()
+}
+
+/// `count` random graphs of `nodes` nodes each (12 classes, boxes around centroids spread over
+/// 80 m, no edges), reproducible from `seed`: training workloads for benchmarks.
+///
+/// ```
+/// let graphs = semgraph::synthetic::random_graphs(3, 40, 7);
+/// assert_eq!((graphs.len(), graphs[0].len()), (3, 40));
+/// assert_eq!(graphs, semgraph::synthetic::random_graphs(3, 40, 7));
+/// ```
+pub fn random_graphs(count: usize, nodes: usize, seed: u64) -> Vec<SemanticGraph> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| SemanticGraph {
+            nodes: (0..nodes)
+                .map(|_| {
+                    let c: [f32; 3] = std::array::from_fn(|_| rng.random_range(-40.0..40.0));
+                    let half: [f32; 3] = std::array::from_fn(|_| rng.random_range(0.2..3.0));
+                    Node {
+                        class: rng.random_range(0..12),
+                        centroid: Point3::from(c),
+                        bbox: Node::bbox_from_channels([
+                            c[0] - half[0],
+                            c[0] + half[0],
+                            c[1] - half[1],
+                            c[1] + half[1],
+                            c[2] - half[2],
+                            c[2] + half[2],
+                        ]),
+                        point_count: 0,
+                        descriptor: None,
+                    }
+                })
+                .collect(),
+            edges: Vec::new(),
+            pose: None,
         })
         .collect()
 }

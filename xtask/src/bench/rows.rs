@@ -4,9 +4,9 @@ use super::Row;
 use anyhow::Context;
 use burn::backend::Autodiff;
 use burn::prelude::*;
-use semgat::training::{TrainingConfig, TrainingPair};
+use semgat::training::{GraphPair, GraphPairs, Run, TrainingConfig};
 use semgat::{CpuBackend, ModelConfig};
-use semgraph::synthetic::{random_inputs, suburban_scan};
+use semgraph::synthetic::{random_graphs, random_inputs, suburban_scan};
 use semgraph::{GraphConfig, build_graph};
 use semsim::{LidarConfig, Trajectory, World, WorldConfig, simulate_scan};
 use std::hint::black_box;
@@ -40,41 +40,40 @@ fn median_seconds(
     Ok(times[times.len() / 2])
 }
 
-/// `count` seeded pairs of random 50-node graphs of the paper's input, every other one
-/// labelled a revisit.
-fn synthetic_pairs(count: usize, seed: u64) -> Vec<TrainingPair> {
-    let node_num = ModelConfig::paper().encoder.node_num;
-    let mut inputs = random_inputs(2 * count, node_num, node_num.min(50), seed).into_iter();
-    (0..count)
-        .map_while(|i| {
-            Some(TrainingPair {
-                first: inputs.next()?,
-                second: inputs.next()?,
-                positive: i % 2 == 0,
-            })
-        })
-        .collect()
+/// `count` seeded pairs drawn from 2 * `count` random 50-node graphs (at most 4,096 of them:
+/// the recipe redraws the nodes of a graph at every draw), every other one labelled a revisit.
+fn synthetic_pairs(count: usize, seed: u64) -> anyhow::Result<GraphPairs> {
+    let mut pairs = GraphPairs::new();
+    let graphs = random_graphs((2 * count).clamp(2, 4096), 50, seed);
+    let indices: Vec<usize> = graphs.into_iter().map(|g| pairs.push_graph(g)).collect();
+    for i in 0..count {
+        pairs.push_pair(GraphPair {
+            first: indices[(2 * i) % indices.len()],
+            second: indices[(2 * i + 1) % indices.len()],
+            positive: i % 2 == 0,
+        })?;
+    }
+    Ok(pairs)
 }
 
 /// One epoch of the ordinary training entry point over `pairs` (the only call into
 /// training here, so that it follows that API).
-fn train_epoch(pairs: &[TrainingPair], batch_size: usize) -> anyhow::Result<()> {
+fn train_epoch(pairs: &GraphPairs, batch_size: usize) -> anyhow::Result<()> {
     let training = TrainingConfig::new()
         .with_epochs(1)
         .with_batch_size(batch_size);
+    let model = ModelConfig::paper();
     semgat::training::train::<Autodiff<CpuBackend>>(
-        &ModelConfig::paper(),
-        pairs,
-        &training,
+        &Run::new(&model, &training, pairs),
         &Default::default(),
-        &|_, _| {},
+        &mut |_| {},
     )?;
     Ok(())
 }
 
 fn train_pairs_per_s(quick: bool) -> anyhow::Result<f64> {
     let (batch, steps, reps) = if quick { (4, 1, 1) } else { (128, 2, 2) };
-    let pairs = synthetic_pairs(batch * steps, 1);
+    let pairs = synthetic_pairs(batch * steps, 1)?;
     let seconds = median_seconds(reps, || train_epoch(&pairs, batch))?;
     Ok(pairs.len() as f64 / seconds)
 }
@@ -82,8 +81,8 @@ fn train_pairs_per_s(quick: bool) -> anyhow::Result<f64> {
 /// The resident set of 36k training pairs plus a few training steps on them.
 fn train_peak_rss_bytes(quick: bool) -> anyhow::Result<f64> {
     let (count, batch, steps) = if quick { (64, 4, 1) } else { (36_000, 128, 2) };
-    let pairs = synthetic_pairs(count, 2);
-    train_epoch(&pairs[..batch * steps], batch)?;
+    let pairs = synthetic_pairs(count, 2)?;
+    train_epoch(&synthetic_pairs(batch * steps, 3)?, batch)?;
     black_box(&pairs);
     peak_rss_bytes()
 }
