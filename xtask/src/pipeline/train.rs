@@ -5,9 +5,7 @@ use super::Progress;
 use super::prepare::PreparedSequence;
 use super::reproduce::ReproduceConfig;
 use burn::tensor::backend::AutodiffBackend;
-use semgat::training::{
-    GraphPair, GraphPairs, Progress as TrainingProgress, Run, Trained, train,
-};
+use semgat::training::{GraphPair, GraphPairs, Progress as TrainingProgress, Run, Trained, train};
 use semgat::{ModelConfig, checkpoint};
 use std::collections::BTreeMap;
 

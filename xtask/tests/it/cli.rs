@@ -1,7 +1,6 @@
 //! The command line as a user runs it: `--help` everywhere, and `graphs` / `pairs` on a small
 //! dataset written here (resumable, outputs readable by the libraries).
 
-
 use crate::common::{write_dataset, xtask};
 use std::path::Path;
 use std::process::Command;
