@@ -94,8 +94,8 @@ impl Weights {
             .map(|k| {
                 let mut z = self.bias[k];
                 for i in 0..v {
-                    for j in 0..v {
-                        z += x1[i] * self.w[(i * v + j) * s + k] * x2[j];
+                    for (j, x2j) in x2.iter().enumerate().take(v) {
+                        z += x1[i] * self.w[(i * v + j) * s + k] * x2j;
                     }
                     z += self.block[k * 2 * v + i] * e1[i] + self.block[k * 2 * v + v + i] * e2[i];
                     if let Some(wd) = &self.diff {
