@@ -213,6 +213,8 @@ def odometry(row):
         if not os.path.exists(out + ".json"):
             if not os.path.isdir(os.path.join(row.dataset, "sequences", "00", "velodyne")):
                 row.simulate("00", 1, ODOMETRY_FRAMES)
+                # KISS-ICP reads only the points: the labels would take 0.5 GB of disk.
+                shutil.rmtree(os.path.join(row.dataset, "sequences", "00", "labels"), ignore_errors=True)
             start, end = ODOMETRY_FRAMES
             row.run([sys.executable, os.path.join(ROOT, "scripts", "kiss_icp_ate.py"),
                      "--dataset", row.dataset, "--sequence", "00", "--frames",

@@ -142,6 +142,18 @@ fn parked_cars_come_and_go_as_configured() {
         (rate - expected).abs() < 4.0 * sigma,
         "{rate} vs {expected}"
     );
+    // The car itself is gone (its spot free or taken by another car) once its stay has
+    // ended: exponential stays forget their start, so with the probability
+    // 1 - exp(-elapsed / mean stay), whatever the occupancy.
+    let gone = present.iter().filter(|v| v[1] != v[0]).count();
+    let rate = gone as f32 / present.len() as f32;
+    let expected = 1.0 - (-3600.0 / config.mean_stay_s).exp();
+    let sigma = (expected * (1.0 - expected) / present.len() as f32).sqrt();
+    eprintln!("{gone} of those cars not there an hour later ({rate:.3}, expected {expected:.3})");
+    assert!(
+        (rate - expected).abs() < 4.0 * sigma,
+        "{rate} vs {expected}"
+    );
     // A minute later, all but a few are the same cars.
     let minute: Vec<Primitive> = world.primitives_near(xy(&poses[300]), 60.0, 120.0);
     let before: Vec<Primitive> = world.primitives_near(xy(&poses[300]), 60.0, 60.0);
