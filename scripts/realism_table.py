@@ -243,6 +243,7 @@ def cell(figures):
 
 
 def table(work):
+    """The Markdown table of every row measured so far, the paper's figures below them."""
     lines = [
         "| row | ours 06 | ours 08 | Scan Context 06 | Scan Context 08 | ISC 06 | ISC 08 "
         "| KISS-ICP ATE 00 (m) | deskewed (m) |",
@@ -263,10 +264,20 @@ def table(work):
         if odo:
             deskewed = odo.get("deskewed")
             cells += [f"{odo['as_kitti']['ate_rmse_m']:.3f}",
-                      f"{deskewed['ate_rmse_m']:.3f}" if deskewed else "-"]
+                      f"{deskewed['ate_rmse_m']:.3f}" if deskewed
+                      else "not run" if name in DESKEW_ROWS else "-"]
         else:
             cells += ["not run", "not run"]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    paper = os.path.join(SHARED, "paper", "tables.json")
+    if os.path.exists(paper):
+        published = json.load(open(paper))["max_f1_semantickitti"]
+        cells = []
+        for method in ("Ours", "SC", "ISC"):
+            for seq in ("06", "08"):
+                value = published[method][published["sequences"].index(seq)]
+                cells.append(f"{value:.3f} / -")
+        lines.append("| the paper, real SemanticKITTI (all pairs) | " + " | ".join(cells) + " | - | - |")
     if first:
         lines.append("")
         for seq in ("06", "08"):
