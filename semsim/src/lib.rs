@@ -55,7 +55,7 @@ pub use raycast::{Hit, Scene};
 pub use render::{BevOptions, render_bev, semantic_kitti_colour};
 pub use returns::{RayDrop, Remission};
 pub use scan::{SimulatedScan, simulate_scan, simulate_sweep};
-pub use sequence::{SequenceOptions, SequenceReport, simulate_sequence};
+pub use sequence::{PREDICTIONS_DIR, SequenceOptions, SequenceReport, simulate_sequence};
 pub use shapes::{Primitive, Shape, Span, Surface};
 pub use sweep::{MotionDistortion, SweepTimestamp};
 pub use trajectory::{Trajectory, TrajectorySource};

@@ -1,29 +1,43 @@
-//! `cargo xtask reproduce`: simulate, build graphs and pairs, train, evaluate, report.
+//! `cargo xtask reproduce`: every place-recognition table of the paper, measured.
 
 use crate::progress::StageBars;
 use burn::backend::Autodiff;
-use semgat::CpuBackend;
+use semgat::{CpuBackend, ModelKind};
 use std::path::PathBuf;
-use xtask::pipeline::{ReproduceConfig, reproduce};
+use xtask::pipeline::{DataSource, ReproduceConfig, reproduce, shared_released};
 
 /// Flags of `cargo xtask reproduce`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The quick run on generated synthetic loops (no dataset needed); the only mode so far.
-    #[arg(long, required = true)]
-    quick: bool,
-    /// Work folder (resumable: scans and graphs already there are kept).
-    #[arg(long, default_value = "out/reproduce-quick")]
-    out: PathBuf,
-    /// Simulate every S-th frame.
-    #[arg(long, default_value_t = 10)]
-    stride: usize,
-    /// Training epochs.
+    /// The quick run: generated worlds, fewer frames, pairs and epochs (about 10 minutes).
     #[arg(long)]
-    epochs: Option<usize>,
-    /// Seed of worlds, pairs and training.
+    quick: bool,
+    /// A real SemanticKITTI dataset (the folder holding `sequences/`): the paper's protocol
+    /// on it, unchanged.
+    #[arg(long, conflicts_with = "kitti")]
+    dataset: Option<PathBuf>,
+    /// Published pair lists `DIR/NN.txt` for `--dataset` (default: ../shared/kitti/pair_lists).
+    #[arg(long, requires = "dataset")]
+    pair_lists: Option<PathBuf>,
+    /// KITTI poses and calib (`DIR/poses/NN.txt`, `DIR/calib/NN.txt`): simulate along the
+    /// real trajectories.
+    #[arg(long)]
+    kitti: Option<PathBuf>,
+    /// Output folder (resumable: every stage reuses what is already there).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seed of worlds, pairs, perturbations and training.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Training epochs of every model (default: the budget's).
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Simulate every S-th frame (default: the budget's).
+    #[arg(long)]
+    stride: Option<usize>,
+    /// Leave out the released checkpoints even when ../shared has them.
+    #[arg(long)]
+    no_released: bool,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
@@ -31,19 +45,54 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut config = ReproduceConfig::quick(&args.out);
-    config.stride = args.stride;
+    let source = match (&args.dataset, &args.kitti) {
+        (Some(root), _) => DataSource::Dataset {
+            root: root.clone(),
+            pair_lists: args.pair_lists.clone().or_else(|| {
+                let shared = semgraph::shared::shared_dir().join("kitti/pair_lists");
+                shared.is_dir().then_some(shared)
+            }),
+        },
+        (None, Some(dir)) => DataSource::Kitti(dir.clone()),
+        (None, None) => DataSource::Generated,
+    };
+    let default_out = if args.quick { "out/reproduce-quick" } else { "out/reproduce" };
+    let out = args.out.clone().unwrap_or_else(|| default_out.into());
+    let mut config = if args.quick {
+        ReproduceConfig {
+            source: source.clone(),
+            ..ReproduceConfig::quick(&out)
+        }
+    } else {
+        ReproduceConfig::full(&out, source.clone())
+    };
+    if args.quick && source != DataSource::Generated {
+        config.split = ReproduceConfig::full(&out, source).split;
+    }
     config.seed = args.seed;
     config.jobs = args.jobs;
     if let Some(epochs) = args.epochs {
-        config.training.epochs = epochs;
+        config.budget.training.epochs = epochs;
+    }
+    if let Some(stride) = args.stride {
+        config.budget.stride = stride;
+    }
+    if !args.no_released {
+        config.released = [ModelKind::Slc, ModelKind::Sgpr]
+            .into_iter()
+            .filter_map(shared_released)
+            .collect();
     }
     let bars = StageBars::default();
-    let report = reproduce::<Autodiff<CpuBackend>>(&config, &Default::default(), &|s, d, t| {
+    let done = reproduce::<Autodiff<CpuBackend>>(&config, &Default::default(), &|s, d, t| {
         bars.update(s, d, t)
     });
     bars.finish();
-    print!("{}", report?.to_markdown());
-    println!("report: {}", args.out.join("report.md").display());
+    let done = done?;
+    if let Some(t) = done.tables.first() {
+        print!("{}", t.to_markdown());
+    }
+    println!("tables: {}", out.join("tables.md").display());
+    println!("stage seconds: {:?}", done.seconds);
     Ok(())
 }

@@ -4,7 +4,7 @@ use super::Row;
 use anyhow::Context;
 use burn::backend::Autodiff;
 use burn::prelude::*;
-use semgat::training::{TrainingConfig, TrainingPair};
+use semgat::training::{GraphPair, GraphPairs, Run, TrainingConfig};
 use semgat::{CpuBackend, ModelConfig};
 use semgraph::synthetic::{random_inputs, suburban_scan};
 use semgraph::{GraphConfig, build_graph};
@@ -40,35 +40,37 @@ fn median_seconds(
     Ok(times[times.len() / 2])
 }
 
-/// `count` seeded pairs of random 50-node graphs of the paper's input, every other one
-/// labelled a revisit.
-fn synthetic_pairs(count: usize, seed: u64) -> Vec<TrainingPair> {
-    let node_num = ModelConfig::paper().encoder.node_num;
-    let mut inputs = random_inputs(2 * count, node_num, node_num.min(50), seed).into_iter();
-    (0..count)
-        .map_while(|i| {
-            Some(TrainingPair {
-                first: inputs.next()?,
-                second: inputs.next()?,
-                positive: i % 2 == 0,
-            })
-        })
-        .collect()
+/// `count` seeded pairs over graphs of synthetic suburban scans, every other one labelled
+/// a revisit.
+fn synthetic_pairs(count: usize, seed: u64) -> GraphPairs {
+    let mut pairs = GraphPairs::new();
+    let graphs = count.clamp(2, 16);
+    for g in 0..graphs {
+        let scan = suburban_scan(20_000, seed ^ g as u64);
+        pairs.push_graph(build_graph(&scan, &GraphConfig::default(), None));
+    }
+    for i in 0..count {
+        let pair = GraphPair {
+            first: i % graphs,
+            second: (i + 1) % graphs,
+            positive: i % 2 == 0,
+        };
+        if pairs.push_pair(pair).is_err() {
+            break;
+        }
+    }
+    pairs
 }
 
 /// One epoch of the ordinary training entry point over `pairs` (the only call into
 /// training here, so that it follows that API).
-fn train_epoch(pairs: &[TrainingPair], batch_size: usize) -> anyhow::Result<()> {
+fn train_epoch(pairs: &GraphPairs, batch_size: usize) -> anyhow::Result<()> {
+    let config = ModelConfig::paper();
     let training = TrainingConfig::new()
         .with_epochs(1)
         .with_batch_size(batch_size);
-    semgat::training::train::<Autodiff<CpuBackend>>(
-        &ModelConfig::paper(),
-        pairs,
-        &training,
-        &Default::default(),
-        &|_, _| {},
-    )?;
+    let run = Run::new(&config, &training, pairs);
+    semgat::training::train::<Autodiff<CpuBackend>>(&run, &Default::default(), &mut |_| {})?;
     Ok(())
 }
 
@@ -83,7 +85,7 @@ fn train_pairs_per_s(quick: bool) -> anyhow::Result<f64> {
 fn train_peak_rss_bytes(quick: bool) -> anyhow::Result<f64> {
     let (count, batch, steps) = if quick { (64, 4, 1) } else { (36_000, 128, 2) };
     let pairs = synthetic_pairs(count, 2);
-    train_epoch(&pairs[..batch * steps], batch)?;
+    train_epoch(&synthetic_pairs(batch * steps, 3), batch)?;
     black_box(&pairs);
     peak_rss_bytes()
 }

@@ -1,19 +1,35 @@
-//! The paper's pipeline, one module per stage: prepare a sequence (simulate, graphs, pairs),
-//! train, score pairs with a network or a descriptor and evaluate them, report.
+//! The paper's pipeline, one module per stage or table: check the input ([`validate`]),
+//! prepare each sequence ([`prepare`]: simulate, pairs, [`graph_sets`], [`descriptors`]),
+//! train every model ([`models`], [`train`]), score the networks ([`network_scores`]),
+//! measure ([`measured`]) and write the tables ([`tables`]), `results.json` ([`results`]),
+//! the plots ([`plots`]) and the log ([`log`]); [`reproduce`] runs them in order. The
+//! single-list evaluation of `cargo xtask evaluate` is [`evaluate`].
 
-mod evaluate;
-mod network;
-mod prepare;
-mod report;
-mod reproduce;
-mod train;
+pub mod budget;
+pub mod config;
+pub mod descriptors;
+pub mod evaluate;
+pub mod graph_sets;
+pub mod log;
+pub mod measured;
+pub mod models;
+pub mod network;
+pub mod network_scores;
+pub mod plots;
+pub mod prepare;
+pub mod reproduce;
+pub mod results;
+pub mod scores;
+pub mod tables;
+pub mod train;
+pub mod validate;
 
+pub use budget::Budget;
+pub use config::{DataSource, ReleasedCheckpoint, ReproduceConfig, Split};
 pub use evaluate::{Detector, Evaluated, EvaluationJob, Metrics, evaluate_pairs, write_evaluation};
 pub use network::{NetworkScorer, frame_input, load_model};
-pub use prepare::{PreparedSequence, prepare_sequence};
-pub use report::{Report, SequenceResult};
-pub use reproduce::{ReproduceConfig, reproduce};
-pub use train::{TrainedModel, train_on_sequences};
+pub use reproduce::{Reproduction, reproduce, shared_released};
+pub use train::validation_metric;
 
 /// Progress of a stage: `(stage, done, total)`.
 pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);

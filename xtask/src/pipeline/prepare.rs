@@ -1,98 +1,207 @@
-//! Stage 1 of a reproduction run: simulate a sequence, build its graphs and generate its
-//! revisit pairs (over the simulated frames only). Scans and graphs already written are kept.
+//! Stage 1 of a reproduction run, per sequence: simulate it (generated or `--kitti` runs),
+//! label its pairs, build every graph set the tables need, score Scan Context and ISC on
+//! the scans, then delete the simulated scans. A sequence marked done is not touched again.
 
+use super::config::{DataSource, ReproduceConfig};
+use super::descriptors::score_descriptors;
+use super::graph_sets::{GraphJob, GraphSet};
 use super::Progress;
-use super::reproduce::ReproduceConfig;
-use anyhow::bail;
-use semgraph::GraphConfig;
-use semgraph::SemanticGraph;
-use semgraph::batch::{build_sequence_graphs, graph_path};
+use anyhow::Context;
+use semeval::{check_classes, pair_frames};
 use semgraph::dataset::SequenceDir;
-use semgraph::graph_file::read_graph;
-use semgraph::pairs::{PairGeneration, PairSet, generate_pairs, write_labelled_pairs};
-use semsim::{SequenceOptions, Trajectory, simulate_sequence};
-use std::collections::BTreeMap;
-use std::path::Path;
+use semgraph::math::Iso3;
+use semgraph::pairs::{
+    PairGeneration, PairSet, PairThresholds, generate_frame_pairs, label_pairs, read_pair_list,
+    write_labelled_pairs,
+};
+use semsim::{PREDICTIONS_DIR, SequenceOptions, Trajectory, TrajectorySource, simulate_sequence};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Frames (at 10 Hz) two scans must be apart to form a pair: revisits, not neighbours.
-const REVISIT_GAP_FRAMES: usize = 100;
-
-/// A sequence ready for the protocol: its graphs by frame and its labelled pairs.
-pub struct PreparedSequence {
-    /// Graphs by frame.
-    pub graphs: BTreeMap<usize, SemanticGraph>,
-    /// Labelled pairs (also written to `OUT/pairs/NN.txt`).
-    pub pairs: PairSet,
+/// What a sequence is used for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Training or validation: the graphs models train on.
+    Train,
+    /// Test: every graph set and the Scan Context / ISC scores.
+    Test,
 }
 
-/// Simulates sequence `name` into `dataset`, builds its graphs into `OUT/graphs` and writes
-/// its pairs to `OUT/pairs/NN.txt`.
+/// A sequence ready for the protocol.
+#[derive(Clone, Debug)]
+pub struct PreparedSequence {
+    /// The sequence name.
+    pub name: String,
+    /// Its labelled pairs (also in `OUT/pairs/NN.txt`).
+    pub pairs: PairSet,
+    /// Where the pairs came from, for messages.
+    pub source: String,
+    /// The frames the pairs use (each has a graph in every set of its role).
+    pub frames: Vec<usize>,
+}
+
+/// The world seed of sequence `name` in a run seeded with `seed`: every generated sequence
+/// is a world of its own, so no place is shared between training and test.
+pub fn world_seed(seed: u64, name: &str) -> u64 {
+    // FNV-1a over the name, mixed with the run's seed.
+    let mut h = 0xcbf2_9ce4_8422_2325_u64 ^ seed.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    for b in name.bytes() {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// The sequence folder of `name`: in `OUT/dataset` when simulated, else the dataset's.
+pub fn sequence_dir(config: &ReproduceConfig, name: &str) -> SequenceDir {
+    match &config.source {
+        DataSource::Dataset { root, .. } => SequenceDir::new(root, name),
+        _ => SequenceDir::new(&config.out.join("dataset"), name),
+    }
+}
+
+/// The published pair list of `name`, when the run reads a dataset that has one.
+pub fn published_list(config: &ReproduceConfig, name: &str) -> Option<PathBuf> {
+    match &config.source {
+        DataSource::Dataset {
+            pair_lists: Some(dir),
+            ..
+        } => Some(dir.join(format!("{name}.txt"))).filter(|p| p.is_file()),
+        _ => None,
+    }
+}
+
+/// The marker written once a sequence's graphs and descriptor scores are complete.
+fn done_marker(config: &ReproduceConfig, name: &str) -> PathBuf {
+    config.out.join("graphs").join(format!("{name}.done"))
+}
+
+/// Prepares sequence `name` for `role` (see the module documentation).
 ///
 /// # Errors
-/// Simulation, graph and pair errors naming their file; a sequence with no revisit or no
-/// non-revisit pair.
+/// Simulation, reading, graph and scoring errors naming their file; a pair list naming a
+/// frame without a scan; a test sequence without revisits or non-revisits.
 pub fn prepare_sequence(
     config: &ReproduceConfig,
-    dataset: &Path,
     name: &str,
+    role: Role,
     progress: Progress,
 ) -> anyhow::Result<PreparedSequence> {
-    let trajectory = Trajectory::load(&config.trajectory, name)?;
-    let mut options = SequenceOptions::new(dataset, name);
-    options.stride = config.stride;
-    options.frames = config.frames.clone();
+    let dir = sequence_dir(config, name);
+    let marker = done_marker(config, name);
+    let done = marker.is_file();
+    let count = AtomicUsize::new(0);
+    let tick = |stage: &str, total: usize| {
+        let n = count.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(&format!("{stage} {name}"), n, total);
+    };
+    let mut frames = match &config.source {
+        DataSource::Dataset { .. } => dir.frames()?,
+        source => {
+            let trajectory = Trajectory::load(&trajectory_source(source), name)?;
+            let options = simulation_options(config, name, role);
+            let frames = options.frame_list(trajectory.len());
+            if !done {
+                simulate_sequence(&trajectory, &options, &|_| tick("simulate", frames.len()))?;
+            }
+            frames
+        }
+    };
+    let poses = dir.camera_poses()?;
+    let (pairs, source) = label_sequence(config, name, &poses, &frames)?;
+    if role == Role::Test {
+        check_classes(&source, pairs.positives(), pairs.negatives())?;
+    }
+    frames = pair_frames(&pairs.pairs);
+    if !done {
+        count.store(0, Ordering::Relaxed);
+        let sets = GraphSet::needed(role == Role::Test, config.budget.sweeps);
+        GraphJob {
+            sequence: &dir,
+            predictions_dir: PREDICTIONS_DIR,
+            name,
+            graphs_root: &config.out.join("graphs"),
+            sets: &sets,
+            seed: config.seed,
+            jobs: config.jobs,
+        }
+        .build(&frames, &poses, &|_| tick("graphs", frames.len()))?;
+        if role == Role::Test {
+            score_descriptors(config, &dir, name, &source, &pairs.pairs, progress)?;
+        }
+        semgraph::write_atomic(&marker, frames.len().to_string().as_bytes())?;
+        if config.source.is_simulated() {
+            for folder in ["velodyne", "labels", PREDICTIONS_DIR] {
+                let path = dir.root.join(folder);
+                if path.is_dir() {
+                    std::fs::remove_dir_all(&path)
+                        .with_context(|| format!("deleting {}", path.display()))?;
+                }
+            }
+        }
+    }
+    Ok(PreparedSequence {
+        name: name.to_string(),
+        pairs,
+        source,
+        frames,
+    })
+}
+
+/// The simulator's trajectory source of a simulated run.
+fn trajectory_source(source: &DataSource) -> TrajectorySource {
+    match source {
+        DataSource::Kitti(dir) => TrajectorySource::Kitti(dir.clone()),
+        _ => TrajectorySource::Generated,
+    }
+}
+
+/// How sequence `name` is simulated: the budget's stride, its own world, predicted labels
+/// for test sequences.
+pub fn simulation_options(config: &ReproduceConfig, name: &str, role: Role) -> SequenceOptions {
+    let mut options = SequenceOptions::new(config.out.join("dataset"), name);
+    options.stride = config.budget.stride;
     options.lidar = config.lidar.clone();
-    options.world.seed = config.seed;
+    options.world.seed = world_seed(config.seed, name);
+    options.predicted_labels = role == Role::Test;
     options.jobs = config.jobs;
-    let frames = options.frame_list(trajectory.len());
-    let done = AtomicUsize::new(0);
-    let tick = |stage: &str| {
-        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        progress(&format!("{stage} {name}"), n, frames.len());
-    };
-    simulate_sequence(&trajectory, &options, &|_| tick("simulate"))?;
-    done.store(0, Ordering::Relaxed);
+    options
+}
 
-    let dir = SequenceDir::new(dataset, name);
-    let graph_dir = config.out.join("graphs");
-    build_sequence_graphs(
-        &dir,
-        name,
-        &graph_dir,
-        &GraphConfig::default(),
-        config.jobs,
-        &|_| tick("graphs"),
-    )?;
-    let mut graphs = BTreeMap::new();
-    for &frame in &frames {
-        graphs.insert(frame, read_graph(&graph_path(&graph_dir, name, frame))?);
-    }
-
-    let poses: Vec<_> = frames.iter().map(|&f| trajectory.camera_poses[f]).collect();
-    // Only true revisits count: frames less than 10 s (100 frames) apart are left out.
-    let min_frame_gap = REVISIT_GAP_FRAMES.div_ceil(config.stride.max(1));
-    let generation = PairGeneration {
-        seed: config.seed,
-        min_frame_gap,
-        ..PairGeneration::default()
+/// The labelled pairs of a sequence: its published list when the run reads a dataset that
+/// has one, else pairs generated over `frames` as SG_PR's lists are (every revisit pair,
+/// each frame with itself included, and as many non-revisits). Written to
+/// `OUT/pairs/NN.txt`.
+fn label_sequence(
+    config: &ReproduceConfig,
+    name: &str,
+    poses: &[Iso3],
+    frames: &[usize],
+) -> anyhow::Result<(PairSet, String)> {
+    let (pairs, source) = match published_list(config, name) {
+        Some(list) => {
+            let source = list.display().to_string();
+            let listed = read_pair_list(&list)?;
+            (
+                label_pairs(&source, &listed, poses, PairThresholds::default())?,
+                source,
+            )
+        }
+        None => {
+            let source = format!("sequence {name} (generated pairs)");
+            let generation = PairGeneration {
+                seed: config.seed,
+                ..PairGeneration::default()
+            };
+            (
+                generate_frame_pairs(&source, poses, frames, &generation)?,
+                source,
+            )
+        }
     };
-    let mut pairs = generate_pairs(&poses, &generation);
-    for p in &mut pairs.pairs {
-        (p.i, p.j) = (frames[p.i], frames[p.j]);
+    let path = config.out.join("pairs").join(format!("{name}.txt"));
+    if !path.is_file() {
+        let counts = pairs.counts(PairThresholds::default(), Some(config.seed));
+        write_labelled_pairs(&path, &pairs, &counts)?;
     }
-    let counts = pairs.counts(generation.thresholds, Some(config.seed));
-    write_labelled_pairs(
-        &config.out.join("pairs").join(format!("{name}.txt")),
-        &pairs,
-        &counts,
-    )?;
-    if pairs.positives() == 0 || pairs.negatives() == 0 {
-        bail!(
-            "sequence {name}: {} positives and {} negatives: too few frames",
-            pairs.positives(),
-            pairs.negatives()
-        );
-    }
-    Ok(PreparedSequence { graphs, pairs })
+    Ok((pairs, source))
 }

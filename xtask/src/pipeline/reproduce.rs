@@ -1,131 +1,251 @@
-//! A reproduction run, the stages in order: prepare every sequence (simulate, graphs,
-//! pairs), train the paper's model on the training sequences, score the test sequences'
-//! pairs with it, and write the report.
+//! A reproduction run, the stages in order: check the input, prepare every sequence
+//! (simulate, pairs, graph sets, Scan Context / ISC), train every model, score every
+//! network method, then measure and write the tables, `results.json` and the plots. Every
+//! stage reuses what an earlier run left in the output folder.
 
 use super::Progress;
-use super::network::NetworkScorer;
-use super::prepare::prepare_sequence;
-use super::report::{Report, SequenceResult};
-use super::train::train_on_sequences;
-use burn::module::AutodiffModule;
+use super::config::ReproduceConfig;
+use super::graph_sets::{GraphSet, read_graphs};
+use super::log::RunLog;
+use super::measured::{Measured, REVISIT_GAP_FRAMES};
+use super::models::{OURS, SGPR, model_specs};
+use super::network_scores::{NetworkSource, load_network, network_methods, score_networks};
+use super::plots::write_plots;
+use super::prepare::{PreparedSequence, Role, prepare_sequence};
+use super::results::{ResultInputs, Results, results};
+use super::tables::ablation::ablation_table;
+use super::tables::geometry::geometry_table;
+use super::tables::max_f1::{per_sequence_table, rows};
+use super::tables::node_count::node_count_table;
+use super::tables::robustness::robustness_table;
+use super::tables::size_speed::{SizeSpeed, size_speed_table};
+use super::train::{model_stem, train_models};
+use super::validate::validate;
+use anyhow::Context;
 use burn::tensor::backend::AutodiffBackend;
-use semeval::{Evaluation, ScoredPair};
-use semgat::training::TrainingConfig;
-use semgat::{ModelConfig, checkpoint};
-use semgraph::SemanticGraph;
-use semsim::{LidarConfig, TrajectorySource};
+use semeval::paper::PaperTables;
+use semeval::table::Table;
+use semgat::ModelKind;
 use std::collections::BTreeMap;
-use std::ops::Range;
-use std::path::PathBuf;
 use std::time::Instant;
 
-/// What a reproduction run does.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ReproduceConfig {
-    /// Work folder: `dataset/`, `graphs/`, `pairs/`, `model/` and the report go here.
-    pub out: PathBuf,
-    /// Sequences the model is trained on.
-    pub train_sequences: Vec<String>,
-    /// Sequences it is evaluated on.
-    pub test_sequences: Vec<String>,
-    /// Where the trajectories come from.
-    pub trajectory: TrajectorySource,
-    /// Simulate every `stride`-th frame.
-    pub stride: usize,
-    /// Frames to consider before the stride (`None`: all).
-    pub frames: Option<Range<usize>>,
-    /// The simulated sensor.
-    pub lidar: LidarConfig,
-    /// Seed of the worlds, pair draws, node sampling and training (it replaces
-    /// `training.seed`).
-    pub seed: u64,
-    /// Training settings.
-    pub training: TrainingConfig,
-    /// Worker threads for simulation and graphs (0: all cores).
-    pub jobs: usize,
+/// Rows of table 1: (the paper's row name, method id).
+const TABLE_1: [(&str, &str); 8] = [
+    ("Ours", "ours"),
+    ("Ours-RN", "ours-rn"),
+    ("SGPR", "sgpr"),
+    ("SGPR-RN", "sgpr-rn"),
+    ("SC", "sc"),
+    ("ISC", "isc"),
+    ("Ours (released)", "ours-released"),
+    ("SGPR (released)", "sgpr-released"),
+];
+
+/// Rows of the robustness tables: (row name, method base).
+const ROBUSTNESS: [(&str, &str); 4] = [("Ours", "ours"), ("SGPR", "sgpr"), ("SC", "sc"), ("ISC", "isc")];
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct Reproduction {
+    /// The tables, in the paper's order.
+    pub tables: Vec<Table>,
+    /// `results.json`.
+    pub results: Results,
+    /// The measurements.
+    pub measured: Measured,
+    /// Wall-clock seconds per stage.
+    pub seconds: BTreeMap<String, f64>,
 }
 
-impl ReproduceConfig {
-    /// The quick run: generated loops (no dataset needed), one training and one test
-    /// sequence, every 10th frame of the HDL-64E, a short training.
-    pub fn quick(out: impl Into<PathBuf>) -> ReproduceConfig {
-        ReproduceConfig {
-            out: out.into(),
-            train_sequences: vec!["00".into()],
-            test_sequences: vec!["08".into()],
-            trajectory: TrajectorySource::Generated,
-            stride: 10,
-            frames: None,
-            lidar: LidarConfig::hdl64(),
-            seed: 0,
-            training: TrainingConfig::quick(),
-            jobs: 0,
-        }
-    }
-}
-
-/// Runs the whole reproduction on backend `B` and writes `report.json` and `report.md` into
-/// the work folder. Every stage resumes: scans and graphs already written are kept.
+/// Runs the reproduction on backend `B` (training) and writes `OUT/tables.md`,
+/// `OUT/results.json`, `OUT/plots/`, `OUT/log.jsonl` and `OUT/scores/`.
 ///
 /// # Errors
-/// The first error of any stage (simulation, graphs, training, evaluation), naming its file.
+/// Bad input before anything is written (see [`validate`]); the first error of any stage,
+/// naming its file.
 pub fn reproduce<B: AutodiffBackend>(
     config: &ReproduceConfig,
     device: &B::Device,
     progress: Progress,
-) -> anyhow::Result<Report> {
+) -> anyhow::Result<Reproduction> {
+    validate(config)?;
+    let paper = PaperTables::embedded()?;
+    let ablation_rows = paper.module_ablation.rows();
+    let log = RunLog::new(config.out.join("log.jsonl"));
     let mut seconds = BTreeMap::new();
-    let dataset = config.out.join("dataset");
     let mut timer = Instant::now();
-    let mut lap = |name: &str, seconds: &mut BTreeMap<String, f64>| {
-        seconds.insert(name.to_string(), timer.elapsed().as_secs_f64());
+    let mut lap = |stage: &str| -> anyhow::Result<()> {
+        let s = timer.elapsed().as_secs_f64();
+        seconds.insert(stage.to_string(), s);
+        log.record("stage", stage, s, false, serde_json::Value::Null)?;
         timer = Instant::now();
+        Ok(())
     };
 
-    let mut sequences = BTreeMap::new();
-    for name in config.train_sequences.iter().chain(&config.test_sequences) {
-        let prepared = prepare_sequence(config, &dataset, name, progress)?;
-        sequences.insert(name.clone(), prepared);
+    let mut sequences: BTreeMap<String, PreparedSequence> = BTreeMap::new();
+    for name in config.split.all() {
+        let role = if config.split.test.contains(&name) {
+            Role::Test
+        } else {
+            Role::Train
+        };
+        let prepared = prepare_sequence(config, &name, role, progress)
+            .with_context(|| format!("preparing sequence {name}"))?;
+        sequences.insert(name, prepared);
     }
-    lap("simulate + graphs + pairs", &mut seconds);
+    lap("prepare")?;
 
-    let model_config = ModelConfig::paper();
-    let trained = train_on_sequences::<B>(config, &model_config, &sequences, device, progress)?;
-    lap("training", &mut seconds);
+    let specs = model_specs(&config.budget, &ablation_rows);
+    train_models::<B>(config, &specs, &sequences, device, &log, progress)?;
+    lap("train")?;
 
-    let model = trained.trained.model.valid();
-    let inference_device = device.clone();
-    let scorer = NetworkScorer {
-        model: &model,
-        config: &model_config,
-        seed: config.seed,
-        device: &inference_device,
-    };
-    let mut results = Vec::new();
-    for name in &config.test_sequences {
-        let s = &sequences[name];
-        let source = format!("sequence {name}");
-        let scores = scorer.score(&s.graphs, &source, &s.pairs.pairs, &|done, total| {
-            progress(&format!("encode {name}"), done, total)
-        })?;
-        let scored = ScoredPair::zip(&source, &s.pairs.pairs, &scores)?;
-        let nodes: usize = s.graphs.values().map(SemanticGraph::len).sum();
-        results.push(SequenceResult {
-            sequence: name.clone(),
-            scans: s.graphs.len(),
-            mean_nodes: nodes as f64 / s.graphs.len().max(1) as f64,
-            ours: Evaluation::new(&source, &scored)?,
-        });
+    let tests: Vec<&PreparedSequence> = config.split.test.iter().map(|s| &sequences[s]).collect();
+    let methods = network_methods(&specs, &config.released);
+    score_networks(config, &methods, &tests, &log, progress)?;
+    lap("score")?;
+
+    let mut ids: Vec<String> = methods.iter().map(|m| m.id.clone()).collect();
+    for base in ["sc", "isc"] {
+        for suffix in ["", "-rotation", "-occlusion"] {
+            ids.push(format!("{base}{suffix}"));
+        }
     }
-    lap("evaluation", &mut seconds);
+    let measured = Measured::load(&config.out, &ids, &config.split.test)?;
+    let sizes = measure_sizes(config, &tests)?;
+    let table_1_rows = rows(&measured, &TABLE_1);
+    let kitti = paper.max_f1_semantickitti.grid();
+    let main = per_sequence_table(
+        "Max F1 per test sequence",
+        &measured,
+        &table_1_rows,
+        super::measured::Protocol::Standard,
+        Some(&kitti),
+    );
+    let mut revisits = per_sequence_table(
+        "Max F1 per test sequence, revisits only",
+        &measured,
+        &table_1_rows,
+        super::measured::Protocol::RevisitsOnly,
+        None,
+    );
+    revisits.push_note(format!(
+        "Revisits only: the revisits at least {REVISIT_GAP_FRAMES} frames apart, the same \
+         non-revisits. The paper has no such protocol."
+    ));
+    let mut tables = vec![main.clone(), revisits];
+    for (perturbation, grid, what) in [
+        ("rotation", paper.robustness_rotation.grid(), "random yaw in +-30 degrees"),
+        ("occlusion", paper.robustness_occlusion.grid(), "a random 30 degree sector removed"),
+    ] {
+        let rows: Vec<(String, String)> = ROBUSTNESS
+            .iter()
+            .map(|(row, base)| (row.to_string(), format!("{base}-{perturbation}")))
+            .collect();
+        let title = format!("Robustness: {what}");
+        tables.push(robustness_table(&title, &measured, &rows, &grid, &main));
+    }
+    tables.push(ablation_table(&measured, &paper.module_ablation));
+    tables.push(geometry_table(&measured, &paper.geometry_feature_ablation));
+    tables.push(node_count_table(&measured, &config.budget.node_counts, &paper.node_count_ablation));
+    tables.push(size_speed_table(&sizes, &paper.model_size, &paper.inference_speed));
 
-    let report = Report {
-        sequences: results,
-        training_pairs: trained.pairs,
-        final_loss: trained.trained.final_loss(),
-        parameters: checkpoint::parameter_count(&model),
+    let table_1_ids: Vec<String> = table_1_rows.iter().map(|(_, id)| id.clone()).collect();
+    let robustness_bases: Vec<&str> = ROBUSTNESS.iter().map(|(_, b)| *b).collect();
+    let results = results(&ResultInputs {
+        measured: &measured,
+        table_1: &table_1_ids,
+        robustness: &robustness_bases,
+        ablation: &ablation_rows,
+        node_counts: &config.budget.node_counts,
+        ours: &sizes[0],
+    });
+    write_plots(&config.out, &measured, &table_1_rows)?;
+    let json = serde_json::to_string_pretty(&results).context("serialising the results")?;
+    semgraph::write_atomic(&config.out.join("results.json"), json.as_bytes())?;
+    let markdown = tables_markdown(config, &sequences, &tables);
+    semgraph::write_atomic(&config.out.join("tables.md"), markdown.as_bytes())?;
+    lap("tables")?;
+    Ok(Reproduction {
+        tables,
+        results,
+        measured,
         seconds,
+    })
+}
+
+/// Size and speed of the paper's model and SGPR, on the first test sequence's graphs.
+fn measure_sizes(config: &ReproduceConfig, tests: &[&PreparedSequence]) -> anyhow::Result<Vec<SizeSpeed>> {
+    let first = tests.first().context("no test sequence")?;
+    let graphs = read_graphs(&config.out.join("graphs"), GraphSet::Clean, &first.name, &first.frames)?;
+    [("Ours", OURS), ("SGPR", SGPR)]
+        .iter()
+        .map(|(row, name)| {
+            let (model, model_config) = load_network(config, &NetworkSource::Trained(name.to_string()))?;
+            SizeSpeed::measure(row, &model_stem(config, name), &model, &model_config, &graphs)
+        })
+        .collect()
+}
+
+/// `tables.md`: what the run was, then every table.
+fn tables_markdown(
+    config: &ReproduceConfig,
+    sequences: &BTreeMap<String, PreparedSequence>,
+    tables: &[Table],
+) -> String {
+    let mut md = String::from("# Place recognition: the paper's tables, measured\n\n");
+    if config.quick {
+        md.push_str(
+            "**This is the quick run** (`--quick`): fewer frames, pairs and epochs than the \
+             paper's protocol; the numbers show the pipeline, not the paper's accuracy.\n\n",
+        );
+    }
+    let b = &config.budget;
+    md.push_str(&format!(
+        "Data: {:?}. Train on {}, validate on {}, test on {}. Every {}th frame; {} epochs of \
+         batch {} at learning rate {}; at most {} training pairs per sequence; seed {}.\n\n",
+        config.source,
+        config.split.train.join(" "),
+        config.split.validation,
+        config.split.test.join(" "),
+        b.stride,
+        b.training.epochs,
+        b.training.batch_size,
+        b.training.learning_rate,
+        b.pairs_per_sequence.map_or("all".to_string(), |n| n.to_string()),
+        config.seed,
+    ));
+    md.push_str("| sequence | pairs | revisits | non-revisits | scans |\n| --- | --- | --- | --- | --- |\n");
+    for (name, s) in sequences {
+        md.push_str(&format!(
+            "| {name} | {} | {} | {} | {} |\n",
+            s.pairs.pairs.len(),
+            s.pairs.positives(),
+            s.pairs.negatives(),
+            s.frames.len()
+        ));
+    }
+    md.push_str(
+        "\nEach cell: ours beside the paper's (SemanticKITTI). Ours-RN and SGPR-RN score the \
+         models trained on ground-truth labels on graphs of predicted labels. The chance row \
+         is what a constant score gets on the same pairs.\n\n",
+    );
+    for t in tables {
+        md.push_str(&t.to_markdown());
+        md.push('\n');
+    }
+    md.push_str(
+        "Odometry and loop-closure trajectory errors (ATE): not measured by this run yet \
+         (`semreg`).\n",
+    );
+    md
+}
+
+/// The released checkpoint of `kind` in the shared reference data, when it is there.
+pub fn shared_released(kind: ModelKind) -> Option<super::config::ReleasedCheckpoint> {
+    let file = match kind {
+        ModelKind::Slc => "reference/checkpoints/slc_fusion_best.pth",
+        ModelKind::Sgpr => "reference/checkpoints/sgpr_model.pth",
     };
-    report.write(&config.out)?;
-    Ok(report)
+    let path = semgraph::shared::shared_dir().join(file);
+    path.is_file().then(|| super::config::ReleasedCheckpoint { kind, path })
 }

@@ -1,72 +1,147 @@
-//! Stage 2 of a reproduction run: train the paper's model on the pairs of the training
-//! sequences and save it as `OUT/model/paper.{mpk,json}`.
+//! Stage 2 of a reproduction run: train every model of the tables through the one
+//! published-recipe path (`semgat::training::train`), validated on the held-out sequence,
+//! checkpointed into `OUT/models/<name>/run` (a killed run resumes there) and saved as
+//! `OUT/models/<name>/model.{mpk,json}` (a model already saved is not trained again).
 
 use super::Progress;
+use super::config::ReproduceConfig;
+use super::graph_sets::GraphSet;
+use super::log::RunLog;
+use super::models::{ModelSpec, trained_as};
 use super::prepare::PreparedSequence;
-use super::reproduce::ReproduceConfig;
+use anyhow::Context;
 use burn::tensor::backend::AutodiffBackend;
+use semeval::PrCurve;
+use semgat::checkpoint;
 use semgat::training::{
-    GraphPair, GraphPairs, Progress as TrainingProgress, Run, Trained, train,
+    GraphPairs, Progress as TrainingProgress, Run, Validation, ValidationSet, train,
 };
-use semgat::{ModelConfig, checkpoint};
+use semgraph::pairs::LabelledPair;
 use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Instant;
 
-/// A trained model and what it was trained on.
-pub struct TrainedModel<B: AutodiffBackend> {
-    /// The training run's result.
-    pub trained: Trained<B>,
-    /// Training pairs used.
-    pub pairs: usize,
+/// The saved model of `name`: `OUT/models/<name>/model` (a checkpoint stem).
+pub fn model_stem(config: &ReproduceConfig, name: &str) -> PathBuf {
+    config.out.join("models").join(name).join("model")
 }
 
-/// Trains `model_config` on every labelled pair of the training sequences whose two graphs
-/// exist, and saves the model.
+/// Max F1 and AP of validation scores (semeval's precision-recall curve, ties together).
+pub fn validation_metric(scores: &[f64], labels: &[bool]) -> Validation {
+    let curve = PrCurve::new(scores, labels);
+    Validation {
+        max_f1: curve.max_f1(),
+        average_precision: curve.average_precision(),
+    }
+}
+
+/// The training and validation pairs of one graph set.
+struct PairSets {
+    training: GraphPairs,
+    validation: GraphPairs,
+}
+
+/// Trains every model of `specs` that is not saved yet (each configuration once).
 ///
 /// # Errors
-/// Training and checkpoint errors.
-pub fn train_on_sequences<B: AutodiffBackend>(
+/// Training, graph-reading and checkpoint errors naming their file.
+pub fn train_models<B: AutodiffBackend>(
     config: &ReproduceConfig,
-    model_config: &ModelConfig,
+    specs: &[ModelSpec],
     sequences: &BTreeMap<String, PreparedSequence>,
     device: &B::Device,
+    log: &RunLog,
     progress: Progress,
-) -> anyhow::Result<TrainedModel<B>> {
-    let mut training_pairs = GraphPairs::new();
-    for s in config
-        .train_sequences
+) -> anyhow::Result<()> {
+    let mut pair_sets: BTreeMap<GraphSet, PairSets> = BTreeMap::new();
+    let to_train: Vec<&ModelSpec> = specs
         .iter()
-        .filter_map(|name| sequences.get(name))
-    {
-        let mut index = BTreeMap::new();
-        for p in &s.pairs.pairs {
-            for f in [p.i, p.j] {
-                if let (None, Some(g)) = (index.get(&f), s.graphs.get(&f)) {
-                    index.insert(f, training_pairs.push_graph(g.clone()));
-                }
-            }
-            if let (Some(&first), Some(&second)) = (index.get(&p.i), index.get(&p.j)) {
-                training_pairs.push_pair(GraphPair {
-                    first,
-                    second,
-                    positive: p.positive,
-                })?;
-            }
+        .filter(|s| trained_as(specs, s).name == s.name)
+        .collect();
+    for (k, spec) in to_train.iter().enumerate() {
+        let stem = model_stem(config, &spec.name);
+        if stem.with_extension("mpk").is_file() {
+            log.record("train", &spec.name, 0.0, true, serde_json::json!({}))?;
+            continue;
         }
+        if !pair_sets.contains_key(&spec.graphs) {
+            pair_sets.insert(spec.graphs, pair_sets_of(config, spec.graphs, sequences)?);
+        }
+        let sets = &pair_sets[&spec.graphs];
+        let started = Instant::now();
+        let training = config.budget.training.clone().with_seed(config.seed);
+        let run_dir = stem.with_file_name("run");
+        let run = Run::new(&spec.config, &training, &sets.training)
+            .with_validation(ValidationSet {
+                pairs: &sets.validation,
+                metric: &validation_metric,
+            })
+            .in_folder(&run_dir, true);
+        let stage = format!("train {} ({}/{})", spec.name, k + 1, to_train.len());
+        let trained = train::<B>(&run, device, &mut |p| {
+            if let TrainingProgress::Epoch { report, .. } = p {
+                progress(&stage, report.epoch, training.epochs);
+            }
+        })
+        .with_context(|| format!("training {} into {}", spec.name, run_dir.display()))?;
+        checkpoint::save(&trained.best_model, &spec.config, &stem)?;
+        log.record(
+            "train",
+            &spec.name,
+            started.elapsed().as_secs_f64(),
+            false,
+            serde_json::json!({
+                "training_pairs": sets.training.len(),
+                "validation_pairs": sets.validation.len(),
+                "epochs": trained.epochs,
+                "best": trained.best,
+            }),
+        )?;
     }
-    let training = config.training.clone().with_seed(config.seed);
-    let run = Run::new(model_config, &training, &training_pairs);
-    let trained = train::<B>(&run, device, &mut |p| {
-        if let TrainingProgress::Epoch { report, .. } = p {
-            progress("training", report.epoch, training.epochs);
-        }
-    })?;
-    checkpoint::save(
-        &trained.model,
-        model_config,
-        &config.out.join("model").join("paper"),
-    )?;
-    Ok(TrainedModel {
-        trained,
-        pairs: training_pairs.len(),
+    Ok(())
+}
+
+/// The training pairs of the training sequences (at most the budget's number per sequence)
+/// and the validation sequence's pairs, with their graphs of `set`.
+fn pair_sets_of(
+    config: &ReproduceConfig,
+    set: GraphSet,
+    sequences: &BTreeMap<String, PreparedSequence>,
+) -> anyhow::Result<PairSets> {
+    let graphs = set.dir(&config.out.join("graphs"));
+    let add = |pairs: &mut GraphPairs, name: &str, limit: Option<usize>| {
+        let s = sequences
+            .get(name)
+            .with_context(|| format!("sequence {name} was not prepared"))?;
+        let kept = subsample(&s.pairs.pairs, limit, config.seed);
+        pairs
+            .add_sequence(&graphs, name, &kept, &s.source)
+            .with_context(|| format!("the {} graphs of sequence {name}", set.dir_name()))
+    };
+    let mut training = GraphPairs::new();
+    for name in &config.split.train {
+        add(&mut training, name, config.budget.pairs_per_sequence)?;
+    }
+    let mut validation = GraphPairs::new();
+    add(&mut validation, &config.split.validation, None)?;
+    Ok(PairSets {
+        training,
+        validation,
     })
+}
+
+/// At most `limit` of `pairs`, drawn with `seed` (in list order).
+fn subsample(pairs: &[LabelledPair], limit: Option<usize>, seed: u64) -> Vec<LabelledPair> {
+    let Some(limit) = limit.filter(|&l| l < pairs.len()) else {
+        return pairs.to_vec();
+    };
+    let mut keyed: Vec<(u64, usize)> = pairs
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (semeval::frame_seed(seed ^ p.i as u64, p.j), k))
+        .collect();
+    keyed.sort_unstable();
+    let mut kept: Vec<usize> = keyed.iter().take(limit).map(|&(_, k)| k).collect();
+    kept.sort_unstable();
+    kept.into_iter().map(|k| pairs[k]).collect()
 }

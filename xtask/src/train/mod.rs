@@ -7,8 +7,8 @@ use crate::pairs::{GenerationArgs, sequence_pairs};
 use anyhow::{Context, bail};
 use burn::backend::Autodiff;
 use display::Shown;
-use semeval::PrCurve;
-use semgat::training::{GraphPairs, Recipe, Run, Validation, ValidationSet, train};
+use semgat::training::{GraphPairs, Recipe, Run, ValidationSet, train};
+use xtask::pipeline::validation_metric;
 use semgat::{CpuBackend, ModelConfig};
 use semgraph::dataset::SequenceDir;
 use std::path::PathBuf;
@@ -176,13 +176,4 @@ fn read_pairs(args: &Args, sequences: &[String]) -> anyhow::Result<(GraphPairs, 
         set.add_sequence(&args.graphs, name, &pairs.pairs, &list_name)?;
     }
     Ok((set, source))
-}
-
-/// Max F1 and AP of validation scores (semeval's precision-recall curve, ties together).
-fn validation_metric(scores: &[f64], labels: &[bool]) -> Validation {
-    let curve = PrCurve::new(scores, labels);
-    Validation {
-        max_f1: curve.max_f1(),
-        average_precision: curve.average_precision(),
-    }
 }

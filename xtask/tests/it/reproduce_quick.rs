@@ -1,53 +1,102 @@
-//! A small end-to-end run of the main job: simulate two generated sequences, build graphs and
-//! pairs, train the paper's model briefly, evaluate it, write the report; then resume.
+//! A miniature reproduction end to end: two generated worlds, every table's stages, the
+//! trained model checked against the chance level of its pairs; then a resumed run.
 
 use burn::backend::Autodiff;
 use semgat::CpuBackend;
-use xtask::pipeline::{ReproduceConfig, reproduce};
+use semgraph::batch::graph_path;
+use semgraph::graph_file::read_graph;
+use std::path::Path;
+use xtask::pipeline::measured::Protocol;
+use xtask::pipeline::{Budget, ReproduceConfig, Split, reproduce};
+
+/// Two sequences (training 01, test 08) and the validation sequence, every 20th frame, the
+/// paper's model and SGPR, a short schedule; no ablation or node-count models.
+fn miniature(out: &Path) -> ReproduceConfig {
+    let mut config = ReproduceConfig::quick(out);
+    config.split = Split {
+        train: vec!["01".into()],
+        validation: "11".into(),
+        test: vec!["08".into()],
+    };
+    config.budget = Budget {
+        stride: 20,
+        node_counts: Vec::new(),
+        sweeps: false,
+        ..Budget::quick()
+    };
+    config
+}
 
 #[test]
-fn quick_reproduction_runs_end_to_end_and_resumes() {
+fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     let dir = tempfile::tempdir().unwrap();
-    let mut config = ReproduceConfig::quick(dir.path());
-    config.stride = 20;
-    config.training.epochs = 2;
+    let config = miniature(dir.path());
     let device = Default::default();
-    let report = reproduce::<Autodiff<CpuBackend>>(&config, &device, &|_, _, _| {}).unwrap();
+    let run = reproduce::<Autodiff<CpuBackend>>(&config, &device, &|_, _, _| {}).unwrap();
 
-    assert_eq!(report.sequences.len(), 1);
-    let test = &report.sequences[0];
-    assert!(test.scans > 50, "{test:?}");
-    assert!((20.0..=70.0).contains(&test.mean_nodes), "{test:?}");
-    assert!(
-        test.ours.positives > 0 && test.ours.negatives > 0,
-        "{test:?}"
-    );
-    assert!(test.ours.max_f1 > 0.0 && test.ours.max_f1 <= 1.0);
-    assert!(report.training_pairs > 0 && report.final_loss.is_finite());
+    // Held-out places: the drives of 01 and 08 both start at the origin, in worlds of their
+    // own, so the scans taken at the same pose see different places.
+    let graphs = dir.path().join("graphs/clean");
+    let first = |s: &str| read_graph(&graph_path(&graphs, s, 0)).unwrap();
+    let (train, test) = (first("01"), first("08"));
+    assert_eq!(train.pose, test.pose);
+    assert_ne!(train.nodes, test.nodes, "the same place in training and test");
+
+    // The paper's model learned revisits: on the true revisits (at least 100 frames apart)
+    // it beats a constant score by a clear margin.
+    let ours = run
+        .measured
+        .evaluation("ours", "08", Protocol::RevisitsOnly)
+        .expect("revisits in the test sequence");
+    assert!(ours.positives >= 10, "{ours:?}");
+    assert!(ours.max_f1 >= ours.chance.max_f1 + 0.1, "{ours:?}");
+    assert!(ours.roc_auc >= 0.75, "{ours:?}");
+
+    let r = &run.results;
+    for key in [
+        "max_f1.ours.08",
+        "max_f1.ours.mean",
+        "max_f1.sgpr.08",
+        "max_f1.sc.08",
+        "max_f1.isc.08",
+        "max_f1.ours-rn.08",
+        "max_f1_revisits.ours.08",
+        "robustness.rotation.ours.08",
+        "robustness.occlusion.sc.CMP",
+        "chance.08",
+        "model_size_bytes",
+        "graphs_per_second",
+    ] {
+        let v = r.get(key).unwrap_or_else(|| panic!("no {key} in {r:?}"));
+        assert!(v.is_finite(), "{key}: {v}");
+    }
+    assert_eq!(r["max_f1.ours.08"], run.measured.max_f1("ours", "08", Protocol::Standard).unwrap());
     for file in [
-        "report.json",
-        "report.md",
-        "pairs/08.txt",
-        "pairs/08.txt.counts.json",
+        "tables.md",
+        "results.json",
+        "log.jsonl",
+        "plots/08.png",
+        "plots/08.svg",
+        "scores/ours/08.csv",
+        "scores/sgpr-rn/08.csv",
+        "scores/isc-occlusion/08.csv",
+        "models/ours/model.mpk",
     ] {
         assert!(dir.path().join(file).is_file(), "{file}");
     }
     let written: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap())
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
             .unwrap();
-    assert_eq!(
-        written["sequences"][0]["ours"]["positives"],
-        test.ours.positives
-    );
+    assert_eq!(written["chance.08"], r["chance.08"]);
+    let tables = std::fs::read_to_string(dir.path().join("tables.md")).unwrap();
+    assert!(tables.contains("This is the quick run"), "{tables}");
+    assert!(tables.contains("| chance |"), "{tables}");
+    // The scans were deleted once their graphs and descriptors were made.
+    assert!(!dir.path().join("dataset/sequences/08/velodyne").exists());
 
-    // A second run finds the scans and graphs and measures the same pairs.
+    // A second run reuses every stage and measures the same numbers.
     let again = reproduce::<Autodiff<CpuBackend>>(&config, &device, &|_, _, _| {}).unwrap();
-    assert_eq!(again.sequences[0].ours.positives, test.ours.positives);
-    assert_eq!(again.sequences[0].scans, test.scans);
-    let first_prepare = report.seconds["simulate + graphs + pairs"];
-    let second_prepare = again.seconds["simulate + graphs + pairs"];
-    assert!(
-        second_prepare < first_prepare / 2.0,
-        "resume took {second_prepare} s vs {first_prepare} s"
-    );
+    let same = |k: &str| again.results[k] == r[k];
+    assert!(same("max_f1.ours.08") && same("max_f1.sc.08") && same("chance.08"));
+    assert!(again.seconds["train"] < 1.0, "{:?}", again.seconds);
 }

@@ -1,0 +1,152 @@
+//! What a reproduction run does: where the data comes from, the split, the budget, the
+//! released checkpoints to score beside the trained models.
+
+use super::budget::Budget;
+use semgat::ModelKind;
+use semsim::LidarConfig;
+use std::path::PathBuf;
+
+/// Where the sequences come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DataSource {
+    /// Generated street-grid drives, each sequence in its own world (no files needed).
+    Generated,
+    /// Simulated along the real KITTI trajectories: `DIR/poses/NN.txt`, `DIR/calib/NN.txt`.
+    Kitti(PathBuf),
+    /// A real SemanticKITTI dataset (`DIR/sequences/NN/{velodyne,labels}`), scored on the
+    /// published pair lists `pair_lists/NN.txt` where there is one (else on pairs generated
+    /// from its poses).
+    Dataset {
+        /// The dataset root.
+        root: PathBuf,
+        /// The folder of published pair lists.
+        pair_lists: Option<PathBuf>,
+    },
+}
+
+impl DataSource {
+    /// Whether the scans are simulated by the run (and may be deleted once used).
+    pub fn is_simulated(&self) -> bool {
+        !matches!(self, DataSource::Dataset { .. })
+    }
+}
+
+/// The sequences each role uses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Split {
+    /// Sequences the models train on.
+    pub train: Vec<String>,
+    /// The held-out sequence scored after every epoch (the best epoch is kept).
+    pub validation: String,
+    /// Sequences the tables are measured on.
+    pub test: Vec<String>,
+}
+
+impl Split {
+    /// The paper's split: train on 01 03 04 09 10, validate on 08 (as the released trainer
+    /// does), test on 00 02 05 06 07 08.
+    pub fn paper() -> Split {
+        Split {
+            train: names(&["01", "03", "04", "09", "10"]),
+            validation: "08".into(),
+            test: names(&["00", "02", "05", "06", "07", "08"]),
+        }
+    }
+
+    /// The paper's split on generated worlds: every world is its own, so the validation
+    /// sequence is an extra one (`11`) that no table measures.
+    pub fn generated() -> Split {
+        Split {
+            validation: "11".into(),
+            ..Split::paper()
+        }
+    }
+
+    /// The quick split on generated worlds: train on 01 and 03, validate on 11, test on 00
+    /// and 08.
+    pub fn quick() -> Split {
+        Split {
+            train: names(&["01", "03"]),
+            validation: "11".into(),
+            test: names(&["00", "08"]),
+        }
+    }
+
+    /// Every sequence once: training, validation, test.
+    pub fn all(&self) -> Vec<String> {
+        let mut all = self.train.clone();
+        all.push(self.validation.clone());
+        all.extend(self.test.iter().cloned());
+        all.dedup();
+        all
+    }
+}
+
+fn names(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// A released checkpoint scored beside the models trained here.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReleasedCheckpoint {
+    /// The published architecture.
+    pub kind: ModelKind,
+    /// The `.pth` file.
+    pub path: PathBuf,
+}
+
+/// What a reproduction run does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReproduceConfig {
+    /// Output folder: `tables.md`, `results.json`, `plots/`, `log.jsonl`, `scores/`, and the
+    /// work of every stage (`dataset/`, `graphs/`, `pairs/`, `models/`), reused when there.
+    pub out: PathBuf,
+    /// Where the sequences come from.
+    pub source: DataSource,
+    /// Which sequences train, validate and test.
+    pub split: Split,
+    /// How much work the run does.
+    pub budget: Budget,
+    /// Whether this is the quick run (said in the tables).
+    pub quick: bool,
+    /// Seed of the worlds, pair draws, perturbations, node sampling and training.
+    pub seed: u64,
+    /// The simulated sensor.
+    pub lidar: LidarConfig,
+    /// Released checkpoints to score beside the trained models.
+    pub released: Vec<ReleasedCheckpoint>,
+    /// Worker threads for simulation and graphs (0: all cores).
+    pub jobs: usize,
+}
+
+impl ReproduceConfig {
+    /// The quick run on generated worlds into `out`.
+    pub fn quick(out: impl Into<PathBuf>) -> ReproduceConfig {
+        ReproduceConfig {
+            out: out.into(),
+            source: DataSource::Generated,
+            split: Split::quick(),
+            budget: Budget::quick(),
+            quick: true,
+            seed: 0,
+            lidar: LidarConfig::hdl64(),
+            released: Vec::new(),
+            jobs: 0,
+        }
+    }
+
+    /// The full run from `source` into `out`.
+    pub fn full(out: impl Into<PathBuf>, source: DataSource) -> ReproduceConfig {
+        let split = match source {
+            DataSource::Generated => Split::generated(),
+            _ => Split::paper(),
+        };
+        ReproduceConfig {
+            source,
+            split,
+            budget: Budget::full(),
+            quick: false,
+            ..ReproduceConfig::quick(out)
+        }
+    }
+}

@@ -1,0 +1,117 @@
+//! The measurements the tables are made of: every method's scores on every test sequence,
+//! read from `OUT/scores/`, evaluated under both protocols.
+
+use super::scores::scores_path;
+use semeval::{Evaluation, PrCurve, ScoredPair, read_scores, revisits_only};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Frames two scans must be apart for a revisit to count in the revisits-only protocol.
+pub const REVISIT_GAP_FRAMES: usize = 100;
+
+/// The two protocols.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Protocol {
+    /// Every listed pair (SG_PR's lists: each frame with itself and its neighbours too).
+    Standard,
+    /// Revisits at least [`REVISIT_GAP_FRAMES`] apart, the same non-revisits.
+    RevisitsOnly,
+}
+
+/// The scored pairs of one method on one sequence, under one protocol.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Measurement {
+    /// The pairs.
+    pub pairs: Vec<ScoredPair>,
+    /// Their evaluation (`None`: the protocol leaves one class empty).
+    pub evaluation: Option<Evaluation>,
+}
+
+/// Every measurement of a run, by (method, sequence, protocol).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Measured {
+    /// The measurements.
+    pub cells: BTreeMap<(String, String, Protocol), Measurement>,
+    /// The test sequences, in order.
+    pub sequences: Vec<String>,
+}
+
+impl Measured {
+    /// Reads the scores of `methods` on `sequences` from `OUT/scores/`; a method without a
+    /// file for a sequence is left out.
+    ///
+    /// # Errors
+    /// The reader's errors naming the file.
+    pub fn load(out: &Path, methods: &[String], sequences: &[String]) -> anyhow::Result<Measured> {
+        let mut measured = Measured {
+            sequences: sequences.to_vec(),
+            ..Measured::default()
+        };
+        for method in methods {
+            for sequence in sequences {
+                let path = scores_path(out, method, sequence);
+                if !path.is_file() {
+                    continue;
+                }
+                let pairs = read_scores(&path)?;
+                let source = path.display().to_string();
+                for protocol in [Protocol::Standard, Protocol::RevisitsOnly] {
+                    let pairs = match protocol {
+                        Protocol::Standard => pairs.clone(),
+                        Protocol::RevisitsOnly => revisits_only(&pairs, REVISIT_GAP_FRAMES),
+                    };
+                    let evaluation = Evaluation::new(&source, &pairs).ok();
+                    measured.cells.insert(
+                        (method.clone(), sequence.clone(), protocol),
+                        Measurement { pairs, evaluation },
+                    );
+                }
+            }
+        }
+        Ok(measured)
+    }
+
+    /// The evaluation of `method` on `sequence` under `protocol`.
+    pub fn evaluation(&self, method: &str, sequence: &str, protocol: Protocol) -> Option<&Evaluation> {
+        self.cells
+            .get(&(method.to_string(), sequence.to_string(), protocol))?
+            .evaluation
+            .as_ref()
+    }
+
+    /// Max F1 of `method` on `sequence` under `protocol`.
+    pub fn max_f1(&self, method: &str, sequence: &str, protocol: Protocol) -> Option<f64> {
+        Some(self.evaluation(method, sequence, protocol)?.max_f1)
+    }
+
+    /// The mean max F1 of `method` over the test sequences (`None` unless every sequence
+    /// has one).
+    pub fn mean_max_f1(&self, method: &str, protocol: Protocol) -> Option<f64> {
+        let values: Option<Vec<f64>> = self
+            .sequences
+            .iter()
+            .map(|s| self.max_f1(method, s, protocol))
+            .collect();
+        values
+            .filter(|v| !v.is_empty())
+            .map(|v| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// The chance max F1 of `sequence`'s pairs under `protocol` (the same pairs for every
+    /// method: read from the first method measured there).
+    pub fn chance(&self, sequence: &str, protocol: Protocol) -> Option<f64> {
+        self.cells
+            .iter()
+            .find(|((_, s, p), _)| s == sequence && *p == protocol)
+            .and_then(|(_, m)| m.evaluation.as_ref())
+            .map(|e| e.chance.max_f1)
+    }
+
+    /// The precision-recall curve of `method` on `sequence`.
+    pub fn curve(&self, method: &str, sequence: &str, protocol: Protocol) -> Option<PrCurve> {
+        let m = self
+            .cells
+            .get(&(method.to_string(), sequence.to_string(), protocol))?;
+        Some(Evaluation::curve(&m.pairs))
+    }
+}

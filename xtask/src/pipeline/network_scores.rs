@@ -1,0 +1,172 @@
+//! Stage 3 of a reproduction run: every network method scores every test sequence's pairs
+//! on its graph set (the trained models, and the released checkpoints when given). Scores
+//! already in `OUT/scores/` are read back.
+
+use super::Progress;
+use super::config::{ReleasedCheckpoint, ReproduceConfig};
+use super::graph_sets::{GraphSet, read_graphs};
+use super::log::RunLog;
+use super::models::{ModelSpec, OURS, SGPR, trained_as};
+use super::network::{NetworkScorer, load_model};
+use super::prepare::PreparedSequence;
+use super::scores::{method_id, scores_or};
+use super::train::model_stem;
+use semeval::ScoredPair;
+use semgat::{CpuBackend, Model, ModelConfig, ModelKind, checkpoint};
+use semgraph::SemanticGraph;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// Where a method's network comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NetworkSource {
+    /// A model trained by this run (its spec's name).
+    Trained(String),
+    /// A released checkpoint.
+    Released(ReleasedCheckpoint),
+}
+
+/// A network scored on a graph set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NetworkMethod {
+    /// Method id (the folder under `OUT/scores/`).
+    pub id: String,
+    /// The network.
+    pub source: NetworkSource,
+    /// The graphs it scores.
+    pub graphs: GraphSet,
+}
+
+/// The id of a released checkpoint's method: `ours-released`, `sgpr-released`.
+pub fn released_id(kind: ModelKind) -> String {
+    match kind {
+        ModelKind::Slc => format!("{OURS}-released"),
+        ModelKind::Sgpr => format!("{SGPR}-released"),
+    }
+}
+
+/// Every network method of the tables: the paper's model and SGPR on the clean, predicted,
+/// rotated and occluded graphs, the released checkpoints on the clean graphs, and every other
+/// model of `specs` on its own graphs.
+pub fn network_methods(specs: &[ModelSpec], released: &[ReleasedCheckpoint]) -> Vec<NetworkMethod> {
+    let mut methods = Vec::new();
+    for base in [OURS, SGPR] {
+        for graphs in [
+            GraphSet::Clean,
+            GraphSet::Predicted,
+            GraphSet::Rotation,
+            GraphSet::Occlusion,
+        ] {
+            methods.push(NetworkMethod {
+                id: method_id(base, graphs),
+                source: NetworkSource::Trained(base.into()),
+                graphs,
+            });
+        }
+    }
+    for checkpoint in released {
+        methods.push(NetworkMethod {
+            id: released_id(checkpoint.kind),
+            source: NetworkSource::Released(checkpoint.clone()),
+            graphs: GraphSet::Clean,
+        });
+    }
+    for spec in specs.iter().filter(|s| s.name != OURS && s.name != SGPR) {
+        methods.push(NetworkMethod {
+            id: spec.name.clone(),
+            source: NetworkSource::Trained(trained_as(specs, spec).name.clone()),
+            graphs: spec.graphs,
+        });
+    }
+    methods
+}
+
+/// Loads the network of `source` for inference.
+///
+/// # Errors
+/// The checkpoint's errors naming the file (a released file of another model included).
+pub fn load_network(
+    config: &ReproduceConfig,
+    source: &NetworkSource,
+) -> anyhow::Result<(Model<CpuBackend>, ModelConfig)> {
+    let device = Default::default();
+    match source {
+        NetworkSource::Trained(name) => Ok(checkpoint::load::<CpuBackend>(
+            &model_stem(config, name),
+            &device,
+        )?),
+        NetworkSource::Released(c) => load_model::<CpuBackend>(&c.path, Some(c.kind), &device),
+    }
+}
+
+/// Scores every method on every test sequence (see the module documentation).
+///
+/// # Errors
+/// Model-loading, graph-reading, network and writer errors naming their file.
+pub fn score_networks(
+    config: &ReproduceConfig,
+    methods: &[NetworkMethod],
+    tests: &[&PreparedSequence],
+    log: &RunLog,
+    progress: Progress,
+) -> anyhow::Result<()> {
+    let mut graphs: BTreeMap<(GraphSet, String), BTreeMap<usize, SemanticGraph>> =
+        BTreeMap::new();
+    for method in methods {
+        let mut network = None;
+        for sequence in tests {
+            let started = Instant::now();
+            let (_, reused) = scores_or(&config.out, &method.id, &sequence.name, || {
+                if network.is_none() {
+                    network = Some(load_network(config, &method.source)?);
+                }
+                let key = (method.graphs, sequence.name.clone());
+                if !graphs.contains_key(&key) {
+                    let read = read_graphs(
+                        &config.out.join("graphs"),
+                        method.graphs,
+                        &sequence.name,
+                        &sequence.frames,
+                    )?;
+                    graphs.insert(key.clone(), read);
+                }
+                let (model, model_config) = network
+                    .as_ref()
+                    .ok_or_else(|| anyhow::anyhow!("no network for {}", method.id))?;
+                score_sequence(config, model, model_config, &graphs[&key], sequence, progress)
+            })?;
+            log.record(
+                "score",
+                &format!("{} {}", method.id, sequence.name),
+                started.elapsed().as_secs_f64(),
+                reused,
+                serde_json::Value::Null,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// One network's scores on one sequence's pairs.
+fn score_sequence(
+    config: &ReproduceConfig,
+    model: &Model<CpuBackend>,
+    model_config: &ModelConfig,
+    graphs: &BTreeMap<usize, SemanticGraph>,
+    sequence: &PreparedSequence,
+    progress: Progress,
+) -> anyhow::Result<Vec<ScoredPair>> {
+    let device = Default::default();
+    let scorer = NetworkScorer {
+        model,
+        config: model_config,
+        seed: config.seed,
+        device: &device,
+    };
+    let pairs = &sequence.pairs.pairs;
+    let stage = format!("encode {}", sequence.name);
+    let scores = scorer.score(graphs, &sequence.source, pairs, &|done, total| {
+        progress(&stage, done, total)
+    })?;
+    Ok(ScoredPair::zip(&sequence.source, pairs, &scores)?)
+}

@@ -1,0 +1,64 @@
+//! Checks made before a reproduction run writes anything: settings, the test set, a real
+//! dataset's labels and pair lists, released checkpoints. Bad input stops the run here
+//! with an error naming the file, so that no output is left half-made.
+
+use super::config::{DataSource, ReproduceConfig};
+use super::network_scores::{NetworkSource, load_network};
+use super::prepare::{published_list, sequence_dir};
+use anyhow::{Context, bail};
+use semeval::check_pair_frames;
+use semgraph::pairs::read_pair_list;
+
+/// Checks `config` (see the module documentation).
+///
+/// # Errors
+/// Training settings out of range (`--epochs 0`); no test sequence; a dataset sequence
+/// without `labels/` or `velodyne/`; a published pair list that is empty or names a frame
+/// without a scan; a released checkpoint that does not hold its model.
+pub fn validate(config: &ReproduceConfig) -> anyhow::Result<()> {
+    config
+        .budget
+        .training
+        .check()
+        .context("the training settings")?;
+    if config.split.test.is_empty() {
+        bail!("the test set is empty: give at least one test sequence");
+    }
+    if config.split.train.is_empty() {
+        bail!("the training set is empty: give at least one training sequence");
+    }
+    if let DataSource::Dataset { .. } = config.source {
+        for name in config.split.all() {
+            let dir = sequence_dir(config, &name);
+            for folder in [dir.labels_dir.as_str(), "velodyne"] {
+                let path = dir.root.join(folder);
+                if !path.is_dir() {
+                    bail!(
+                        "{}: no such folder: the dataset has no {folder} for sequence {name}",
+                        path.display()
+                    );
+                }
+            }
+            if !dir.poses().is_file() {
+                bail!("{}: no such file: sequence {name} has no poses", dir.poses().display());
+            }
+            let Some(list) = published_list(config, &name) else {
+                continue;
+            };
+            let source = list.display().to_string();
+            let pairs = read_pair_list(&list)?;
+            if pairs.is_empty() {
+                bail!("{source}: the pair list is empty");
+            }
+            check_pair_frames(&source, &pairs, |frame| {
+                let scan = dir.velodyne(frame);
+                (!scan.is_file()).then(|| format!("{} does not exist", scan.display()))
+            })?;
+        }
+    }
+    for released in &config.released {
+        load_network(config, &NetworkSource::Released(released.clone()))
+            .with_context(|| format!("released checkpoint {}", released.path.display()))?;
+    }
+    Ok(())
+}
