@@ -3,5 +3,6 @@
 mod cli;
 mod common;
 mod evaluate;
+mod reproduce_errors;
 mod reproduce_quick;
 mod train;

@@ -33,6 +33,7 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     let config = miniature(dir.path());
     let device = Default::default();
     let run = reproduce::<Autodiff<CpuBackend>>(&config, &device, &|_, _, _| {}).unwrap();
+    eprintln!("stage seconds: {:?}", run.seconds);
 
     // Held-out places: the drives of 01 and 08 both start at the origin, in worlds of their
     // own, so the scans taken at the same pose see different places.

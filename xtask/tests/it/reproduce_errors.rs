@@ -1,0 +1,90 @@
+//! Bad input to a reproduction stops it before anything is written, with an error naming
+//! the file or the setting.
+
+use burn::backend::Autodiff;
+use semgat::{CpuBackend, ModelKind};
+use std::path::Path;
+use xtask::pipeline::{DataSource, ReleasedCheckpoint, ReproduceConfig, Split, reproduce};
+
+/// The error of a reproduction into `out` with `config`, checking that `out` stays empty.
+fn refused(config: &ReproduceConfig) -> String {
+    let err = reproduce::<Autodiff<CpuBackend>>(config, &Default::default(), &|_, _, _| {})
+        .expect_err("bad input must be refused");
+    let left: Vec<_> = std::fs::read_dir(&config.out)
+        .map(|d| d.filter_map(Result::ok).map(|e| e.path()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "partial output {left:?} after: {err:#}");
+    format!("{err:#}")
+}
+
+/// A real-dataset run on `root` with lists in `lists`, sequences 00 (train), 01
+/// (validation), 02 (test).
+fn dataset_run(out: &Path, root: &Path, lists: &Path) -> ReproduceConfig {
+    let mut config = ReproduceConfig::full(
+        out,
+        DataSource::Dataset {
+            root: root.to_path_buf(),
+            pair_lists: Some(lists.to_path_buf()),
+        },
+    );
+    config.split = Split {
+        train: vec!["00".into()],
+        validation: "01".into(),
+        test: vec!["02".into()],
+    };
+    config
+}
+
+#[test]
+fn settings_and_an_empty_test_set_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut config = ReproduceConfig::quick(&out);
+    config.budget.training.epochs = 0;
+    let err = refused(&config);
+    assert!(err.contains("epochs"), "{err}");
+
+    let mut config = ReproduceConfig::quick(&out);
+    config.split.test.clear();
+    assert!(refused(&config).contains("test set is empty"));
+}
+
+#[test]
+fn a_dataset_without_labels_or_with_a_list_naming_a_missing_frame_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, lists, out) = (dir.path().join("kitti"), dir.path().join("lists"), dir.path().join("out"));
+    for s in ["00", "01", "02"] {
+        crate::common::write_dataset(&root, s, 3);
+    }
+    std::fs::create_dir_all(&lists).unwrap();
+    let list = lists.join("02.txt");
+    std::fs::write(&list, "0 1\n1 7\n").unwrap();
+    let err = refused(&dataset_run(&out, &root, &lists));
+    assert!(err.contains(&list.display().to_string()) && err.contains("frame 7"), "{err}");
+
+    std::fs::write(&list, "").unwrap();
+    let err = refused(&dataset_run(&out, &root, &lists));
+    assert!(err.contains("02.txt") && err.contains("empty"), "{err}");
+
+    std::fs::remove_file(&list).unwrap();
+    let labels = root.join("sequences/01/labels");
+    std::fs::remove_dir_all(&labels).unwrap();
+    let err = refused(&dataset_run(&out, &root, &lists));
+    assert!(err.contains(&labels.display().to_string()), "{err}");
+}
+
+#[test]
+fn a_released_checkpoint_of_another_model_is_refused() {
+    let Some(sgpr) = semgraph::shared::shared_path_or_skip("reference/checkpoints/sgpr_model.pth")
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = ReproduceConfig::quick(dir.path().join("out"));
+    config.released = vec![ReleasedCheckpoint {
+        kind: ModelKind::Slc,
+        path: sgpr.clone(),
+    }];
+    let err = refused(&config);
+    assert!(err.contains(&sgpr.display().to_string()), "{err}");
+}
