@@ -1,6 +1,7 @@
 //! `cargo xtask reproduce`: every place-recognition table of the paper, measured.
 
 use crate::progress::StageBars;
+use anyhow::Context;
 use burn::backend::Autodiff;
 use semgat::{CpuBackend, ModelKind};
 use std::path::PathBuf;
@@ -35,6 +36,24 @@ pub struct Args {
     /// Simulate every S-th frame (default: the budget's).
     #[arg(long)]
     stride: Option<usize>,
+    /// Training sequences (default: the run's split).
+    #[arg(long, value_delimiter = ',')]
+    train_sequences: Option<Vec<String>>,
+    /// The held-out validation sequence (default: the run's split).
+    #[arg(long)]
+    validation_sequence: Option<String>,
+    /// Test sequences (default: the run's split).
+    #[arg(long, value_delimiter = ',')]
+    test_sequences: Option<Vec<String>>,
+    /// Training pairs kept per training sequence at most (default: the budget's).
+    #[arg(long)]
+    pairs_per_sequence: Option<usize>,
+    /// Node counts of the node-count table (default: the budget's; `none` for no such models).
+    #[arg(long, value_delimiter = ',')]
+    node_counts: Option<Vec<String>>,
+    /// Leave out the module-ablation and geometry-feature models.
+    #[arg(long)]
+    no_sweeps: bool,
     /// Leave out the released checkpoints even when ../shared has them.
     #[arg(long)]
     no_released: bool,
@@ -56,7 +75,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(dir)) => DataSource::Kitti(dir.clone()),
         (None, None) => DataSource::Generated,
     };
-    let default_out = if args.quick { "out/reproduce-quick" } else { "out/reproduce" };
+    let default_out = if args.quick {
+        "out/reproduce-quick"
+    } else {
+        "out/reproduce"
+    };
     let out = args.out.clone().unwrap_or_else(|| default_out.into());
     let mut config = if args.quick {
         ReproduceConfig {
@@ -77,6 +100,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(stride) = args.stride {
         config.budget.stride = stride;
     }
+    if let Some(train) = args.train_sequences.clone() {
+        config.split.train = train;
+    }
+    if let Some(validation) = args.validation_sequence.clone() {
+        config.split.validation = validation;
+    }
+    if let Some(test) = args.test_sequences.clone() {
+        config.split.test = test.into_iter().filter(|s| !s.is_empty()).collect();
+    }
+    if let Some(pairs) = args.pairs_per_sequence {
+        config.budget.pairs_per_sequence = Some(pairs);
+    }
+    if let Some(counts) = &args.node_counts {
+        config.budget.node_counts = counts
+            .iter()
+            .filter(|c| c.as_str() != "none")
+            .map(|c| {
+                c.parse()
+                    .with_context(|| format!("--node-counts: `{c}` is not a number"))
+            })
+            .collect::<anyhow::Result<_>>()?;
+    }
+    config.budget.sweeps &= !args.no_sweeps;
     if !args.no_released {
         config.released = [ModelKind::Slc, ModelKind::Sgpr]
             .into_iter()

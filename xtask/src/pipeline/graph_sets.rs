@@ -2,9 +2,9 @@
 //! predicted labels (the -RN rows), the rotated and occluded graphs (robustness) and the
 //! graphs with FPFH descriptors (geometry ablation). A scan is read once for all of them.
 
+use semgraph::Descriptor;
 use semgraph::batch::{for_each_frame, graph_path};
 use semgraph::dataset::SequenceDir;
-use semgraph::Descriptor;
 use semgraph::graph_file::{read_graph, write_graph};
 use semgraph::math::Iso3;
 use semgraph::robustness::Perturbation;
@@ -128,7 +128,10 @@ impl GraphJob<'_> {
             let scan = self.sequence.read_frame(frame)?;
             for set in missing {
                 let graph = self.graph_of(set, &scan, frame, pose)?;
-                write_graph(&graph_path(&set.dir(self.graphs_root), self.name, frame), &graph)?;
+                write_graph(
+                    &graph_path(&set.dir(self.graphs_root), self.name, frame),
+                    &graph,
+                )?;
             }
             Ok::<_, anyhow::Error>(Some(1))
         })?;

@@ -72,7 +72,12 @@ impl Measured {
     }
 
     /// The evaluation of `method` on `sequence` under `protocol`.
-    pub fn evaluation(&self, method: &str, sequence: &str, protocol: Protocol) -> Option<&Evaluation> {
+    pub fn evaluation(
+        &self,
+        method: &str,
+        sequence: &str,
+        protocol: Protocol,
+    ) -> Option<&Evaluation> {
         self.cells
             .get(&(method.to_string(), sequence.to_string(), protocol))?
             .evaluation

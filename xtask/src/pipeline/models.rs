@@ -69,7 +69,11 @@ pub fn model_specs(budget: &Budget, ablation: &[AblationRow]) -> Vec<ModelSpec> 
     ];
     if budget.sweeps {
         for row in ablation {
-            specs.push(spec(ablation_model(row), ablation_config(row), GraphSet::Clean));
+            specs.push(spec(
+                ablation_model(row),
+                ablation_config(row),
+                GraphSet::Clean,
+            ));
         }
         let mut fpfh = ModelConfig::paper();
         fpfh.encoder.geometry = Some(Geometry::Fpfh);
@@ -107,7 +111,10 @@ mod tests {
             .map(|s| trained_as(&specs, s).name.as_str())
             .collect();
         assert_eq!(trained_as(&specs, &specs[2 + 4]).name, OURS);
-        assert_eq!(trained_as(&specs, &specs.last().unwrap().clone()).name, "nodes-90");
+        assert_eq!(
+            trained_as(&specs, &specs.last().unwrap().clone()).name,
+            "nodes-90"
+        );
         // ours, sgpr, 7 ablation rows, fpfh, 8 node counts (50 is ours).
         assert_eq!(trained.len(), 18, "{trained:?}");
         let sgpr_row = ablation_config(&rows[0]);

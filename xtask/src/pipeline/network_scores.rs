@@ -110,8 +110,7 @@ pub fn score_networks(
     log: &RunLog,
     progress: Progress,
 ) -> anyhow::Result<()> {
-    let mut graphs: BTreeMap<(GraphSet, String), BTreeMap<usize, SemanticGraph>> =
-        BTreeMap::new();
+    let mut graphs: BTreeMap<(GraphSet, String), BTreeMap<usize, SemanticGraph>> = BTreeMap::new();
     for method in methods {
         let mut network = None;
         for sequence in tests {
@@ -133,7 +132,14 @@ pub fn score_networks(
                 let (model, model_config) = network
                     .as_ref()
                     .ok_or_else(|| anyhow::anyhow!("no network for {}", method.id))?;
-                score_sequence(config, model, model_config, &graphs[&key], sequence, progress)
+                score_sequence(
+                    config,
+                    model,
+                    model_config,
+                    &graphs[&key],
+                    sequence,
+                    progress,
+                )
             })?;
             log.record(
                 "score",

@@ -30,7 +30,12 @@ pub fn write_plots(
                 continue;
             }
             figure.chance_precision = rows.iter().find_map(|(_, m)| {
-                Some(measured.evaluation(m, sequence, protocol)?.chance.positive_share)
+                Some(
+                    measured
+                        .evaluation(m, sequence, protocol)?
+                        .chance
+                        .positive_share,
+                )
             });
             figure.write_png_and_svg(&out.join("plots").join(format!("{sequence}{suffix}")))?;
         }

@@ -2,10 +2,10 @@
 //! label its pairs, build every graph set the tables need, score Scan Context and ISC on
 //! the scans, then delete the simulated scans. A sequence marked done is not touched again.
 
+use super::Progress;
 use super::config::{DataSource, ReproduceConfig};
 use super::descriptors::score_descriptors;
 use super::graph_sets::{GraphJob, GraphSet};
-use super::Progress;
 use anyhow::Context;
 use semeval::{check_classes, pair_frames};
 use semgraph::dataset::SequenceDir;

@@ -42,7 +42,12 @@ const TABLE_1: [(&str, &str); 8] = [
 ];
 
 /// Rows of the robustness tables: (row name, method base).
-const ROBUSTNESS: [(&str, &str); 4] = [("Ours", "ours"), ("SGPR", "sgpr"), ("SC", "sc"), ("ISC", "isc")];
+const ROBUSTNESS: [(&str, &str); 4] = [
+    ("Ours", "ours"),
+    ("SGPR", "sgpr"),
+    ("SC", "sc"),
+    ("ISC", "isc"),
+];
 
 /// What a run produced.
 #[derive(Clone, Debug)]
@@ -134,8 +139,16 @@ pub fn reproduce<B: AutodiffBackend>(
     ));
     let mut tables = vec![main.clone(), revisits];
     for (perturbation, grid, what) in [
-        ("rotation", paper.robustness_rotation.grid(), "random yaw in +-30 degrees"),
-        ("occlusion", paper.robustness_occlusion.grid(), "a random 30 degree sector removed"),
+        (
+            "rotation",
+            paper.robustness_rotation.grid(),
+            "random yaw in +-30 degrees",
+        ),
+        (
+            "occlusion",
+            paper.robustness_occlusion.grid(),
+            "a random 30 degree sector removed",
+        ),
     ] {
         let rows: Vec<(String, String)> = ROBUSTNESS
             .iter()
@@ -146,8 +159,16 @@ pub fn reproduce<B: AutodiffBackend>(
     }
     tables.push(ablation_table(&measured, &paper.module_ablation));
     tables.push(geometry_table(&measured, &paper.geometry_feature_ablation));
-    tables.push(node_count_table(&measured, &config.budget.node_counts, &paper.node_count_ablation));
-    tables.push(size_speed_table(&sizes, &paper.model_size, &paper.inference_speed));
+    tables.push(node_count_table(
+        &measured,
+        &config.budget.node_counts,
+        &paper.node_count_ablation,
+    ));
+    tables.push(size_speed_table(
+        &sizes,
+        &paper.model_size,
+        &paper.inference_speed,
+    ));
 
     let table_1_ids: Vec<String> = table_1_rows.iter().map(|(_, id)| id.clone()).collect();
     let robustness_bases: Vec<&str> = ROBUSTNESS.iter().map(|(_, b)| *b).collect();
@@ -174,14 +195,29 @@ pub fn reproduce<B: AutodiffBackend>(
 }
 
 /// Size and speed of the paper's model and SGPR, on the first test sequence's graphs.
-fn measure_sizes(config: &ReproduceConfig, tests: &[&PreparedSequence]) -> anyhow::Result<Vec<SizeSpeed>> {
+fn measure_sizes(
+    config: &ReproduceConfig,
+    tests: &[&PreparedSequence],
+) -> anyhow::Result<Vec<SizeSpeed>> {
     let first = tests.first().context("no test sequence")?;
-    let graphs = read_graphs(&config.out.join("graphs"), GraphSet::Clean, &first.name, &first.frames)?;
+    let graphs = read_graphs(
+        &config.out.join("graphs"),
+        GraphSet::Clean,
+        &first.name,
+        &first.frames,
+    )?;
     [("Ours", OURS), ("SGPR", SGPR)]
         .iter()
         .map(|(row, name)| {
-            let (model, model_config) = load_network(config, &NetworkSource::Trained(name.to_string()))?;
-            SizeSpeed::measure(row, &model_stem(config, name), &model, &model_config, &graphs)
+            let (model, model_config) =
+                load_network(config, &NetworkSource::Trained(name.to_string()))?;
+            SizeSpeed::measure(
+                row,
+                &model_stem(config, name),
+                &model,
+                &model_config,
+                &graphs,
+            )
         })
         .collect()
 }
@@ -211,10 +247,13 @@ fn tables_markdown(
         b.training.epochs,
         b.training.batch_size,
         b.training.learning_rate,
-        b.pairs_per_sequence.map_or("all".to_string(), |n| n.to_string()),
+        b.pairs_per_sequence
+            .map_or("all".to_string(), |n| n.to_string()),
         config.seed,
     ));
-    md.push_str("| sequence | pairs | revisits | non-revisits | scans |\n| --- | --- | --- | --- | --- |\n");
+    md.push_str(
+        "| sequence | pairs | revisits | non-revisits | scans |\n| --- | --- | --- | --- | --- |\n",
+    );
     for (name, s) in sequences {
         md.push_str(&format!(
             "| {name} | {} | {} | {} | {} |\n",
@@ -247,5 +286,6 @@ pub fn shared_released(kind: ModelKind) -> Option<super::config::ReleasedCheckpo
         ModelKind::Sgpr => "reference/checkpoints/sgpr_model.pth",
     };
     let path = semgraph::shared::shared_dir().join(file);
-    path.is_file().then(|| super::config::ReleasedCheckpoint { kind, path })
+    path.is_file()
+        .then(|| super::config::ReleasedCheckpoint { kind, path })
 }

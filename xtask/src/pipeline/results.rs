@@ -55,7 +55,13 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
     let m = inputs.measured;
     let mut r = Results::new();
     for method in inputs.table_1 {
-        per_sequence(&mut r, &format!("max_f1.{method}"), m, method, Protocol::Standard);
+        per_sequence(
+            &mut r,
+            &format!("max_f1.{method}"),
+            m,
+            method,
+            Protocol::Standard,
+        );
     }
     let methods: std::collections::BTreeSet<&String> = m.cells.keys().map(|(k, _, _)| k).collect();
     for method in methods {

@@ -19,7 +19,9 @@ pub fn method_id(base: &str, set: GraphSet) -> String {
 
 /// `OUT/scores/<method>/<sequence>.csv`.
 pub fn scores_path(out: &Path, method: &str, sequence: &str) -> PathBuf {
-    out.join("scores").join(method).join(format!("{sequence}.csv"))
+    out.join("scores")
+        .join(method)
+        .join(format!("{sequence}.csv"))
 }
 
 /// The scores of `method` on `sequence`: read back when the file is there, else computed by

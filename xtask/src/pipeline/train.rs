@@ -9,7 +9,7 @@ use super::graph_sets::GraphSet;
 use super::log::RunLog;
 use super::models::{ModelSpec, trained_as};
 use super::prepare::PreparedSequence;
-use anyhow::Context;
+use anyhow::{Context, bail};
 use burn::tensor::backend::AutodiffBackend;
 use semeval::PrCurve;
 use semgat::checkpoint;
@@ -33,6 +33,21 @@ pub fn validation_metric(scores: &[f64], labels: &[bool]) -> Validation {
         max_f1: curve.max_f1(),
         average_precision: curve.average_precision(),
     }
+}
+
+/// What a saved model was trained with: its configuration, the settings, the split and
+/// the pairs' budget (`settings.json` beside the model).
+fn training_identity(config: &ReproduceConfig, spec: &ModelSpec) -> String {
+    serde_json::json!({
+        "model": spec.config.to_string(),
+        "graphs": spec.graphs.dir_name(),
+        "training": config.budget.training.clone().with_seed(config.seed).to_string(),
+        "train": config.split.train,
+        "validation": config.split.validation,
+        "pairs_per_sequence": config.budget.pairs_per_sequence,
+        "stride": config.budget.stride,
+    })
+    .to_string()
 }
 
 /// The training and validation pairs of one graph set.
@@ -60,8 +75,20 @@ pub fn train_models<B: AutodiffBackend>(
         .collect();
     for (k, spec) in to_train.iter().enumerate() {
         let stem = model_stem(config, &spec.name);
+        let settings = stem.with_file_name("settings.json");
+        let identity = training_identity(config, spec);
         if stem.with_extension("mpk").is_file() {
-            log.record("train", &spec.name, 0.0, true, serde_json::json!({}))?;
+            let saved = std::fs::read_to_string(&settings)
+                .with_context(|| format!("reading {}", settings.display()))?;
+            if saved != identity {
+                bail!(
+                    "{}: the saved model was trained with other settings; use another --out \
+                     or delete {}",
+                    settings.display(),
+                    stem.with_file_name("").display()
+                );
+            }
+            log.record("train", &spec.name, 0.0, true, serde_json::Value::Null)?;
             continue;
         }
         if !pair_sets.contains_key(&spec.graphs) {
@@ -85,6 +112,7 @@ pub fn train_models<B: AutodiffBackend>(
         })
         .with_context(|| format!("training {} into {}", spec.name, run_dir.display()))?;
         checkpoint::save(&trained.best_model, &spec.config, &stem)?;
+        semgraph::write_atomic(&settings, identity.as_bytes())?;
         log.record(
             "train",
             &spec.name,

@@ -40,7 +40,10 @@ pub fn validate(config: &ReproduceConfig) -> anyhow::Result<()> {
                 }
             }
             if !dir.poses().is_file() {
-                bail!("{}: no such file: sequence {name} has no poses", dir.poses().display());
+                bail!(
+                    "{}: no such file: sequence {name} has no poses",
+                    dir.poses().display()
+                );
             }
             let Some(list) = published_list(config, &name) else {
                 continue;

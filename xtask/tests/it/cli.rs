@@ -1,7 +1,6 @@
 //! The command line as a user runs it: `--help` everywhere, and `graphs` / `pairs` on a small
 //! dataset written here (resumable, outputs readable by the libraries).
 
-
 use crate::common::{write_dataset, xtask};
 use std::path::Path;
 use std::process::Command;
@@ -111,6 +110,21 @@ fn bad_input_fails_with_the_file_named() {
         err.contains("000000.bin") && err.contains("not a multiple of 16"),
         "{err}"
     );
+}
+
+#[test]
+fn reproduce_with_no_epochs_exits_non_zero_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out_arg = out_dir.display().to_string();
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce", "--quick", "--epochs", "0", "--out", &out_arg])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("epochs"), "{err}");
+    assert!(!out_dir.exists());
 }
 
 #[test]

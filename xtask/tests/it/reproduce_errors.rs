@@ -52,7 +52,11 @@ fn settings_and_an_empty_test_set_are_refused_before_any_work() {
 #[test]
 fn a_dataset_without_labels_or_with_a_list_naming_a_missing_frame_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let (root, lists, out) = (dir.path().join("kitti"), dir.path().join("lists"), dir.path().join("out"));
+    let (root, lists, out) = (
+        dir.path().join("kitti"),
+        dir.path().join("lists"),
+        dir.path().join("out"),
+    );
     for s in ["00", "01", "02"] {
         crate::common::write_dataset(&root, s, 3);
     }
@@ -60,7 +64,10 @@ fn a_dataset_without_labels_or_with_a_list_naming_a_missing_frame_is_refused() {
     let list = lists.join("02.txt");
     std::fs::write(&list, "0 1\n1 7\n").unwrap();
     let err = refused(&dataset_run(&out, &root, &lists));
-    assert!(err.contains(&list.display().to_string()) && err.contains("frame 7"), "{err}");
+    assert!(
+        err.contains(&list.display().to_string()) && err.contains("frame 7"),
+        "{err}"
+    );
 
     std::fs::write(&list, "").unwrap();
     let err = refused(&dataset_run(&out, &root, &lists));

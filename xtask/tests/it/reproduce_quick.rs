@@ -41,7 +41,10 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     let first = |s: &str| read_graph(&graph_path(&graphs, s, 0)).unwrap();
     let (train, test) = (first("01"), first("08"));
     assert_eq!(train.pose, test.pose);
-    assert_ne!(train.nodes, test.nodes, "the same place in training and test");
+    assert_ne!(
+        train.nodes, test.nodes,
+        "the same place in training and test"
+    );
 
     // The paper's model learned revisits: on the true revisits (at least 100 frames apart)
     // it beats a constant score by a clear margin.
@@ -71,7 +74,12 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         let v = r.get(key).unwrap_or_else(|| panic!("no {key} in {r:?}"));
         assert!(v.is_finite(), "{key}: {v}");
     }
-    assert_eq!(r["max_f1.ours.08"], run.measured.max_f1("ours", "08", Protocol::Standard).unwrap());
+    assert_eq!(
+        r["max_f1.ours.08"],
+        run.measured
+            .max_f1("ours", "08", Protocol::Standard)
+            .unwrap()
+    );
     for file in [
         "tables.md",
         "results.json",

@@ -9,7 +9,10 @@ use semeval::table::{Grid, Table};
 
 /// The module-ablation table.
 pub fn ablation_table(measured: &Measured, paper: &ModuleAblation) -> Table {
-    let mut t = mean_table("Module ablation (mean max F1 over the test sequences)", "modules");
+    let mut t = mean_table(
+        "Module ablation (mean max F1 over the test sequences)",
+        "modules",
+    );
     for row in paper.rows() {
         set_means(&mut t, &row.name(), &ablation_model(&row), measured);
     }
@@ -17,7 +20,12 @@ pub fn ablation_table(measured: &Measured, paper: &ModuleAblation) -> Table {
     let grid: Grid = paper
         .grid()
         .into_iter()
-        .map(|(row, cells)| (row, cells.into_values().map(|v| (MEAN.to_string(), v)).collect()))
+        .map(|(row, cells)| {
+            (
+                row,
+                cells.into_values().map(|v| (MEAN.to_string(), v)).collect(),
+            )
+        })
         .collect();
     t.fill_paper(&grid);
     t.push_note(

@@ -15,7 +15,10 @@ pub const ROWS: [(&str, &str, &str, usize); 2] = [
 
 /// The geometry-feature table.
 pub fn geometry_table(measured: &Measured, paper: &PaperTable) -> Table {
-    let mut t = mean_table("Geometry feature (mean max F1 over the test sequences)", "feature");
+    let mut t = mean_table(
+        "Geometry feature (mean max F1 over the test sequences)",
+        "feature",
+    );
     t.push_column(Column::plain("dimension").with_decimals(0));
     for (row, _, model, dimension) in ROWS {
         set_means(&mut t, row, model, measured);

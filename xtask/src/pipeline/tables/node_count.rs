@@ -8,11 +8,19 @@ use semeval::table::Table;
 
 /// The node-count table over `counts`; `statement` is the paper's.
 pub fn node_count_table(measured: &Measured, counts: &[usize], statement: &str) -> Table {
-    let mut t = mean_table("Node count (mean max F1 over the test sequences)", "max nodes");
+    let mut t = mean_table(
+        "Node count (mean max F1 over the test sequences)",
+        "max nodes",
+    );
     for &n in counts {
         set_means(&mut t, &n.to_string(), &node_count_model(n), measured);
     }
-    set_means(&mut t, "SGPR (100 nodes)", super::super::models::SGPR, measured);
+    set_means(
+        &mut t,
+        "SGPR (100 nodes)",
+        super::super::models::SGPR,
+        measured,
+    );
     t.push_note(format!("The paper: {statement}."));
     t
 }
