@@ -14,8 +14,11 @@ use semgraph::dataset::SequenceDir;
 use semgraph::pairs::LabelledPair;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// A descriptor's settings.
+type DescriptorConfig = fn() -> ScanContextConfig;
+
 /// The descriptors, by method name.
-pub const DESCRIPTORS: [(&str, fn() -> ScanContextConfig); 2] = [
+pub const DESCRIPTORS: [(&str, DescriptorConfig); 2] = [
     ("sc", ScanContextConfig::scan_context),
     ("isc", ScanContextConfig::intensity),
 ];

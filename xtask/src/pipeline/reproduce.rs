@@ -287,5 +287,5 @@ pub fn shared_released(kind: ModelKind) -> Option<super::config::ReleasedCheckpo
     };
     let path = semgraph::shared::shared_dir().join(file);
     path.is_file()
-        .then(|| super::config::ReleasedCheckpoint { kind, path })
+        .then_some(super::config::ReleasedCheckpoint { kind, path })
 }

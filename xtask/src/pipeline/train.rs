@@ -91,10 +91,13 @@ pub fn train_models<B: AutodiffBackend>(
             log.record("train", &spec.name, 0.0, true, serde_json::Value::Null)?;
             continue;
         }
-        if !pair_sets.contains_key(&spec.graphs) {
-            pair_sets.insert(spec.graphs, pair_sets_of(config, spec.graphs, sequences)?);
-        }
-        let sets = &pair_sets[&spec.graphs];
+        let sets = match pair_sets.entry(spec.graphs) {
+            std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::btree_map::Entry::Vacant(e) => {
+                e.insert(pair_sets_of(config, spec.graphs, sequences)?)
+            }
+        };
+        let sets = &*sets;
         let started = Instant::now();
         let training = config.budget.training.clone().with_seed(config.seed);
         let run_dir = stem.with_file_name("run");
