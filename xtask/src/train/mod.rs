@@ -8,12 +8,12 @@ use anyhow::{Context, bail};
 use burn::backend::Autodiff;
 use display::Shown;
 use semgat::training::{GraphPairs, Recipe, Run, ValidationSet, train};
-use xtask::pipeline::validation_metric;
 use semgat::{CpuBackend, ModelConfig};
 use semgraph::dataset::SequenceDir;
 use std::path::PathBuf;
 use std::time::Instant;
 use summary::Summary;
+use xtask::pipeline::validation_metric;
 
 /// The backend training runs on.
 pub(crate) type TrainBackend = Autodiff<CpuBackend>;

@@ -1,7 +1,6 @@
 //! `cargo xtask train` as a user runs it on a small dataset: it trains, logs and resumes to the
 //! weights of an uninterrupted run; bad input fails naming the file or flag and writes nothing.
 
-
 use crate::common::{write_dataset, xtask};
 use semgat::{ComparatorConfig, CpuBackend, EncoderConfig, ModelConfig, checkpoint};
 use std::path::{Path, PathBuf};
