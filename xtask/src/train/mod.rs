@@ -7,13 +7,13 @@ use crate::pairs::{GenerationArgs, sequence_pairs};
 use anyhow::{Context, bail};
 use burn::backend::Autodiff;
 use display::Shown;
-use semeval::PrCurve;
-use semgat::training::{GraphPairs, Recipe, Run, Validation, ValidationSet, train};
+use semgat::training::{GraphPairs, Recipe, Run, ValidationSet, train};
 use semgat::{CpuBackend, ModelConfig};
 use semgraph::dataset::SequenceDir;
 use std::path::PathBuf;
 use std::time::Instant;
 use summary::Summary;
+use xtask::pipeline::validation_metric;
 
 /// The backend training runs on.
 pub(crate) type TrainBackend = Autodiff<CpuBackend>;
@@ -176,13 +176,4 @@ fn read_pairs(args: &Args, sequences: &[String]) -> anyhow::Result<(GraphPairs, 
         set.add_sequence(&args.graphs, name, &pairs.pairs, &list_name)?;
     }
     Ok((set, source))
-}
-
-/// Max F1 and AP of validation scores (semeval's precision-recall curve, ties together).
-fn validation_metric(scores: &[f64], labels: &[bool]) -> Validation {
-    let curve = PrCurve::new(scores, labels);
-    Validation {
-        max_f1: curve.max_f1(),
-        average_precision: curve.average_precision(),
-    }
 }

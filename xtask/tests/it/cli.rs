@@ -113,6 +113,21 @@ fn bad_input_fails_with_the_file_named() {
 }
 
 #[test]
+fn reproduce_with_no_epochs_exits_non_zero_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out_arg = out_dir.display().to_string();
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce", "--quick", "--epochs", "0", "--out", &out_arg])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("epochs"), "{err}");
+    assert!(!out_dir.exists());
+}
+
+#[test]
 fn bench_quick_writes_every_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bench.json");
