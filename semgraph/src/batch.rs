@@ -25,10 +25,13 @@ pub fn graph_path(out: &Path, sequence: &str, frame: usize) -> PathBuf {
 
 /// Builds and writes one JSON graph per scan of a sequence into `OUT/NN/NNNNNN.json`, on
 /// `jobs` threads (0: all cores). Frames whose file exists are skipped (files are written
-/// atomically, so an existing file is complete). `progress` is called once per frame.
+/// atomically, so an existing file is complete). The run holds `out`'s lock
+/// ([`crate::lock_output`]): a second run into the same folder is refused while it works.
+/// `progress` is called once per frame.
 ///
 /// # Errors
-/// The first error of any frame (reading the scan, labels, poses, or writing), naming the file.
+/// The first error of any frame (reading the scan, labels, poses, or writing), naming the
+/// file; [`Error::Invalid`] naming `out` when another run holds it.
 pub fn build_sequence_graphs(
     sequence: &SequenceDir,
     name: &str,
@@ -37,6 +40,7 @@ pub fn build_sequence_graphs(
     jobs: usize,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<BatchReport> {
+    let _lock = crate::lock_output(out)?;
     let frames = sequence.frames()?;
     let poses = sequence.camera_poses()?;
     if poses.len() < frames.last().map_or(0, |f| f + 1) {

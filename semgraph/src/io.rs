@@ -56,3 +56,103 @@ pub(crate) fn le_words<'a>(
     }
     Ok(bytes.chunks_exact(4).map(|w| [w[0], w[1], w[2], w[3]]))
 }
+
+/// Name of the lock file a run holds in its output folder.
+pub const LOCK_FILE: &str = ".semloop.lock";
+
+/// An exclusive claim on an output folder, held while it lives (see [`lock_output`]).
+///
+/// The claim is an OS file lock on `DIR/.semloop.lock`: it ends when the value is dropped or
+/// the process dies, so a run that was killed never leaves the folder claimed.
+#[derive(Debug)]
+pub struct OutputLock {
+    _file: std::fs::File,
+}
+
+/// Claims `dir` (created if missing) for one run, so that two runs writing into the same
+/// folder cannot interleave their files. Once claimed, the temporary files that killed runs
+/// left behind ([`write_atomic`]'s `NAME.PID.tmp`, anywhere under `dir`) are removed.
+///
+/// # Errors
+/// [`Error::Io`] naming the lock file when it cannot be created, [`Error::Invalid`] naming
+/// the folder when another run holds it.
+pub fn lock_output(dir: &Path) -> Result<OutputLock> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = dir.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    match file.try_lock() {
+        Ok(()) => {
+            remove_stale_temporaries(dir)?;
+            Ok(OutputLock { _file: file })
+        }
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::invalid(
+            dir.display().to_string(),
+            "another run is writing into this folder; wait for it or use another --out",
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, e)),
+    }
+}
+
+/// Whether `name` is a temporary file of [`write_atomic`]: `NAME.PID.tmp`.
+fn is_temporary(name: &std::ffi::OsStr) -> bool {
+    name.to_str()
+        .and_then(|n| n.strip_suffix(".tmp"))
+        .and_then(|n| n.rsplit_once('.'))
+        .is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Removes [`write_atomic`]'s temporary files under `dir`, recursively.
+fn remove_stale_temporaries(dir: &Path) -> Result<()> {
+    for entry in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+        let entry = entry.map_err(|e| Error::io(dir, e))?;
+        let path = entry.path();
+        let kind = entry.file_type().map_err(|e| Error::io(&path, e))?;
+        if kind.is_dir() {
+            remove_stale_temporaries(&path)?;
+        } else if kind.is_file() && is_temporary(&entry.file_name()) {
+            std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_write_atomic_temporaries_count_as_stale() {
+        for (name, stale) in [
+            ("000001.json.4242.tmp", true),
+            ("poses.txt.7.tmp", true),
+            ("notes.tmp", false),
+            ("000001.json..tmp", false),
+            ("000001.json.42a.tmp", false),
+            ("000001.json", false),
+        ] {
+            assert_eq!(is_temporary(name.as_ref()), stale, "{name}");
+        }
+    }
+
+    #[test]
+    fn a_second_claim_is_refused_until_the_first_ends() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        std::fs::create_dir_all(out.join("00")).unwrap();
+        std::fs::write(out.join("00/000000.json.99.tmp"), "half").unwrap();
+        std::fs::write(out.join("00/000001.json"), "{}").unwrap();
+        let first = lock_output(&out).unwrap();
+        assert!(!out.join("00/000000.json.99.tmp").exists());
+        assert!(out.join("00/000001.json").exists());
+        let second = lock_output(&out).unwrap_err().to_string();
+        assert!(second.contains("another run is writing into this folder"), "{second}");
+        assert!(second.contains(&out.display().to_string()), "{second}");
+        drop(first);
+        assert!(lock_output(&out).is_ok());
+    }
+}

@@ -41,6 +41,6 @@ pub use fpfh::{FPFH_LEN, fpfh_descriptor};
 pub use graph::{Edge, Node, SemanticGraph};
 pub use graph_builder::{Descriptor, GraphConfig, build_graph};
 pub use input::{BBOX_CHANNELS, CENTROID_CHANNELS, InputConfig, ModelInput};
-pub use io::write_atomic;
+pub use io::{LOCK_FILE, OutputLock, lock_output, write_atomic};
 pub use labels::Label;
 pub use scan::{LabelledScan, Scan};

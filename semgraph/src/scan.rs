@@ -104,11 +104,31 @@ impl LabelledScan {
     /// Reads a scan and its labels, dropping points with a NaN or infinite coordinate
     /// (together with their labels) and counting them in `dropped_non_finite`.
     ///
+    /// The label file's size is checked against the scan before it is read, so a label file
+    /// of the wrong size (even one of gigabytes) is refused without being loaded.
+    ///
     /// # Errors
     /// [`Error::Io`], [`Error::BinarySize`] for either file, and [`Error::LabelCount`] when
     /// the label file does not have exactly one label per point.
     pub fn read(bin: &Path, label: &Path) -> Result<LabelledScan> {
         let scan = Scan::read(bin)?;
+        let size = std::fs::metadata(label)
+            .map_err(|e| Error::io(label, e))?
+            .len();
+        if size % 4 != 0 {
+            return Err(Error::BinarySize {
+                path: label.into(),
+                len: size,
+                record: 4,
+            });
+        }
+        if size / 4 != scan.len() as u64 {
+            return Err(Error::LabelCount {
+                path: label.into(),
+                labels: usize::try_from(size / 4).unwrap_or(usize::MAX),
+                points: scan.len(),
+            });
+        }
         let labels = read_labels(label)?;
         LabelledScan::new(scan, labels, label)
     }

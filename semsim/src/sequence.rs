@@ -104,7 +104,8 @@ struct Provenance {
 ///
 /// Frames whose `.bin` and `.label` (and, when asked, predicted `.label`) exist are
 /// skipped: files are written atomically, so a run that was stopped resumes where it was.
-/// A folder simulated with other settings is refused. `progress` is called once per frame.
+/// A folder simulated with other settings is refused, and so is one another run is writing
+/// into (its lock, [`semgraph::lock_output`]). `progress` is called once per frame.
 ///
 /// # Errors
 /// [`Error::Config`] when the folder holds a sequence simulated with other settings or the
@@ -126,6 +127,7 @@ pub fn simulate_sequence(
         return Err(Error::trajectory(&trajectory.name, "no poses"));
     }
     let dir = SequenceDir::new(&options.out, &options.sequence);
+    let _lock = semgraph::lock_output(&dir.root)?;
     let timestamp = serde_json::to_value(options.lidar.motion_distortion.timestamp)
         .ok()
         .and_then(|v| v.as_str().map(str::to_owned))

@@ -60,3 +60,37 @@ pub fn write_dataset(root: &Path, sequence: &str, frames: usize) {
     write_poses(&seq.poses(), &poses).unwrap();
     write_calib(&seq.calib(), &Iso3::identity()).unwrap();
 }
+
+/// Runs xtask with `args`, expecting it to fail; returns its exit code and stderr. Panics
+/// when it succeeds or panicked (exit code 101, or `panicked` in its stderr).
+pub fn xtask_fails<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(args: &[S]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .output()
+        .expect("run xtask");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let code = out.status.code().unwrap_or(-1);
+    assert!(!out.status.success(), "xtask {args:?} succeeded");
+    assert!(
+        code != 101 && !stderr.contains("panicked"),
+        "xtask {args:?} panicked:\n{stderr}"
+    );
+    (code, stderr)
+}
+
+/// The files under `dir` (recursively; none when it does not exist).
+pub fn files_under(dir: &Path) -> Vec<std::path::PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut files = Vec::new();
+    for entry in entries.map(|e| e.expect("a directory entry").path()) {
+        if entry.is_dir() {
+            files.extend(files_under(&entry));
+        } else {
+            files.push(entry);
+        }
+    }
+    files.sort();
+    files
+}

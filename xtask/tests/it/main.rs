@@ -1,7 +1,10 @@
 //! The command line and the pipeline library, one test binary with a module per topic.
 
+mod broken_inputs;
 mod cli;
 mod common;
 mod evaluate;
+mod kill_resume;
 mod reproduce_quick;
-mod train;
+mod resource_bounds;
+pub(crate) mod train;

@@ -8,13 +8,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// A dataset of sequences 00 and 01 (6 frames each), their graphs, and a small model JSON.
-struct Fixture {
+pub(crate) struct Fixture {
     _dir: tempfile::TempDir,
-    root: PathBuf,
+    pub(crate) root: PathBuf,
 }
 
 impl Fixture {
-    fn new() -> Fixture {
+    pub(crate) fn new() -> Fixture {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().to_path_buf();
         for sequence in ["00", "01"] {
@@ -42,7 +42,7 @@ impl Fixture {
     }
 
     /// `train` on this fixture into `out` with `extra` flags.
-    fn args(&self, out: &str, extra: &[&str]) -> Vec<String> {
+    pub(crate) fn args(&self, out: &str, extra: &[&str]) -> Vec<String> {
         let mut args: Vec<String> = [
             "train",
             "--dataset",
@@ -68,7 +68,7 @@ impl Fixture {
         args
     }
 
-    fn train(&self, out: &str, extra: &[&str]) -> String {
+    pub(crate) fn train(&self, out: &str, extra: &[&str]) -> String {
         let args = self.args(out, extra);
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
         String::from_utf8(xtask(&refs).stdout).unwrap()
@@ -90,7 +90,7 @@ fn path(p: &Path) -> &str {
 }
 
 /// The best model of a run, as bits.
-fn best_weights(run: &Path) -> Vec<Vec<u32>> {
+pub(crate) fn best_weights(run: &Path) -> Vec<Vec<u32>> {
     let (model, _) = checkpoint::load::<CpuBackend>(&run.join("best/model"), &Default::default())
         .expect("best model");
     let values = checkpoint::tensor_values(&model).unwrap();

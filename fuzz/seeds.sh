@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Fills fuzz/corpus/<target>/ with valid inputs to start from: the class maps of the repo,
+# the shared KITTI poses, calibrations, pair lists, reference graphs and the released SGPR
+# checkpoint (read from ../shared or $SEMLOOP_SHARED; never committed), small generated
+# scans and labels, and a saved model of the project's own format.
+set -euo pipefail
+cd "$(dirname "$0")"
+shared="${SEMLOOP_SHARED:-../../shared}"
+corpus=corpus
+mkdir -p "$corpus"/{scan_bin,labels,poses,calib,graph_json,pair_list,class_map,pytorch_checkpoint,own_checkpoint}
+cp ../semgraph/classmaps/*.json "$corpus/class_map/"
+if [ -d "$shared/kitti" ]; then
+    for s in 00 05; do
+        head -c 4096 "$shared/kitti/poses/$s.txt" | head -n 20 > "$corpus/poses/$s.txt"
+        cp "$shared/kitti/calib/$s.txt" "$corpus/calib/$s.txt"
+    done
+    head -n 50 "$shared/kitti/pair_lists/$(ls "$shared/kitti/pair_lists" | head -n 1)" \
+        > "$corpus/pair_list/head.txt"
+    cp "$shared"/reference/graphs/*.json "$corpus/graph_json/"
+    cp "$shared/reference/checkpoints/sgpr_model.pth" "$corpus/pytorch_checkpoint/"
+else
+    echo "no shared data at $shared: text seeds only" >&2
+fi
+python3 - "$corpus" <<'PY'
+import math, struct, sys
+corpus = sys.argv[1]
+# Two car instances and a road plane: 400 points, x y z remission as little-endian f32.
+points, labels = [], []
+for i in range(400):
+    if i < 200:
+        x, y, z, sem, inst = (i % 20) * 0.5, (i // 20) * 0.5, -1.7, 40, 0
+    else:
+        j = i - 200
+        cx = 8.0 if j < 100 else -6.0
+        x, y, z, sem, inst = cx + 0.04 * (j % 10), 2.0 + 0.04 * ((j // 10) % 10), -1.0 + 0.01 * j, 10, 1 + (j >= 100)
+    points.append(struct.pack("<4f", x, y, z, 0.3))
+    labels.append(struct.pack("<I", sem | (inst << 16)))
+open(f"{corpus}/scan_bin/cars.bin", "wb").write(b"".join(points))
+open(f"{corpus}/labels/cars.label", "wb").write(b"".join(labels))
+PY
+SEMLOOP_FUZZ_WRITE_SEED="$PWD/$corpus/own_checkpoint/sgpr.seed" \
+    ./target/x86_64-unknown-linux-gnu/release/own_checkpoint -runs=1 /dev/null \
+    || echo "build the targets first (cargo +nightly fuzz build) for the own_checkpoint seed" >&2
