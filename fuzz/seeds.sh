@@ -38,6 +38,8 @@ for i in range(400):
 open(f"{corpus}/scan_bin/cars.bin", "wb").write(b"".join(points))
 open(f"{corpus}/labels/cars.label", "wb").write(b"".join(labels))
 PY
-SEMLOOP_FUZZ_WRITE_SEED="$PWD/$corpus/own_checkpoint/sgpr.seed" \
-    ./target/x86_64-unknown-linux-gnu/release/own_checkpoint -runs=1 /dev/null \
-    || echo "build the targets first (cargo +nightly fuzz build) for the own_checkpoint seed" >&2
+seed="$PWD/$corpus/own_checkpoint/sgpr.seed"
+# The target writes the seed and exits (libFuzzer then reports "fuzz target exited").
+SEMLOOP_FUZZ_WRITE_SEED="$seed" \
+    ./target/x86_64-unknown-linux-gnu/release/own_checkpoint "$(mktemp)" > /dev/null 2>&1 || true
+[ -s "$seed" ] || echo "build the targets first (cargo +nightly fuzz build -s none --features checkpoints) for the own_checkpoint seed" >&2

@@ -150,7 +150,10 @@ mod tests {
         assert!(!out.join("00/000000.json.99.tmp").exists());
         assert!(out.join("00/000001.json").exists());
         let second = lock_output(&out).unwrap_err().to_string();
-        assert!(second.contains("another run is writing into this folder"), "{second}");
+        assert!(
+            second.contains("another run is writing into this folder"),
+            "{second}"
+        );
         assert!(second.contains(&out.display().to_string()), "{second}");
         drop(first);
         assert!(lock_output(&out).is_ok());

@@ -115,7 +115,7 @@ impl LabelledScan {
         let size = std::fs::metadata(label)
             .map_err(|e| Error::io(label, e))?
             .len();
-        if size % 4 != 0 {
+        if !size.is_multiple_of(4) {
             return Err(Error::BinarySize {
                 path: label.into(),
                 len: size,

@@ -75,37 +75,70 @@ fn graphs_on_broken_scans_labels_poses_and_class_maps() {
     let seq = sc.sequence();
     // Each case writes into its own folder: frames done by an earlier case would be skipped.
     let run = |out: &str, extra: &[&str]| {
-        let mut a = args(&["graphs", "--dataset", &s(&sc.at("data")), "--sequence", "00"]);
+        let mut a = args(&[
+            "graphs",
+            "--dataset",
+            &s(&sc.at("data")),
+            "--sequence",
+            "00",
+        ]);
         a.extend(args(&["--out", &s(&sc.at(out)), "--jobs", "1"]));
         a.extend(args(extra));
         (a, sc.at(out))
     };
     let graph_ok = |p: &Path| semgraph::graph_file::read_graph(p).is_ok();
-    let check = |(a, out): (Vec<String>, PathBuf), expected: &[&str], complete: &dyn Fn(&Path) -> bool| {
-        fails(&a, expected, &out, complete)
-    };
+    let check =
+        |(a, out): (Vec<String>, PathBuf), expected: &[&str], complete: &dyn Fn(&Path) -> bool| {
+            fails(&a, expected, &out, complete)
+        };
 
     let bin = std::fs::read(seq.velodyne(1)).unwrap();
     std::fs::write(seq.velodyne(1), &bin[..bin.len() - 3]).unwrap();
-    check(run("g1", &[]), &["000001.bin", "not a multiple of 16"], &graph_ok);
+    check(
+        run("g1", &[]),
+        &["000001.bin", "not a multiple of 16"],
+        &graph_ok,
+    );
     std::fs::write(seq.velodyne(1), &bin).unwrap();
 
     let label = std::fs::read(seq.labels(2)).unwrap();
     std::fs::write(seq.labels(2), &label[..label.len() - 4]).unwrap();
-    check(run("g2", &[]), &["000002.label", "599 labels for 600 points"], &graph_ok);
+    check(
+        run("g2", &[]),
+        &["000002.label", "599 labels for 600 points"],
+        &graph_ok,
+    );
     std::fs::write(seq.labels(2), [label.clone(), label.clone()].concat()).unwrap();
-    check(run("g3", &[]), &["000002.label", "1200 labels for 600 points"], &graph_ok);
+    check(
+        run("g3", &[]),
+        &["000002.label", "1200 labels for 600 points"],
+        &graph_ok,
+    );
     std::fs::write(seq.labels(2), &label).unwrap();
 
     let poses = std::fs::read_to_string(seq.poses()).unwrap();
-    std::fs::write(seq.poses(), poses.replacen(' ', " x", 14)).unwrap();
-    check(run("g4", &[]), &["poses.txt:2", "is not a finite number"], &nothing);
+    let mut lines: Vec<&str> = poses.lines().collect();
+    lines[1] = "1 0 0 0 0 1 0 0 0 0 1 zero";
+    std::fs::write(seq.poses(), lines.join("\n")).unwrap();
+    check(
+        run("g4", &[]),
+        &["poses.txt:2", "`zero` is not a finite number"],
+        &nothing,
+    );
     std::fs::write(seq.poses(), poses.lines().next().unwrap()).unwrap();
-    check(run("g5", &[]), &["poses.txt", "1 poses for frames up to 2"], &nothing);
+    check(
+        run("g5", &[]),
+        &["poses.txt", "1 poses for frames up to 2"],
+        &nothing,
+    );
     std::fs::write(seq.poses(), &poses).unwrap();
 
     let map = sc.file("map.json", "{\"name\": \"broken\", \"learning_classes\": [");
-    check(run("g6", &["--class-map", &map]), &["map.json", "EOF"], &nothing);
+    check(
+        run("g6", &["--class-map", &map]),
+        &["map.json", "EOF"],
+        &nothing,
+    );
 
     let (mut a, out) = run("g7", &[]);
     a[2] = s(&sc.at("nowhere"));
@@ -130,9 +163,19 @@ fn pairs_on_broken_lists_and_poses() {
         ])
     };
     let list = sc.file("list.txt", "0 1\n1 two\n");
-    fails(&run(&list), &["list.txt:2", "expected two frame numbers"], &out, nothing);
+    fails(
+        &run(&list),
+        &["list.txt:2", "expected two frame numbers"],
+        &out,
+        nothing,
+    );
     let list = sc.file("list.txt", "0 1\n0 7\n");
-    fails(&run(&list), &["list.txt", "(0, 7)", "3 poses"], &out, nothing);
+    fails(
+        &run(&list),
+        &["list.txt", "(0, 7)", "3 poses"],
+        &out,
+        nothing,
+    );
     let list = sc.file("list.txt", [0xffu8, 0xfe, b'\n']);
     fails(&run(&list), &["list.txt", "UTF-8"], &out, nothing);
     std::fs::remove_file(sc.sequence().poses()).unwrap();
@@ -153,14 +196,24 @@ fn simulate_on_broken_sensors_phenomena_and_trajectories() {
     };
     let lidar = sc.file("lidar.json", "{\"beams\": 64,");
     fails(&run(&["--lidar", &lidar]), &["lidar.json"], &out, nothing);
-    fails(&run(&["--phenomena", "rain"]), &["--phenomena", "rain"], &out, nothing);
+    fails(
+        &run(&["--phenomena", "rain"]),
+        &["--phenomena", "rain"],
+        &out,
+        nothing,
+    );
     sc.file("kitti/poses/00.txt", "1 0 0 0 0 1 0 0 0 0 1\n");
     sc.file("kitti/calib/00.txt", "Tr: 1 0 0 0 0 1 0 0 0 0 1 0\n");
     let err = &["00.txt:1", "12"];
     fails(&run(&["--trajectory", "kitti"]), err, &out, nothing);
     sc.file("kitti/poses/00.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n");
     sc.file("kitti/calib/00.txt", "P0: 1 2 3\n");
-    fails(&run(&["--trajectory", "kitti"]), &["calib/00.txt"], &out, nothing);
+    fails(
+        &run(&["--trajectory", "kitti"]),
+        &["calib/00.txt"],
+        &out,
+        nothing,
+    );
 }
 
 #[test]
@@ -168,13 +221,24 @@ fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
     let sc = Scratch::new();
     let png = sc.at("frame.png");
     let render = |frame: &str| {
-        let mut a = args(&["render", "--dataset", &s(&sc.at("data")), "--sequence", "00"]);
+        let mut a = args(&[
+            "render",
+            "--dataset",
+            &s(&sc.at("data")),
+            "--sequence",
+            "00",
+        ]);
         a.extend(args(&["--frame", frame, "--out", &s(&png)]));
         a
     };
     fails(&render("7"), &["000007.bin", "No such file"], &png, nothing);
     std::fs::write(sc.sequence().velodyne(0), [1u8; 17]).unwrap();
-    fails(&render("0"), &["000000.bin", "not a multiple of 16"], &png, nothing);
+    fails(
+        &render("0"),
+        &["000000.bin", "not a multiple of 16"],
+        &png,
+        nothing,
+    );
 
     let pth = sc.file("model.pth", b"PK\x03\x04 not really a zip");
     let pairs = sc.file("pairs.json", "{\"pairs\": [{\"graph_1\": {}}]}");
@@ -187,9 +251,17 @@ fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
     fails(&score(&pth, &pairs), &["model.pth"], &scores, nothing);
     let shared_sgpr = semgraph::shared::shared_dir().join("reference/checkpoints/sgpr_model.pth");
     if shared_sgpr.is_file() {
-        fails(&score(&s(&shared_sgpr), &pairs), &["pairs.json", "missing field"], &scores, nothing);
+        fails(
+            &score(&s(&shared_sgpr), &pairs),
+            &["pairs.json", "missing field"],
+            &scores,
+            nothing,
+        );
     } else {
-        eprintln!("skipping the shared-checkpoint case: no {}", shared_sgpr.display());
+        eprintln!(
+            "skipping the shared-checkpoint case: no {}",
+            shared_sgpr.display()
+        );
     }
     let stem = s(&sc.at("own/model"));
     sc.file("own/model.json", "{\"encoder\": 3}");
@@ -198,16 +270,38 @@ fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
     let eval_out = sc.at("eval");
     let evaluate = |method: &str, list: &str, extra: &[&str]| {
         let mut a = args(&["evaluate", "--method", method, "--pairs", list]);
-        a.extend(args(&["--out", &s(&eval_out), "--dataset", &s(&sc.at("data"))]));
+        a.extend(args(&[
+            "--out",
+            &s(&eval_out),
+            "--dataset",
+            &s(&sc.at("data")),
+        ]));
         a.extend(args(&["--sequence", "00"]));
         a.extend(args(extra));
         a
     };
     let list = sc.file("list.txt", "0 1\n1 x\n");
-    fails(&evaluate("sc", &list, &[]), &["list.txt:2"], &eval_out, nothing);
+    fails(
+        &evaluate("sc", &list, &[]),
+        &["list.txt:2"],
+        &eval_out,
+        nothing,
+    );
     let list = sc.file("list.txt", "0 1\n");
-    let extra = ["--checkpoint", pth.as_str(), "--graphs", "nowhere", "--model", "sgpr"];
-    fails(&evaluate("network", &list, &extra), &["model.pth"], &eval_out, nothing);
+    let extra = [
+        "--checkpoint",
+        pth.as_str(),
+        "--graphs",
+        "nowhere",
+        "--model",
+        "sgpr",
+    ];
+    fails(
+        &evaluate("network", &list, &extra),
+        &["model.pth"],
+        &eval_out,
+        nothing,
+    );
 }
 
 #[test]

@@ -1,6 +1,5 @@
 //! Helpers shared by the command-line tests: running xtask, writing a small dataset.
 
-
 use semgraph::calib::write_calib;
 use semgraph::labels::write_labels;
 use semgraph::math::Iso3;

@@ -41,7 +41,11 @@ fn timed(args: &[String]) -> Duration {
         .env("RAYON_NUM_THREADS", "1")
         .output()
         .unwrap();
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     start.elapsed()
 }
 
@@ -158,7 +162,14 @@ fn two_graphs_runs_into_one_folder_do_not_interleave() {
 
 /// `simulate` of frames 0..6 of the generated loop with a 16-beam sensor, on one thread.
 fn simulate_args(out: &Path, seed: u64) -> Vec<String> {
-    let words = ["simulate", "--sequence", "00", "--trajectory", "generated", "--lidar"];
+    let words = [
+        "simulate",
+        "--sequence",
+        "00",
+        "--trajectory",
+        "generated",
+        "--lidar",
+    ];
     words
         .into_iter()
         .map(String::from)
@@ -237,13 +248,19 @@ fn train_killed_and_resumed_matches_an_uninterrupted_run() {
         if let Ok(text) = std::fs::read_to_string(&state) {
             let state: serde_json::Value = serde_json::from_str(&text).unwrap();
             let done = state["history"].as_array().unwrap().len();
-            assert!(log("killed").len() <= done, "the log is ahead of the checkpoint");
+            assert!(
+                log("killed").len() <= done,
+                "the log is ahead of the checkpoint"
+            );
             assert_eq!(log("killed")[..], log("whole")[..log("killed").len()]);
         }
     }
     timed(&args);
     assert_eq!(log("killed"), log("whole"));
-    assert_eq!(best_weights(&f.root.join("killed")), best_weights(&f.root.join("whole")));
+    assert_eq!(
+        best_weights(&f.root.join("killed")),
+        best_weights(&f.root.join("whole"))
+    );
     let stale: Vec<_> = files_under(&f.root.join("killed"))
         .into_iter()
         .filter(|p| p.to_string_lossy().ends_with(".tmp"))
@@ -257,4 +274,30 @@ fn train_killed_and_resumed_matches_an_uninterrupted_run() {
     let (again, seeded) = (f.root.join("again"), f.root.join("seeded"));
     assert_eq!(best_weights(&again), best_weights(&f.root.join("once")));
     assert_ne!(best_weights(&again), best_weights(&seeded));
+}
+
+#[test]
+fn generated_pairs_are_a_function_of_the_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    write_dataset(&data, "00", 30);
+    let pairs = |name: &str, seed: &str| {
+        let out = dir.path().join(name);
+        let words = [
+            "pairs",
+            "--dataset",
+            &s(&data),
+            "--sequence",
+            "00",
+            "--seed",
+            seed,
+        ];
+        let args: Vec<String> = words.into_iter().map(String::from).collect();
+        timed(&[args, vec!["--out".into(), s(&out)]].concat());
+        std::fs::read(out).unwrap()
+    };
+    let first = pairs("a.txt", "3");
+    assert!(String::from_utf8_lossy(&first).lines().count() > 30);
+    assert_eq!(pairs("b.txt", "3"), first);
+    assert_ne!(pairs("c.txt", "4"), first);
 }

@@ -24,6 +24,9 @@ fn with_peak_rss(args: &[&str]) -> Option<(bool, String, f64)> {
         .args(["-f", "peak-rss-kib %M"])
         .arg(env!("CARGO_BIN_EXE_xtask"))
         .args(args)
+        // Symbolising an error's backtrace loads the debug info (~250 MiB): not the reader.
+        .env_remove("RUST_BACKTRACE")
+        .env_remove("RUST_LIB_BACKTRACE")
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
@@ -47,11 +50,22 @@ fn a_two_gigabyte_label_file_is_refused_without_being_read() {
     write_dataset(&data, "00", 1);
     let label = SequenceDir::new(&data, "00").labels(0);
     // Sparse: 2 GiB long, no disk blocks.
-    let file = std::fs::OpenOptions::new().write(true).open(&label).unwrap();
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&label)
+        .unwrap();
     file.set_len(2 << 30).unwrap();
     drop(file);
     let out = dir.path().join("graphs");
-    let args = ["graphs", "--dataset", s(&data), "--sequence", "00", "--out", s(&out)];
+    let args = [
+        "graphs",
+        "--dataset",
+        s(&data),
+        "--sequence",
+        "00",
+        "--out",
+        s(&out),
+    ];
     let Some((ok, err, mib)) = with_peak_rss(&args) else {
         return;
     };
@@ -61,7 +75,7 @@ fn a_two_gigabyte_label_file_is_refused_without_being_read() {
         "{err}"
     );
     eprintln!("2 GiB label file: refused, peak RSS {mib:.1} MiB");
-    assert!(mib < 200.0, "peak RSS {mib:.1} MiB: the label file was read");
+    assert!(mib < 64.0, "peak RSS {mib:.1} MiB: the label file was read");
 }
 
 #[test]
@@ -74,10 +88,17 @@ fn ten_million_points_in_ten_thousand_instances() {
     // A 100 x 100 grid of cars 4 m apart, 1000 points each (a 10 x 10 x 10 lattice).
     let (mut xyz, mut labels) = (Vec::with_capacity(10_000_000), Vec::new());
     for car in 0..10_000u32 {
-        let (cx, cy) = ((car % 100) as f32 * 4.0 - 200.0, (car / 100) as f32 * 4.0 - 200.0);
+        let (cx, cy) = (
+            (car % 100) as f32 * 4.0 - 200.0,
+            (car / 100) as f32 * 4.0 - 200.0,
+        );
         for p in 0..1000u32 {
             let (i, j, k) = (p % 10, (p / 10) % 10, p / 100);
-            xyz.push([cx + i as f32 * 0.15, cy + j as f32 * 0.15, k as f32 * 0.15 - 1.5]);
+            xyz.push([
+                cx + i as f32 * 0.15,
+                cy + j as f32 * 0.15,
+                k as f32 * 0.15 - 1.5,
+            ]);
         }
         let instance = u16::try_from(car + 1).unwrap();
         labels.extend(std::iter::repeat_n(Label::new(10, instance), 1000));
@@ -91,7 +112,15 @@ fn ten_million_points_in_ten_thousand_instances() {
     drop((scan, labels));
 
     let out = dir.path().join("graphs");
-    let args = ["graphs", "--dataset", s(&data), "--sequence", "00", "--out", s(&out)];
+    let args = [
+        "graphs",
+        "--dataset",
+        s(&data),
+        "--sequence",
+        "00",
+        "--out",
+        s(&out),
+    ];
     let Some((ok, err, mib)) = with_peak_rss(&args) else {
         return;
     };
@@ -117,7 +146,15 @@ fn ten_million_points_in_ten_thousand_instances() {
     let pair = format!("{{\"pairs\": [{{\"graph_1\": {json}, \"graph_2\": {json}}}]}}");
     std::fs::write(&pairs, pair).unwrap();
     let scores = dir.path().join("scores.json");
-    let args = ["score", "--model", "sgpr", "--checkpoint", s(&sgpr), "--pairs", s(&pairs)];
+    let args = [
+        "score",
+        "--model",
+        "sgpr",
+        "--checkpoint",
+        s(&sgpr),
+        "--pairs",
+        s(&pairs),
+    ];
     let args: Vec<&str> = args.into_iter().chain(["--out", s(&scores)]).collect();
     let (ok, err, mib) = with_peak_rss(&args).unwrap();
     assert!(ok, "{err}");
