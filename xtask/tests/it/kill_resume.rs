@@ -6,7 +6,7 @@
 use crate::common::{files_under, write_dataset, xtask};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 /// A deterministic pseudo-random number in [0, 1) for `k` (splitmix64).
@@ -47,6 +47,20 @@ fn timed(args: &[String]) -> Duration {
         String::from_utf8_lossy(&out.stderr)
     );
     start.elapsed()
+}
+
+/// Runs xtask with `a` and with `b` at the same time; returns both outputs.
+fn run_together(a: &[String], b: &[String]) -> (Output, Output) {
+    let spawn = |args: &[String]| {
+        Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(a), spawn(b));
+    (a.wait_with_output().unwrap(), b.wait_with_output().unwrap())
 }
 
 /// Starts xtask with `args` and kills it after `delay`; true when it was still running.
@@ -125,6 +139,7 @@ fn graphs_killed_and_restarted_match_an_uninterrupted_run() {
     let out = dir.path().join("killed");
     let landed = kill_and_finish(&graphs_args(&data, &out), &out, whole, &expected, 1);
     eprintln!("graphs: {landed} of 3 kills landed while it ran");
+    assert!(landed > 0, "no kill landed while graphs ran");
 }
 
 #[test]
@@ -138,16 +153,7 @@ fn two_graphs_runs_into_one_folder_do_not_interleave() {
 
     let out = dir.path().join("shared");
     let args = graphs_args(&data, &out);
-    let spawn = || {
-        Command::new(env!("CARGO_BIN_EXE_xtask"))
-            .args(&args)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
-    let (a, b) = (spawn(), spawn());
-    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let (a, b) = run_together(&args, &args);
     let refused = [&a, &b]
         .iter()
         .filter(|o| {
@@ -198,22 +204,14 @@ fn simulate_killed_and_restarted_matches_an_uninterrupted_run() {
     let out = dir.path().join("killed");
     let landed = kill_and_finish(&simulate_args(&out, 5), &out, whole, &expected, 2);
     eprintln!("simulate: {landed} of 3 kills landed while it ran");
+    assert!(landed > 0, "no kill landed while simulate ran");
 }
 
 #[test]
 fn two_simulate_runs_with_other_seeds_into_one_folder_do_not_mix() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("shared");
-    let spawn = |seed| {
-        Command::new(env!("CARGO_BIN_EXE_xtask"))
-            .args(simulate_args(&out, seed))
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
-    let (a, b) = (spawn(5), spawn(6));
-    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let (a, b) = run_together(&simulate_args(&out, 5), &simulate_args(&out, 6));
     let winner = match (a.status.success(), b.status.success()) {
         (true, false) => 5,
         (false, true) => 6,
@@ -266,6 +264,7 @@ fn train_killed_and_resumed_matches_an_uninterrupted_run() {
         .filter(|p| p.to_string_lossy().ends_with(".tmp"))
         .collect();
     eprintln!("train: {landed} of 3 kills landed while it ran; stale temporaries {stale:?}");
+    assert!(landed > 0, "no kill landed while train ran");
 
     // Determinism: a second fresh run with the seed gives the same weights, another seed not.
     timed(&f.args("again", &["--epochs", "1"]));

@@ -2,7 +2,7 @@
 //! points in 10,000 instances becomes a 10,000-node graph, and that graph is scored, within
 //! stated peak RSS (measured with `/usr/bin/time`, figures in FUZZING.md).
 //!
-//! The 10-million-point test writes 200 MB and takes minutes in the dev profile:
+//! The 10-million-point test writes 200 MB to the temporary folder (about 10 s):
 //! `cargo test -p xtask --test it resource_bounds -- --ignored --nocapture`.
 
 use crate::common::write_dataset;
@@ -39,6 +39,12 @@ fn with_peak_rss(args: &[&str]) -> Option<(bool, String, f64)> {
     Some((out.status.success(), err, kib / 1024.0))
 }
 
+/// `graphs` of sequence `00` of `data` into `out`, as [`with_peak_rss`].
+fn graphs_with_peak_rss(data: &Path, out: &Path) -> Option<(bool, String, f64)> {
+    let words = ["--dataset", s(data), "--sequence", "00", "--out", s(out)];
+    with_peak_rss(&[&["graphs"][..], &words].concat())
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().expect("temp paths are UTF-8")
 }
@@ -57,16 +63,7 @@ fn a_two_gigabyte_label_file_is_refused_without_being_read() {
     file.set_len(2 << 30).unwrap();
     drop(file);
     let out = dir.path().join("graphs");
-    let args = [
-        "graphs",
-        "--dataset",
-        s(&data),
-        "--sequence",
-        "00",
-        "--out",
-        s(&out),
-    ];
-    let Some((ok, err, mib)) = with_peak_rss(&args) else {
+    let Some((ok, err, mib)) = graphs_with_peak_rss(&data, &out) else {
         return;
     };
     assert!(!ok, "a 2 GiB label file for 600 points was accepted");
@@ -79,7 +76,7 @@ fn a_two_gigabyte_label_file_is_refused_without_being_read() {
 }
 
 #[test]
-#[ignore = "writes 200 MB and builds a 10,000-node graph: minutes; run with --ignored"]
+#[ignore = "writes 200 MB to the temporary folder; run with --ignored"]
 fn ten_million_points_in_ten_thousand_instances() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
@@ -112,16 +109,7 @@ fn ten_million_points_in_ten_thousand_instances() {
     drop((scan, labels));
 
     let out = dir.path().join("graphs");
-    let args = [
-        "graphs",
-        "--dataset",
-        s(&data),
-        "--sequence",
-        "00",
-        "--out",
-        s(&out),
-    ];
-    let Some((ok, err, mib)) = with_peak_rss(&args) else {
+    let Some((ok, err, mib)) = graphs_with_peak_rss(&data, &out) else {
         return;
     };
     assert!(ok, "{err}");
