@@ -259,15 +259,21 @@ pub(crate) fn read_record<B: Backend, R: Record<B>>(path: &Path, device: &B::Dev
         path: path.to_path_buf(),
         source,
     })?;
-    Recorder::<B>::load(
-        &NamedMpkBytesRecorder::<FullPrecisionSettings>::new(),
-        bytes,
-        device,
-    )
-    .map_err(|e| Error::Record {
+    let record_error = |reason: String| Error::Record {
         path: path.to_path_buf(),
-        reason: e.to_string(),
-    })
+        reason,
+    };
+    // burn's record reader panics on some malformed records (a damaged parameter id): turn
+    // that into an error naming the file too.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Recorder::<B>::load(
+            &NamedMpkBytesRecorder::<FullPrecisionSettings>::new(),
+            bytes,
+            device,
+        )
+    }))
+    .map_err(|_| record_error("the record reader failed on a malformed record".into()))?
+    .map_err(|e| record_error(e.to_string()))
 }
 
 /// Saves `model` in the project's format: a burn named MessagePack record (full precision)

@@ -139,6 +139,28 @@ fn own_format_round_trips_within_the_papers_size() {
     assert_eq!(diff, 0.0);
 }
 
+/// Found by the `own_checkpoint` fuzz target: burn's reader panicked ("Invalid id.") on a
+/// record whose parameter id is not base32.
+#[test]
+fn a_record_with_a_damaged_parameter_id_is_a_record_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let device = Default::default();
+    let config = ModelConfig::paper();
+    let model = config.init::<CpuBackend>(&device);
+    let record = save(&model, &config, &dir.path().join("m")).unwrap();
+    let mut bytes = std::fs::read(&record).unwrap();
+    // MessagePack: the key "id" (fixstr 0xa2), then the id as a fixstr (0xa0 | length).
+    let key = bytes.windows(3).position(|w| w == b"\xa2id").unwrap() + 3;
+    assert_eq!(bytes[key] & 0xe0, 0xa0, "the id is a short string");
+    let len = usize::from(bytes[key] & 0x1f);
+    bytes[key + 1..key + 1 + len].fill(b'!');
+    std::fs::write(&record, &bytes).unwrap();
+    match load::<CpuBackend>(&dir.path().join("m"), &device) {
+        Err(Error::Record { path, .. }) => assert_eq!(path, record),
+        other => panic!("{:?}", other.map(|_| ())),
+    }
+}
+
 #[test]
 fn a_corrupt_own_record_is_a_record_error() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,8 +1,11 @@
 //! The command line and the pipeline library, one test binary with a module per topic.
 
+mod broken_inputs;
 mod cli;
 mod common;
 mod evaluate;
+mod kill_resume;
 mod reproduce_errors;
 mod reproduce_quick;
-mod train;
+mod resource_bounds;
+pub(crate) mod train;
