@@ -2,6 +2,7 @@
 //! scored revisit / non-revisit pairs, and the paper's protocol on whole sequences.
 #![warn(missing_docs)]
 
+pub mod ate;
 mod error;
 mod precision_recall;
 pub mod protocol;

@@ -1,5 +1,52 @@
-//! Semantic registration (F-LOAM-style edge and plane features, dynamic classes removed,
-//! same-label correspondences, class-weighted residuals), LiDAR odometry and pose-graph
-//! optimisation.
+//! Semantic registration, LiDAR odometry, pose-graph optimisation and the loop-closing run of
+//! Yang et al., "LiDAR Loop Closure Detection using Semantic Graphs with Graph Attention
+//! Networks" (its enhanced F-LOAM front-end and ISC-LOAM-style back-end).
 //!
-//! Not implemented yet: this crate only reserves its place in the workspace.
+//! The pipeline, in the order a scan meets it:
+//! - [`ClassPolicy`]: drop moving and dynamic classes, give each point a matching label and
+//!   each label a residual weight (or, for the F-LOAM-like variant, none of that);
+//! - [`split_rings`] and [`extract_features`]: rings from vertical angles, F-LOAM edge and
+//!   surface features;
+//! - [`register`]: same-label point-to-line / point-to-plane Gauss-Newton over SE(3) with a
+//!   Huber kernel, and its [`Fitness`];
+//! - [`Odometry`]: scan-to-map odometry on a [`LocalMap`];
+//! - [`PoseGraph`] and [`optimize`]: sparse Levenberg-Marquardt with robust loop edges;
+//!   [`g2o`] files;
+//! - [`Slam`]: keyframes, loop candidates scored by a [`LoopScorer`], verified and closed.
+#![warn(missing_docs)]
+
+mod cloud;
+mod correspondence;
+mod error;
+mod features;
+mod fitness;
+pub mod g2o;
+mod local_map;
+mod loop_closure;
+pub mod math;
+mod odometry;
+mod optimizer;
+mod pose_graph;
+mod registration;
+mod rings;
+mod robust;
+mod semantics;
+mod slam;
+
+pub use cloud::LabelledCloud;
+pub use correspondence::{LabelIndex, Line, Plane, fit_line, fit_plane};
+pub use error::{Error, Result};
+pub use features::{FeatureConfig, Features, extract_features};
+pub use fitness::{Fitness, FitnessThresholds};
+pub use local_map::{LocalMap, LocalMapConfig};
+pub use loop_closure::{
+    LoopClosureConfig, LoopConstraint, LoopScorer, best_candidates, loop_candidates,
+};
+pub use odometry::{Odometry, OdometryConfig, OdometryStep, scan_features};
+pub use optimizer::{OptimizationReport, OptimizerConfig, optimize};
+pub use pose_graph::{EdgeKind, PoseEdge, PoseGraph, information};
+pub use registration::{Registration, RegistrationConfig, Target, register};
+pub use rings::{BeamLayout, RangeLimits, Rings, split_rings};
+pub use robust::RobustKernel;
+pub use semantics::{ClassPolicy, SemanticConfig};
+pub use slam::{Slam, SlamConfig, SlamResult, SlamStep};

@@ -1,0 +1,141 @@
+//! Scan-to-map odometry: preprocess, extract features, predict with constant velocity,
+//! register to the local map, update the map.
+
+use crate::features::{FeatureConfig, Features, extract_features};
+use crate::fitness::Fitness;
+use crate::local_map::{LocalMap, LocalMapConfig};
+use crate::math::Iso3;
+use crate::registration::{RegistrationConfig, register};
+use crate::rings::{BeamLayout, RangeLimits, split_rings};
+use crate::semantics::ClassPolicy;
+use semgraph::LabelledScan;
+
+/// Settings of the odometry pipeline.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OdometryConfig {
+    /// The sensor's beams (rings from vertical angles).
+    pub beams: BeamLayout,
+    /// Range limits of preprocessing.
+    pub range: RangeLimits,
+    /// Feature extraction.
+    pub features: FeatureConfig,
+    /// Scan-to-map registration.
+    pub registration: RegistrationConfig,
+    /// The local map.
+    pub map: LocalMapConfig,
+}
+
+impl Default for OdometryConfig {
+    /// The HDL-64E and F-LOAM's settings.
+    fn default() -> Self {
+        OdometryConfig {
+            beams: BeamLayout::hdl64(),
+            range: RangeLimits::default(),
+            features: FeatureConfig::default(),
+            registration: RegistrationConfig::default(),
+            map: LocalMapConfig::default(),
+        }
+    }
+}
+
+/// The result of one odometry step.
+#[derive(Clone, Debug)]
+pub struct OdometryStep {
+    /// The scan's pose in the frame of the first scan.
+    pub pose: Iso3,
+    /// The scan's features in its own frame (kept for loop closure).
+    pub features: Features,
+    /// The registration's fitness (`None` for the first scan and failed registrations).
+    pub fitness: Option<Fitness>,
+    /// Why the pose is only the constant-velocity prediction or poorly constrained
+    /// (too few features, a degenerate scene); `None` when registration went well.
+    pub low_confidence: Option<String>,
+}
+
+/// Extracts the registration features of a scan: classes dropped by `policy` removed,
+/// rings split, F-LOAM features picked and downsampled.
+pub fn scan_features(
+    scan: &LabelledScan,
+    config: &OdometryConfig,
+    policy: &ClassPolicy,
+) -> Features {
+    let rings = split_rings(scan, &config.beams, config.range, policy);
+    extract_features(&rings, &config.features)
+}
+
+/// The odometry state: the local map and the poses so far.
+#[derive(Clone, Debug)]
+pub struct Odometry {
+    config: OdometryConfig,
+    policy: ClassPolicy,
+    map: LocalMap,
+    poses: Vec<Iso3>,
+}
+
+impl Odometry {
+    /// Odometry with `policy` deciding classes, labels and weights (use
+    /// [`ClassPolicy::geometric`] for the F-LOAM-like variant).
+    pub fn new(config: OdometryConfig, policy: ClassPolicy) -> Odometry {
+        Odometry {
+            map: LocalMap::new(config.map),
+            config,
+            policy,
+            poses: Vec::new(),
+        }
+    }
+
+    /// The poses estimated so far, one per scan.
+    pub fn poses(&self) -> &[Iso3] {
+        &self.poses
+    }
+
+    /// The class policy.
+    pub fn policy(&self) -> &ClassPolicy {
+        &self.policy
+    }
+
+    /// Processes the next scan. A scan that cannot be registered (empty, too few features)
+    /// keeps the predicted pose and says why in [`OdometryStep::low_confidence`]; poses are
+    /// never NaN.
+    pub fn step(&mut self, scan: &LabelledScan) -> OdometryStep {
+        // Features of the scan (dynamic classes removed, rings, curvature, voxel grids).
+        let features = scan_features(scan, &self.config, &self.policy);
+        // Constant-velocity prediction.
+        let predicted = match self.poses.as_slice() {
+            [] => Iso3::identity(),
+            [only] => *only,
+            [.., before, last] => last * (before.inverse() * last),
+        };
+        // Scan-to-map registration.
+        let (pose, fitness, low_confidence) = if self.map.is_empty() {
+            let reason = (!self.poses.is_empty()).then(|| "empty local map".to_string());
+            (predicted, None, reason)
+        } else {
+            let target = self.map.target();
+            match register(
+                &features,
+                &target,
+                &self.policy,
+                &predicted,
+                &self.config.registration,
+            ) {
+                Ok(r) => {
+                    let note = (!r.well_conditioned).then(|| "ill-conditioned scene".to_string());
+                    (r.pose, Some(r.fitness), note)
+                }
+                Err(e) => (predicted, None, Some(e.to_string())),
+            }
+        };
+        // Map update.
+        let t = pose.translation.vector.cast::<f32>();
+        self.map
+            .update(&features.transformed(&pose), [t.x, t.y, t.z]);
+        self.poses.push(pose);
+        OdometryStep {
+            pose,
+            features,
+            fitness,
+            low_confidence,
+        }
+    }
+}
