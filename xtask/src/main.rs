@@ -1,14 +1,19 @@
 //! `cargo xtask`: the semloop command line. It parses flags and dispatches; the work lives in
 //! the library crates.
 
+mod graph_scorer;
 mod graphs;
+mod odometry;
 mod pairs;
 mod progress;
+mod registration_args;
 mod render;
 mod reproduce;
 mod score;
 mod sequence_args;
 mod simulate;
+mod slam;
+mod trajectory_io;
 
 use clap::{Parser, Subcommand};
 
@@ -38,6 +43,10 @@ enum Command {
     Render(render::Args),
     /// Score graph pairs with a checkpoint of the paper's model or SGPR.
     Score(score::Args),
+    /// Scan-to-map odometry of a sequence (semantic, or F-LOAM-like with --no-semantics).
+    Odometry(odometry::Args),
+    /// Odometry, loop closure with the paper's network and pose-graph optimisation.
+    Slam(slam::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -48,5 +57,7 @@ fn main() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Score(args) => score::run(args),
+        Command::Odometry(args) => odometry::run(args),
+        Command::Slam(args) => slam::run(args),
     }
 }

@@ -46,7 +46,7 @@ pub struct Args {
 }
 
 /// Parses `A..B`.
-fn parse_range(text: &str) -> Result<Range<usize>, String> {
+pub fn parse_range(text: &str) -> Result<Range<usize>, String> {
     let (a, b) = text
         .split_once("..")
         .ok_or_else(|| format!("`{text}` is not A..B"))?;

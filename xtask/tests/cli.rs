@@ -33,6 +33,8 @@ fn every_command_has_help() {
         "render",
         "score",
         "reproduce",
+        "odometry",
+        "slam",
     ] {
         assert!(top.contains(command), "`{command}` missing from:\n{top}");
         let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();

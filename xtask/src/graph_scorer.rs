@@ -1,0 +1,70 @@
+//! The paper's loop scorer for the SLAM run: each keyframe's semantic graph encoded once by
+//! the graph-attention encoder, candidates compared by the comparison head.
+
+use burn::prelude::Backend;
+use semgat::{Model, ModelConfig, ModelKind};
+use semgraph::{GraphConfig, LabelledScan, ModelInput, build_graph};
+use semreg::{Error, LoopScorer};
+use std::path::Path;
+
+/// A [`LoopScorer`] on a released checkpoint (or the project's own record).
+pub struct GraphScorer<B: Backend> {
+    model: Model<B>,
+    config: ModelConfig,
+    graphs: GraphConfig,
+    device: B::Device,
+    vectors: Vec<Vec<f32>>,
+    seed: u64,
+}
+
+impl<B: Backend> GraphScorer<B> {
+    /// Loads the model of `kind` from `checkpoint`; graphs with more nodes than the model
+    /// takes are sampled with `seed` and the keyframe number.
+    pub fn load(kind: ModelKind, checkpoint: &Path, seed: u64) -> anyhow::Result<GraphScorer<B>> {
+        let device = Default::default();
+        let (model, config) = semgat::inference::load_checkpoint::<B>(kind, checkpoint, &device)?;
+        Ok(GraphScorer {
+            model,
+            config,
+            graphs: GraphConfig::default(),
+            device,
+            vectors: Vec::new(),
+            seed,
+        })
+    }
+}
+
+fn scorer_error(e: impl std::fmt::Display) -> Error {
+    Error::Scorer(e.to_string())
+}
+
+impl<B: Backend> LoopScorer for GraphScorer<B> {
+    fn add_keyframe(&mut self, keyframe: usize, scan: &LabelledScan) -> semreg::Result<()> {
+        if keyframe != self.vectors.len() {
+            return Err(scorer_error(format!("keyframe {keyframe} after {}", self.vectors.len())));
+        }
+        let graph = build_graph(scan, &self.graphs, None);
+        let seed = self.seed ^ (keyframe as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let input = ModelInput::from_graph(&graph, &self.config.encoder.input_config(), seed);
+        let mut vectors = self
+            .model
+            .encoder
+            .encode(&[input], &self.config.encoder, 1, &self.device)
+            .map_err(scorer_error)?;
+        self.vectors.push(vectors.pop().ok_or_else(|| scorer_error("the encoder returned no vector"))?);
+        Ok(())
+    }
+
+    fn score(&mut self, query: usize, candidates: &[usize]) -> semreg::Result<Vec<f32>> {
+        let lookup = |k: usize| {
+            self.vectors
+                .get(k)
+                .cloned()
+                .ok_or_else(|| scorer_error(format!("keyframe {k} was never added")))
+        };
+        let q = lookup(query)?;
+        let e1 = vec![q; candidates.len()];
+        let e2 = candidates.iter().map(|&c| lookup(c)).collect::<semreg::Result<Vec<_>>>()?;
+        self.model.comparator.compare(&e1, &e2, &self.device).map_err(scorer_error)
+    }
+}

@@ -1,0 +1,152 @@
+//! `cargo xtask slam`: odometry, loop closure with the paper's network and pose-graph
+//! optimisation of a sequence; trajectories, loops, the g2o graph and the ATE of both.
+
+use crate::graph_scorer::GraphScorer;
+use crate::progress::bar;
+use crate::registration_args::RegistrationArgs;
+use crate::trajectory_io::{check_labels, frames, ground_truth, read_frame, write_trajectory};
+use anyhow::Context;
+use semgat::ModelKind;
+use semreg::math::Iso3;
+use semreg::{Slam, SlamConfig};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The published models.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Model {
+    /// The paper's model (SemanticLoopClosure).
+    Slc,
+    /// The SGPR baseline.
+    Sgpr,
+}
+
+/// Flags of `cargo xtask slam`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    registration: RegistrationArgs,
+    /// Output folder: `odometry.txt`, `optimized.txt`, `loops.json`, `graph.g2o`,
+    /// `metrics.json`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Checkpoint of the loop scorer: a released `.pth` or the project's own record
+    /// (default: the released model of `--model` in the shared folder).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Which model the checkpoint holds.
+    #[arg(long, value_enum, default_value = "slc")]
+    model: Model,
+    /// Every n-th frame is a keyframe (graph node, encoded, queried).
+    #[arg(long, default_value_t = 1)]
+    keyframe_every: usize,
+    /// Each of the top candidates must score at least this.
+    #[arg(long, default_value_t = 0.999)]
+    score_threshold: f32,
+    /// Seed of candidate and node sampling.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let reg = &args.registration;
+    let sequence = reg.sequence();
+    let frames = frames(&sequence, reg.frames.as_ref())?;
+    check_labels(&sequence, &frames)?;
+    let truth = ground_truth(&sequence, &frames)?;
+    let (kind, released) = match args.model {
+        Model::Slc => (ModelKind::Slc, "slc_fusion_best.pth"),
+        Model::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
+    };
+    let checkpoint = args.checkpoint.clone().unwrap_or_else(|| {
+        semgraph::shared::shared_dir().join("reference/checkpoints").join(released)
+    });
+    let mut scorer = GraphScorer::<semgat::CpuBackend>::load(kind, &checkpoint, args.seed)
+        .with_context(|| format!("loading {}", checkpoint.display()))?;
+    let mut config = SlamConfig {
+        odometry: reg.odometry_config()?,
+        keyframe_every: args.keyframe_every.max(1),
+        ..SlamConfig::default()
+    };
+    config.loops.score_threshold = args.score_threshold;
+    config.loops.seed = args.seed;
+    let mut slam = Slam::new(config, reg.policy()?, &mut scorer);
+    let progress = bar(frames.len(), &format!("slam {}", reg.input.sequence));
+    let start = Instant::now();
+    let mut loops = 0;
+    for &frame in &frames {
+        let scan = read_frame(&sequence, frame, true)?;
+        let step = slam.add_scan(frame, &scan).with_context(|| format!("frame {frame}"))?;
+        if step.closed.is_some() {
+            loops += 1;
+            progress.set_message(format!("slam {} ({loops} loops)", reg.input.sequence));
+        }
+        progress.inc(1);
+    }
+    let result = slam.finish()?;
+    progress.finish_and_clear();
+    let seconds = start.elapsed().as_secs_f64();
+
+    let odometry = truth.to_camera_frame(&result.odometry);
+    let optimized = truth.to_camera_frame(&result.optimized);
+    write_trajectory(&args.out.join("odometry.txt"), &odometry)?;
+    write_trajectory(&args.out.join("optimized.txt"), &optimized)?;
+    semreg::g2o::write_g2o(&args.out.join("graph.g2o"), &result.graph)?;
+    let loops_json: Vec<_> = result
+        .loops
+        .iter()
+        .enumerate()
+        .map(|(k, l)| {
+            json!({
+                "query": l.query_frame,
+                "match": l.match_frame,
+                "score": l.score,
+                "fitness": l.fitness,
+                "relative_pose": pose_json(&l.relative),
+                "final_weight": result.loop_weights.get(k),
+            })
+        })
+        .collect();
+    write_json(&args.out.join("loops.json"), &json!({ "loops": loops_json }))?;
+    let (ate_odometry, ate_optimized) = (truth.ate(&odometry)?, truth.ate(&optimized)?);
+    let metrics = json!({
+        "sequence": reg.input.sequence,
+        "variant": if reg.no_semantics { "geometric" } else { "semantic" },
+        "frames": frames.len(),
+        "keyframes": result.keyframe_frames.len(),
+        "loops": result.loops.len(),
+        "seconds": seconds,
+        "scans_per_second": frames.len() as f64 / seconds.max(1e-9),
+        "low_confidence_frames": result.low_confidence.len(),
+        "ate_odometry": ate_odometry,
+        "ate_optimized": ate_optimized,
+        "optimization": result.report,
+    });
+    write_json(&args.out.join("metrics.json"), &metrics)?;
+    let fmt = |a: &Option<semeval::ate::AteReport>| a.map_or("n/a".into(), |a| format!("{:.3} m", a.rmse));
+    println!(
+        "slam {}: {} frames, {} loops, {:.1} scans/s; ATE odometry {} -> optimized {} -> {}",
+        reg.input.sequence,
+        frames.len(),
+        result.loops.len(),
+        frames.len() as f64 / seconds.max(1e-9),
+        fmt(&ate_odometry),
+        fmt(&ate_optimized),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// A pose as `{"translation": [x, y, z], "quaternion": [x, y, z, w]}`.
+fn pose_json(pose: &Iso3) -> serde_json::Value {
+    let t = pose.translation.vector;
+    let q = pose.rotation.quaternion();
+    json!({ "translation": [t.x, t.y, t.z], "quaternion": [q.i, q.j, q.k, q.w] })
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
+    semgraph::write_atomic(path, serde_json::to_string_pretty(value)?.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
+}
