@@ -132,19 +132,33 @@ mod tests {
             })
             .collect();
         let truth = Iso3::new(Vector3::new(3.0, -1.0, 2.0), Vector3::new(0.1, -0.2, 1.3));
-        let dst: Vec<Vector3<f64>> = src.iter().map(|p| truth * nalgebra::Point3::from(*p)).map(|p| p.coords).collect();
+        let dst: Vec<Vector3<f64>> = src
+            .iter()
+            .map(|p| truth * nalgebra::Point3::from(*p))
+            .map(|p| p.coords)
+            .collect();
         let found = umeyama_se3(&src, &dst).unwrap();
-        assert!((found.to_homogeneous() - truth.to_homogeneous()).abs().max() < 1e-9);
+        assert!(
+            (found.to_homogeneous() - truth.to_homogeneous())
+                .abs()
+                .max()
+                < 1e-9
+        );
     }
 
     #[test]
     fn ate_of_a_constant_offset_and_a_bad_length() {
-        let reference: Vec<Iso3> = (0..4).map(|i| Iso3::translation(i as f64, (i * i) as f64, 0.0)).collect();
+        let reference: Vec<Iso3> = (0..4)
+            .map(|i| Iso3::translation(i as f64, (i * i) as f64, 0.0))
+            .collect();
         // Errors 0, 0, 0, 2 without alignment: RMSE sqrt(4 / 4) = 1, median 0, max 2.
         let mut estimate = reference.clone();
         estimate[3] = Iso3::translation(3.0, 9.0, 2.0);
         let r = ate(&estimate, &reference, Alignment::None).unwrap();
-        assert_eq!((r.rmse, r.mean, r.median, r.max, r.poses), (1.0, 0.5, 0.0, 2.0, 4));
+        assert_eq!(
+            (r.rmse, r.mean, r.median, r.max, r.poses),
+            (1.0, 0.5, 0.0, 2.0, 4)
+        );
         assert!(ate(&estimate, &reference, Alignment::Se3).unwrap().rmse < 1.0);
         assert!(ate(&estimate[..3], &reference, Alignment::None).is_err());
     }

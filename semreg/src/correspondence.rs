@@ -70,7 +70,7 @@ impl LabelIndex {
             .execute();
         let mut out = [Vec3::zeros(); K];
         let mut count = 0;
-        for (slot, n) in out.iter_mut().zip(found.into_iter()) {
+        for (slot, n) in out.iter_mut().zip(found) {
             if n.distance > max_distance_sq {
                 return None;
             }

@@ -146,7 +146,11 @@ pub fn best_candidates(
         .collect();
     ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     ranked.truncate(config.top_k.max(1));
-    if ranked.is_empty() || ranked.iter().any(|(_, s)| !(*s >= config.score_threshold)) {
+    if ranked.is_empty()
+        || ranked
+            .iter()
+            .any(|(_, s)| s.is_nan() || *s < config.score_threshold)
+    {
         return Vec::new();
     }
     ranked

@@ -100,6 +100,8 @@ struct HessianPattern {
 }
 
 impl HessianPattern {
+    // `k`, the column inside a block, indexes the starts of every row block of that column.
+    #[allow(clippy::needless_range_loop)]
     fn new(free: usize, edges: &[PoseEdge]) -> HessianPattern {
         let mut below: Vec<Vec<usize>> = vec![Vec::new(); free];
         for e in edges {

@@ -134,7 +134,7 @@ impl<'s> Slam<'s> {
             self.low_confidence.push((frame, reason.clone()));
         }
         let mut closed = None;
-        if index % self.config.keyframe_every.max(1) == 0 {
+        if index.is_multiple_of(self.config.keyframe_every.max(1)) {
             self.add_keyframe(frame, index, &step)?;
             self.scorer.add_keyframe(self.keyframes.len() - 1, scan)?;
             closed = self.close_loop()?;

@@ -41,7 +41,10 @@ fn scorer_error(e: impl std::fmt::Display) -> Error {
 impl<B: Backend> LoopScorer for GraphScorer<B> {
     fn add_keyframe(&mut self, keyframe: usize, scan: &LabelledScan) -> semreg::Result<()> {
         if keyframe != self.vectors.len() {
-            return Err(scorer_error(format!("keyframe {keyframe} after {}", self.vectors.len())));
+            return Err(scorer_error(format!(
+                "keyframe {keyframe} after {}",
+                self.vectors.len()
+            )));
         }
         let graph = build_graph(scan, &self.graphs, None);
         let seed = self.seed ^ (keyframe as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
@@ -51,7 +54,11 @@ impl<B: Backend> LoopScorer for GraphScorer<B> {
             .encoder
             .encode(&[input], &self.config.encoder, 1, &self.device)
             .map_err(scorer_error)?;
-        self.vectors.push(vectors.pop().ok_or_else(|| scorer_error("the encoder returned no vector"))?);
+        self.vectors.push(
+            vectors
+                .pop()
+                .ok_or_else(|| scorer_error("the encoder returned no vector"))?,
+        );
         Ok(())
     }
 
@@ -64,7 +71,13 @@ impl<B: Backend> LoopScorer for GraphScorer<B> {
         };
         let q = lookup(query)?;
         let e1 = vec![q; candidates.len()];
-        let e2 = candidates.iter().map(|&c| lookup(c)).collect::<semreg::Result<Vec<_>>>()?;
-        self.model.comparator.compare(&e1, &e2, &self.device).map_err(scorer_error)
+        let e2 = candidates
+            .iter()
+            .map(|&c| lookup(c))
+            .collect::<semreg::Result<Vec<_>>>()?;
+        self.model
+            .comparator
+            .compare(&e1, &e2, &self.device)
+            .map_err(scorer_error)
     }
 }

@@ -47,7 +47,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     write_trajectory(&args.out, &poses)?;
     let ate = truth.ate(&poses)?;
     let hz = frames.len() as f64 / busy.as_secs_f64().max(1e-9);
-    let variant = if reg.no_semantics { "geometric" } else { "semantic" };
+    let variant = if reg.no_semantics {
+        "geometric"
+    } else {
+        "semantic"
+    };
     println!(
         "{variant} odometry of {} frames: {hz:.1} scans/s (one thread), {low_confidence} low-confidence, ATE {} -> {}",
         frames.len(),

@@ -36,7 +36,10 @@ impl RegistrationArgs {
                 .with_context(|| format!("--lidar {}", self.lidar))?;
             BeamLayout::new(lidar.elevations_deg)?
         };
-        Ok(OdometryConfig { beams, ..OdometryConfig::default() })
+        Ok(OdometryConfig {
+            beams,
+            ..OdometryConfig::default()
+        })
     }
 
     /// The class policy: the paper's semantics, or none with `--no-semantics`.

@@ -61,7 +61,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Model::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
     };
     let checkpoint = args.checkpoint.clone().unwrap_or_else(|| {
-        semgraph::shared::shared_dir().join("reference/checkpoints").join(released)
+        semgraph::shared::shared_dir()
+            .join("reference/checkpoints")
+            .join(released)
     });
     let mut scorer = GraphScorer::<semgat::CpuBackend>::load(kind, &checkpoint, args.seed)
         .with_context(|| format!("loading {}", checkpoint.display()))?;
@@ -78,7 +80,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut loops = 0;
     for &frame in &frames {
         let scan = read_frame(&sequence, frame, true)?;
-        let step = slam.add_scan(frame, &scan).with_context(|| format!("frame {frame}"))?;
+        let step = slam
+            .add_scan(frame, &scan)
+            .with_context(|| format!("frame {frame}"))?;
         if step.closed.is_some() {
             loops += 1;
             progress.set_message(format!("slam {} ({loops} loops)", reg.input.sequence));
@@ -109,7 +113,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
         })
         .collect();
-    write_json(&args.out.join("loops.json"), &json!({ "loops": loops_json }))?;
+    write_json(
+        &args.out.join("loops.json"),
+        &json!({ "loops": loops_json }),
+    )?;
     let (ate_odometry, ate_optimized) = (truth.ate(&odometry)?, truth.ate(&optimized)?);
     let metrics = json!({
         "sequence": reg.input.sequence,
@@ -125,7 +132,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "optimization": result.report,
     });
     write_json(&args.out.join("metrics.json"), &metrics)?;
-    let fmt = |a: &Option<semeval::ate::AteReport>| a.map_or("n/a".into(), |a| format!("{:.3} m", a.rmse));
+    let fmt = |a: &Option<semeval::ate::AteReport>| {
+        a.map_or("n/a".into(), |a| format!("{:.3} m", a.rmse))
+    };
     println!(
         "slam {}: {} frames, {} loops, {:.1} scans/s; ATE odometry {} -> optimized {} -> {}",
         reg.input.sequence,

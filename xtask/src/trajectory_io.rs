@@ -21,14 +21,21 @@ pub fn frames(sequence: &SequenceDir, range: Option<&Range<usize>>) -> anyhow::R
         .filter(|f| range.is_none_or(|r| r.contains(f)))
         .collect();
     if frames.is_empty() {
-        bail!("no scans to process in {}", sequence.root.join("velodyne").display());
+        bail!(
+            "no scans to process in {}",
+            sequence.root.join("velodyne").display()
+        );
     }
     Ok(frames)
 }
 
 /// Reads a frame's scan and labels; without `need_labels` a missing label file gives every
 /// point label 0 (the geometric variant ignores labels).
-pub fn read_frame(sequence: &SequenceDir, frame: usize, need_labels: bool) -> anyhow::Result<LabelledScan> {
+pub fn read_frame(
+    sequence: &SequenceDir,
+    frame: usize,
+    need_labels: bool,
+) -> anyhow::Result<LabelledScan> {
     let (bin, label) = (sequence.velodyne(frame), sequence.labels(frame));
     if need_labels || label.is_file() {
         return Ok(LabelledScan::read(&bin, &label)?);
@@ -72,11 +79,18 @@ pub fn ground_truth(sequence: &SequenceDir, frames: &[usize]) -> anyhow::Result<
         .iter()
         .map(|&f| {
             all.get(f).copied().with_context(|| {
-                format!("{}: no pose for frame {f} ({} poses)", poses_path.display(), all.len())
+                format!(
+                    "{}: no pose for frame {f} ({} poses)",
+                    poses_path.display(),
+                    all.len()
+                )
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    Ok(GroundTruth { tr, camera: Some(camera) })
+    Ok(GroundTruth {
+        tr,
+        camera: Some(camera),
+    })
 }
 
 impl GroundTruth {
@@ -84,13 +98,23 @@ impl GroundTruth {
     /// `P = P₀ Tr L Tr⁻¹` with `P₀` the first frame's ground-truth pose (identity without
     /// ground truth).
     pub fn to_camera_frame(&self, lidar: &[Iso3]) -> Vec<Iso3> {
-        let start = self.camera.as_ref().and_then(|c| c.first().copied()).unwrap_or_else(Iso3::identity);
-        camera_poses(lidar, &self.tr).into_iter().map(|p| start * p).collect()
+        let start = self
+            .camera
+            .as_ref()
+            .and_then(|c| c.first().copied())
+            .unwrap_or_else(Iso3::identity);
+        camera_poses(lidar, &self.tr)
+            .into_iter()
+            .map(|p| start * p)
+            .collect()
     }
 
     /// The ATE of camera-frame `poses`, when there is ground truth.
     pub fn ate(&self, poses: &[Iso3]) -> anyhow::Result<Option<AteReport>> {
-        self.camera.as_ref().map(|truth| Ok(ate(poses, truth, Alignment::Se3)?)).transpose()
+        self.camera
+            .as_ref()
+            .map(|truth| Ok(ate(poses, truth, Alignment::Se3)?))
+            .transpose()
     }
 }
 

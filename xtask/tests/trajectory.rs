@@ -31,13 +31,34 @@ fn failure(args: &[&str]) -> String {
 fn simulate(root: &Path) {
     let out = root.to_str().unwrap();
     ok(&[
-        "simulate", "--sequence", "00", "--out", out, "--frames", "0..6", "--lidar", "vlp16",
-        "--trajectory", "generated", "--jobs", "1",
+        "simulate",
+        "--sequence",
+        "00",
+        "--out",
+        out,
+        "--frames",
+        "0..6",
+        "--lidar",
+        "vlp16",
+        "--trajectory",
+        "generated",
+        "--jobs",
+        "1",
     ]);
 }
 
 fn odometry_args<'a>(dataset: &'a str, out: &'a str) -> Vec<&'a str> {
-    vec!["odometry", "--dataset", dataset, "--sequence", "00", "--out", out, "--lidar", "vlp16"]
+    vec![
+        "odometry",
+        "--dataset",
+        dataset,
+        "--sequence",
+        "00",
+        "--out",
+        out,
+        "--lidar",
+        "vlp16",
+    ]
 }
 
 #[test]
@@ -56,9 +77,10 @@ fn odometry_writes_poses_and_metrics_and_fails_on_bad_input() {
         assert!(text.contains("ATE"), "{text}");
         let poses = semgraph::poses::read_poses(&out).unwrap();
         assert_eq!(poses.len(), 6);
-        let metrics: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(format!("{}.json", out.display())).unwrap())
-                .unwrap();
+        let metrics: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(format!("{}.json", out.display())).unwrap(),
+        )
+        .unwrap();
         let ate = metrics["ate"]["rmse"].as_f64().unwrap();
         assert!(ate < 0.5, "ATE {ate} m over six frames");
     }
@@ -81,13 +103,17 @@ fn odometry_writes_poses_and_metrics_and_fails_on_bad_input() {
     let err = failure(&odometry_args(data_s, out_s));
     assert!(err.contains("000003.label"), "{err}");
     // No scans at all.
-    let err = failure(&odometry_args(dir.path().join("nothing").to_str().unwrap(), out_s));
+    let err = failure(&odometry_args(
+        dir.path().join("nothing").to_str().unwrap(),
+        out_s,
+    ));
     assert!(err.contains("velodyne"), "{err}");
 }
 
 #[test]
 fn slam_writes_every_output_and_a_g2o_graph_that_reads_back() {
-    let Some(checkpoint) = semgraph::shared::shared_path_or_skip("reference/checkpoints/slc_fusion_best.pth")
+    let Some(checkpoint) =
+        semgraph::shared::shared_path_or_skip("reference/checkpoints/slc_fusion_best.pth")
     else {
         return;
     };
@@ -96,18 +122,34 @@ fn slam_writes_every_output_and_a_g2o_graph_that_reads_back() {
     simulate(&data);
     let out = dir.path().join("slam");
     let text = ok(&[
-        "slam", "--dataset", data.to_str().unwrap(), "--sequence", "00", "--out",
-        out.to_str().unwrap(), "--lidar", "vlp16", "--checkpoint", checkpoint.to_str().unwrap(),
+        "slam",
+        "--dataset",
+        data.to_str().unwrap(),
+        "--sequence",
+        "00",
+        "--out",
+        out.to_str().unwrap(),
+        "--lidar",
+        "vlp16",
+        "--checkpoint",
+        checkpoint.to_str().unwrap(),
     ]);
     assert!(text.contains("ATE odometry"), "{text}");
     for file in ["odometry.txt", "optimized.txt"] {
-        assert_eq!(semgraph::poses::read_poses(&out.join(file)).unwrap().len(), 6, "{file}");
+        assert_eq!(
+            semgraph::poses::read_poses(&out.join(file)).unwrap().len(),
+            6,
+            "{file}"
+        );
     }
     let graph = semreg::g2o::read_g2o(&out.join("graph.g2o")).unwrap();
     assert_eq!((graph.poses.len(), graph.edges.len()), (6, 5));
     let loops: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("loops.json")).unwrap()).unwrap();
-    assert!(loops["loops"].as_array().unwrap().is_empty(), "six frames cannot close a loop");
+    assert!(
+        loops["loops"].as_array().unwrap().is_empty(),
+        "six frames cannot close a loop"
+    );
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     assert!(metrics["ate_odometry"]["rmse"].as_f64().is_some());
@@ -115,8 +157,17 @@ fn slam_writes_every_output_and_a_g2o_graph_that_reads_back() {
     let bad = dir.path().join("bad.pth");
     std::fs::write(&bad, b"not a checkpoint").unwrap();
     let err = failure(&[
-        "slam", "--dataset", data.to_str().unwrap(), "--sequence", "00", "--out",
-        out.to_str().unwrap(), "--lidar", "vlp16", "--checkpoint", bad.to_str().unwrap(),
+        "slam",
+        "--dataset",
+        data.to_str().unwrap(),
+        "--sequence",
+        "00",
+        "--out",
+        out.to_str().unwrap(),
+        "--lidar",
+        "vlp16",
+        "--checkpoint",
+        bad.to_str().unwrap(),
     ]);
     assert!(err.contains("bad.pth"), "{err}");
 }
