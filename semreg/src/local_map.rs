@@ -56,7 +56,9 @@ impl VoxelGrid {
         let max_cells = (max_distance / self.voxel).ceil() as i32 + 1;
         let c = voxel_key(&center, self.voxel);
         self.cells.retain(|(key, _), _| {
-            let d2: i64 = (0..3).map(|k| i64::from(key[k] - c[k]).pow(2)).sum();
+            let d2: i64 = (0..3)
+                .map(|k| (i64::from(key[k]) - i64::from(c[k])).pow(2))
+                .sum();
             d2 <= i64::from(max_cells).pow(2)
         });
     }
