@@ -12,7 +12,8 @@
 //! - [`Odometry`]: scan-to-map odometry on a [`LocalMap`];
 //! - [`PoseGraph`] and [`optimize`]: sparse Levenberg-Marquardt with robust loop edges;
 //!   [`g2o`] files;
-//! - [`Slam`]: keyframes, loop candidates scored by a [`LoopScorer`], verified and closed.
+//! - [`Slam`]: keyframes, loop candidates scored by a [`LoopScorer`], verified and closed;
+//! - [`ScanSource`]: where the scans come from ([`DatasetScans`] for a folder).
 #![warn(missing_docs)]
 
 mod cloud;
@@ -32,6 +33,8 @@ mod rings;
 mod robust;
 mod semantics;
 mod slam;
+mod source;
+mod uncertainty;
 
 pub use cloud::LabelledCloud;
 pub use correspondence::{LabelIndex, Line, Plane, fit_line, fit_plane};
@@ -50,3 +53,5 @@ pub use rings::{BeamLayout, RangeLimits, Rings, split_rings};
 pub use robust::RobustKernel;
 pub use semantics::{ClassPolicy, SemanticConfig};
 pub use slam::{Slam, SlamConfig, SlamResult, SlamStep};
+pub use source::{DatasetScans, ScanSource};
+pub use uncertainty::PoseUncertainty;

@@ -74,6 +74,16 @@ pub fn pose_from_parts(rotation: &Mat3, translation: &Vec3) -> Iso3 {
     )
 }
 
+/// The pose with its quaternion scaled back to unit length.
+///
+/// nalgebra composes unit quaternions without renormalising, and the norm error of a chain
+/// of products can grow geometrically (the constant-velocity prediction `T₁ T₀⁻¹ T₁`
+/// squares it each frame): renormalise every pose that is fed back into such a chain.
+pub fn renormalized(mut pose: Iso3) -> Iso3 {
+    pose.rotation.renormalize();
+    pose
+}
+
 /// Translation distance and rotation angle (radians) between two poses.
 pub fn pose_difference(a: &Iso3, b: &Iso3) -> (f64, f64) {
     let d = a.inverse() * b;

@@ -4,7 +4,7 @@
 use crate::features::{FeatureConfig, Features, extract_features};
 use crate::fitness::Fitness;
 use crate::local_map::{LocalMap, LocalMapConfig};
-use crate::math::Iso3;
+use crate::math::{Iso3, renormalized};
 use crate::registration::{RegistrationConfig, register};
 use crate::rings::{BeamLayout, RangeLimits, split_rings};
 use crate::semantics::ClassPolicy;
@@ -63,6 +63,19 @@ pub fn scan_features(
     extract_features(&rings, &config.features)
 }
 
+/// The constant-velocity prediction of the next pose from the poses so far: the last
+/// motion `T₀⁻¹ T₁` repeated (identity before the first scan, the last pose after it).
+fn constant_velocity(poses: &[Iso3]) -> Iso3 {
+    match poses {
+        [] => Iso3::identity(),
+        [only] => *only,
+        // Renormalised: the product squares the quaternion's norm error, which then grows by
+        // 1 + √2 a frame through the chain of predictions (|q| = 0.82 by frame 40 of
+        // simulated KITTI 00 before this was done, scaling every point by |q|²).
+        [.., before, last] => renormalized(last * (before.inverse() * last)),
+    }
+}
+
 /// The odometry state: the local map and the poses so far.
 #[derive(Clone, Debug)]
 pub struct Odometry {
@@ -101,11 +114,7 @@ impl Odometry {
         // Features of the scan (dynamic classes removed, rings, curvature, voxel grids).
         let features = scan_features(scan, &self.config, &self.policy);
         // Constant-velocity prediction.
-        let predicted = match self.poses.as_slice() {
-            [] => Iso3::identity(),
-            [only] => *only,
-            [.., before, last] => last * (before.inverse() * last),
-        };
+        let predicted = constant_velocity(&self.poses);
         // Scan-to-map registration.
         let (pose, fitness, low_confidence) = if self.map.is_empty() {
             let reason = (!self.poses.is_empty()).then(|| "empty local map".to_string());
@@ -136,6 +145,31 @@ impl Odometry {
             features,
             fitness,
             low_confidence,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Vec6, exp, pose_difference};
+
+    /// Regression test: the prediction chain must keep unit quaternions. Without the
+    /// renormalisation the norm error grows by 1 + √2 a step and |q| is off by 1e-3 after
+    /// 33 steps and infinite after 200.
+    #[test]
+    fn constant_velocity_keeps_unit_quaternions_over_a_long_drive() {
+        let motion = exp(&Vec6::new(1.1, 0.02, -0.01, 0.001, -0.002, 0.013));
+        let mut poses = vec![Iso3::identity(), motion];
+        let mut truth = motion;
+        for step in 2..200 {
+            let predicted = constant_velocity(&poses);
+            let norm = predicted.rotation.into_inner().norm();
+            assert!((norm - 1.0).abs() < 1e-12, "|q| = {norm} at step {step}");
+            truth = renormalized(truth * motion);
+            let (dt, dr) = pose_difference(&predicted, &truth);
+            assert!(dt < 1e-6 && dr < 1e-9, "step {step}: {dt} m, {dr} rad");
+            poses.push(predicted);
         }
     }
 }

@@ -1,7 +1,9 @@
 //! Sparse Levenberg-Marquardt on a [`PoseGraph`]: analytic SE(3) Jacobians, a block-sparse
 //! Hessian whose pattern is analysed once (faer's supernodal Cholesky), robust loop edges.
 
-use crate::math::{Iso3, Mat3, Mat6, Vec6, adjoint, exp, log, so3_right_jacobian_inverse};
+use crate::math::{
+    Iso3, Mat3, Mat6, Vec6, adjoint, exp, log, renormalized, so3_right_jacobian_inverse,
+};
 use crate::pose_graph::{EdgeKind, PoseEdge, PoseGraph};
 use crate::robust::RobustKernel;
 use crate::{Error, Result};
@@ -294,7 +296,7 @@ fn levenberg_marquardt(
                 let mut poses = graph.poses.clone();
                 for b in 0..free {
                     let d = Vec6::from_fn(|k, _| delta[6 * b + k]);
-                    poses[b + 1] *= exp(&d);
+                    poses[b + 1] = renormalized(poses[b + 1] * exp(&d));
                 }
                 poses
             });

@@ -6,8 +6,9 @@ use crate::cloud::LabelledCloud;
 use crate::correspondence::{LabelIndex, Line, Plane, fit_line, fit_plane};
 use crate::features::Features;
 use crate::fitness::Fitness;
-use crate::math::{Iso3, Mat6, Vec3, Vec6, exp, skew};
+use crate::math::{Iso3, Mat6, Vec3, Vec6, exp, renormalized, skew};
 use crate::semantics::ClassPolicy;
+use crate::uncertainty::PoseUncertainty;
 use crate::{Error, Result};
 use nalgebra::{Matrix3x6, Point3, RowVector6};
 use serde::{Deserialize, Serialize};
@@ -36,11 +37,23 @@ pub struct RegistrationConfig {
     pub convergence: f64,
     /// Residuals below this (m) count as inliers of the fitness.
     pub inlier_distance: f64,
+    /// A registration whose translation is this uncertain (standard deviation along the
+    /// worst direction, m) is not well conditioned.
+    pub max_translation_std: f64,
+    /// A registration whose rotation is this uncertain (standard deviation about the worst
+    /// axis, rad) is not well conditioned.
+    pub max_rotation_std: f64,
+    /// The residual standard deviation is taken as at least this (m): the sensor's noise
+    /// floor, so that a noise-free fit is not infinitely certain.
+    pub min_residual_std: f64,
 }
 
 impl Default for RegistrationConfig {
     /// F-LOAM's association limits (1 m², eigenvalue ratio 3, 0.2 m plane offset, Huber
-    /// 0.1 m); up to 10 association rounds of 2 steps, ending early at convergence.
+    /// 0.1 m); up to 10 association rounds of 2 steps, ending early at convergence. Well
+    /// conditioned: the worst direction known to 5 cm and 0.5° (one standard deviation), with
+    /// residuals of at least 1 cm; a scan of a real street is known to a few millimetres
+    /// and a few thousandths of a degree, a corridor along one axis to kilometres.
     fn default() -> Self {
         RegistrationConfig {
             associations: 10,
@@ -52,6 +65,9 @@ impl Default for RegistrationConfig {
             min_correspondences: 20,
             convergence: 1e-4,
             inlier_distance: 0.2,
+            max_translation_std: 0.05,
+            max_rotation_std: 0.5f64.to_radians(),
+            min_residual_std: 0.01,
         }
     }
 }
@@ -83,8 +99,10 @@ pub struct Registration {
     pub fitness: Fitness,
     /// Whether the last step was below the convergence threshold.
     pub converged: bool,
-    /// Whether the normal equations were well conditioned (a corridor or a single wall is
-    /// not: some direction is unconstrained).
+    /// The covariance of `pose` (left perturbation, `[translation; rotation]`).
+    pub uncertainty: PoseUncertainty,
+    /// Whether every direction of the pose is known within the configured standard
+    /// deviations (a corridor or a single wall is not: some direction is unconstrained).
     pub well_conditioned: bool,
 }
 
@@ -109,7 +127,6 @@ pub fn register(
 ) -> Result<Registration> {
     let mut pose = *initial;
     let mut converged = false;
-    let mut well_conditioned = true;
     for _ in 0..config.associations.max(1) {
         let terms = associate(source, target, policy, &pose, config);
         if terms.len() < config.min_correspondences {
@@ -121,9 +138,8 @@ pub fn register(
         let mut first_step = None;
         for _ in 0..config.steps.max(1) {
             let (h, g) = normal_equations(&terms, &pose, config.huber);
-            well_conditioned = is_well_conditioned(&h);
             let delta = solve_step(&h, &g)?;
-            pose = exp(&delta) * pose;
+            pose = renormalized(exp(&delta) * pose);
             first_step.get_or_insert(delta.norm());
             if delta.norm() < config.convergence {
                 break;
@@ -142,10 +158,14 @@ pub fn register(
         source.edges.len() + source.surfaces.len(),
         config.inlier_distance,
     );
+    let uncertainty = uncertainty(&terms, &residuals, &pose, config);
+    let well_conditioned = uncertainty.translation_std() <= config.max_translation_std
+        && uncertainty.rotation_std() <= config.max_rotation_std;
     Ok(Registration {
         pose,
         fitness,
         converged,
+        uncertainty,
         well_conditioned,
     })
 }
@@ -252,13 +272,20 @@ fn normal_equations(terms: &[Term], pose: &Iso3, huber: f64) -> (Mat6, Vec6) {
     (h, g)
 }
 
-/// Whether the smallest eigenvalue of `h` is a fair share of the largest.
-fn is_well_conditioned(h: &Mat6) -> bool {
-    let eigen = h.symmetric_eigenvalues();
-    let (min, max) = eigen.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
-        (lo.min(v), hi.max(v))
-    });
-    max > 0.0 && min > 1e-4 * max
+/// The covariance of the estimate from the final correspondences: `σ̂² H⁻¹`, with `σ̂²`
+/// the mean squared residual (at least the configured floor) over `n - 6` degrees of
+/// freedom.
+fn uncertainty(
+    terms: &[Term],
+    residuals: &[f64],
+    pose: &Iso3,
+    config: &RegistrationConfig,
+) -> PoseUncertainty {
+    let (h, _) = normal_equations(terms, pose, config.huber);
+    let dof = residuals.len().saturating_sub(6).max(1) as f64;
+    let sigma_sq = (residuals.iter().map(|r| r * r).sum::<f64>() / dof)
+        .max(config.min_residual_std * config.min_residual_std);
+    PoseUncertainty::new(&h, sigma_sq)
 }
 
 /// Solves `(H + εI) δ = -g`, with a little damping so that an unconstrained direction does

@@ -32,16 +32,21 @@ pub struct SlamConfig {
 }
 
 impl Default for SlamConfig {
-    /// Every frame a keyframe; ISC-LOAM's noise models (σ = 0.1 for all six components of
-    /// odometry and loop edges).
+    /// Every frame a keyframe. Odometry edges: σ = 5 cm and 0.002 rad (0.11°) per step,
+    /// a few times the error of one scan-to-map registration on simulated KITTI (about
+    /// 1-2 cm and 0.05-0.1° against a map built from ground truth), so that the chain bends
+    /// to a loop over hundreds of steps but one edge does not give way to a wrong loop. Loop
+    /// edges: σ = 10 cm and 0.01 rad (the verification registers to a sparser submap after
+    /// drift). ISC-LOAM's σ = 0.1 for every component, 0.1 rad (5.7°) of rotation per
+    /// odometry step, let a single false loop bend the trajectory.
     fn default() -> Self {
         SlamConfig {
             odometry: OdometryConfig::default(),
             loops: LoopClosureConfig::default(),
             optimizer: OptimizerConfig::default(),
             keyframe_every: 1,
-            odometry_information: information(0.1, 0.1),
-            loop_information: information(0.1, 0.1),
+            odometry_information: information(0.05, 0.002),
+            loop_information: information(0.1, 0.01),
         }
     }
 }

@@ -37,7 +37,7 @@ pub use lidar::LidarConfig;
 pub use raycast::Scene;
 pub use render::{BevOptions, render_bev, semantic_kitti_colour};
 pub use scan::{SimulatedScan, simulate_scan};
-pub use sequence::{SequenceOptions, SequenceReport, simulate_sequence};
+pub use sequence::{SequenceOptions, SequenceReport, simulate_frame_scan, simulate_sequence};
 pub use shapes::{Primitive, Shape};
 pub use trajectory::{Trajectory, TrajectorySource};
 pub use world::{World, WorldConfig};

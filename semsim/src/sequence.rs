@@ -3,7 +3,7 @@
 use crate::labels_noise::{PredictionConfig, predict_labels};
 use crate::lidar::LidarConfig;
 use crate::noise::mix;
-use crate::scan::simulate_scan;
+use crate::scan::{SimulatedScan, simulate_scan};
 use crate::trajectory::Trajectory;
 use crate::world::{World, WorldConfig};
 use crate::{Error, Result};
@@ -155,6 +155,20 @@ pub fn simulate_sequence(
     })
 }
 
+/// The scan of frame `frame` from LiDAR pose `pose`, exactly as [`simulate_sequence`] writes
+/// it: at the frame's time (10 Hz), the sensor noise seeded by the world's seed and the frame
+/// number. For running a pipeline straight from the simulator without writing scans.
+pub fn simulate_frame_scan(
+    world: &World,
+    lidar: &LidarConfig,
+    pose: &semgraph::math::Iso3,
+    frame: usize,
+) -> SimulatedScan {
+    let seed = world.config().seed;
+    let time = frame as f32 / FRAME_RATE;
+    simulate_scan(world, lidar, pose, time, mix(seed ^ 0x5ca9) ^ frame as u64)
+}
+
 /// The seed of the per-point corruption of a frame's predicted labels.
 fn prediction_seed(seed: u64, frame: usize) -> u64 {
     mix(mix(seed ^ 0x9e3d) ^ frame as u64)
@@ -185,14 +199,7 @@ fn simulate_frame(
         }
         return Ok(None);
     }
-    let time = frame as f32 / FRAME_RATE;
-    let sim = simulate_scan(
-        world,
-        &options.lidar,
-        &lidar_poses[frame],
-        time,
-        mix(seed ^ 0x5ca9) ^ frame as u64,
-    );
+    let sim = simulate_frame_scan(world, &options.lidar, &lidar_poses[frame], frame);
     if let Some(path) = &pred_path {
         write_labels(
             path,

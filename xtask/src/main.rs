@@ -12,6 +12,7 @@ mod reproduce;
 mod score;
 mod sequence_args;
 mod simulate;
+mod simulated_scans;
 mod slam;
 mod trajectory_io;
 

@@ -3,7 +3,7 @@
 
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
-use crate::trajectory_io::{check_labels, frames, ground_truth, read_frame, write_trajectory};
+use crate::trajectory_io::write_trajectory;
 use anyhow::Context;
 use semreg::Odometry;
 use serde_json::json;
@@ -24,18 +24,17 @@ pub struct Args {
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let reg = &args.registration;
-    let sequence = reg.sequence();
-    let frames = frames(&sequence, reg.frames.as_ref())?;
-    if !reg.no_semantics {
-        check_labels(&sequence, &frames)?;
-    }
-    let truth = ground_truth(&sequence, &frames)?;
+    let input = reg.input(!reg.no_semantics)?;
+    let frames = input.scans.frames().to_vec();
     let mut odometry = Odometry::new(reg.odometry_config()?, reg.policy()?);
-    let progress = bar(frames.len(), &format!("odometry {}", reg.input.sequence));
+    let progress = bar(frames.len(), &format!("odometry {}", reg.sequence));
     let mut busy = std::time::Duration::ZERO;
     let mut low_confidence = 0;
     for &frame in &frames {
-        let scan = read_frame(&sequence, frame, !reg.no_semantics)?;
+        let scan = input
+            .scans
+            .scan(frame)
+            .with_context(|| format!("frame {frame}"))?;
         let start = Instant::now();
         let step = odometry.step(&scan);
         busy += start.elapsed();
@@ -43,9 +42,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         progress.inc(1);
     }
     progress.finish_and_clear();
-    let poses = truth.to_camera_frame(odometry.poses());
+    let poses = input.truth.to_camera_frame(odometry.poses());
     write_trajectory(&args.out, &poses)?;
-    let ate = truth.ate(&poses)?;
+    let ate = input.truth.ate(&poses)?;
     let hz = frames.len() as f64 / busy.as_secs_f64().max(1e-9);
     let variant = if reg.no_semantics {
         "geometric"
@@ -59,7 +58,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display()
     );
     let metrics = json!({
-        "sequence": reg.input.sequence,
+        "sequence": reg.sequence,
+        "simulated": reg.simulate,
         "variant": variant,
         "frames": frames.len(),
         "first_frame": frames[0],

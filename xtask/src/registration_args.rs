@@ -1,29 +1,61 @@
-//! Flags shared by the odometry and SLAM commands: frames, labels, sensor, semantics.
+//! Flags shared by the odometry and SLAM commands: where the scans come from (a dataset
+//! folder or the simulator), frames, labels, sensor, semantics.
 
-use crate::sequence_args::SequenceArgs;
-use anyhow::Context;
+use crate::simulate::parse_range;
+use crate::simulated_scans::SimulatedScans;
+use crate::trajectory_io::GroundTruth;
+use anyhow::{Context, bail};
 use semgraph::ClassMap;
-use semreg::{BeamLayout, ClassPolicy, OdometryConfig, SemanticConfig};
+use semgraph::dataset::SequenceDir;
+use semreg::{BeamLayout, ClassPolicy, DatasetScans, OdometryConfig, ScanSource, SemanticConfig};
+use semsim::{LidarConfig, Trajectory, WorldConfig};
 use std::ops::Range;
+use std::path::PathBuf;
 
-/// `--dataset DIR --sequence NN [--frames A..B] [--labels-dir D] [--lidar L] [--no-semantics]`.
+/// `(--dataset DIR | --simulate [--kitti DIR]) --sequence NN [--frames A..B] ...`.
 #[derive(clap::Args)]
 pub struct RegistrationArgs {
-    #[command(flatten)]
-    pub input: SequenceArgs,
+    /// Dataset root (the folder holding `sequences/`).
+    #[arg(long, required_unless_present = "simulate", conflicts_with = "simulate")]
+    pub dataset: Option<PathBuf>,
+    /// Sequence, e.g. `08`.
+    #[arg(long)]
+    pub sequence: String,
+    /// Simulate each scan when it is needed along the sequence's KITTI trajectory, as
+    /// `cargo xtask simulate` would write it, instead of reading a dataset (nothing is
+    /// written: a whole sequence needs no disk).
+    #[arg(long)]
+    pub simulate: bool,
+    /// With `--simulate`: folder with KITTI `poses/NN.txt` and `calib/NN.txt` (default:
+    /// `../shared/kitti`, or `$SEMLOOP_SHARED/kitti`).
+    #[arg(long, requires = "simulate")]
+    pub kitti: Option<PathBuf>,
+    /// With `--simulate`: seed of the world and the sensor noise (as `simulate --seed`).
+    #[arg(long, default_value_t = 0, requires = "simulate")]
+    pub sim_seed: u64,
     /// Frames to process, `A..B` (end exclusive); default all.
-    #[arg(long, value_parser = crate::simulate::parse_range)]
+    #[arg(long, value_parser = parse_range)]
     pub frames: Option<Range<usize>>,
-    /// Label folder inside the sequence (`labels`, or e.g. `predictions`).
+    /// Label folder inside the sequence (`labels`, or e.g. `predictions`); the simulator
+    /// gives ground-truth labels.
     #[arg(long, default_value = "labels")]
     pub labels_dir: String,
-    /// Sensor whose beam elevations give the rings: `hdl64`, `hdl32`, `vlp16`, `os1-64`, a
-    /// JSON file of `semsim::LidarConfig`, or `floam-hdl64` (F-LOAM's HDL-64E model).
+    /// Sensor whose beam elevations give the rings (and which `--simulate` simulates):
+    /// `hdl64`, `hdl32`, `vlp16`, `os1-64`, a JSON file of `semsim::LidarConfig`, or
+    /// `floam-hdl64` (F-LOAM's HDL-64E model; simulated as `hdl64`).
     #[arg(long, default_value = "hdl64")]
     pub lidar: String,
     /// The F-LOAM-like variant: no class removal, no same-label matching, no class weights.
     #[arg(long)]
     pub no_semantics: bool,
+}
+
+/// The scans to process and the ground truth to score them against.
+pub struct Input {
+    /// The scans, in frame order.
+    pub scans: Box<dyn ScanSource>,
+    /// Calibration and (when known) the ground-truth poses of the processed frames.
+    pub truth: GroundTruth,
 }
 
 impl RegistrationArgs {
@@ -32,14 +64,21 @@ impl RegistrationArgs {
         let beams = if self.lidar == "floam-hdl64" {
             BeamLayout::hdl64()
         } else {
-            let lidar = semsim::LidarConfig::from_name_or_file(&self.lidar)
-                .with_context(|| format!("--lidar {}", self.lidar))?;
-            BeamLayout::new(lidar.elevations_deg)?
+            BeamLayout::new(self.lidar_config()?.elevations_deg)?
         };
         Ok(OdometryConfig {
             beams,
             ..OdometryConfig::default()
         })
+    }
+
+    fn lidar_config(&self) -> anyhow::Result<LidarConfig> {
+        let name = if self.lidar == "floam-hdl64" {
+            "hdl64"
+        } else {
+            &self.lidar
+        };
+        LidarConfig::from_name_or_file(name).with_context(|| format!("--lidar {}", self.lidar))
     }
 
     /// The class policy: the paper's semantics, or none with `--no-semantics`.
@@ -51,8 +90,54 @@ impl RegistrationArgs {
         })
     }
 
-    /// The sequence folder.
-    pub fn sequence(&self) -> semgraph::dataset::SequenceDir {
-        self.input.dir().with_labels_dir(&self.labels_dir)
+    /// The scans (from the dataset, or simulated) and their ground truth. `need_labels`:
+    /// every dataset frame must have a label file.
+    pub fn input(&self, need_labels: bool) -> anyhow::Result<Input> {
+        match &self.dataset {
+            Some(dataset) => {
+                let sequence =
+                    SequenceDir::new(dataset, &self.sequence).with_labels_dir(&self.labels_dir);
+                let scans = DatasetScans::new(sequence.clone(), self.frames.clone(), need_labels)?;
+                let truth = GroundTruth::of_dataset(&sequence, scans.frames())?;
+                Ok(Input {
+                    scans: Box::new(scans),
+                    truth,
+                })
+            }
+            None => self.simulated(),
+        }
+    }
+
+    fn simulated(&self) -> anyhow::Result<Input> {
+        if self.labels_dir != "labels" {
+            bail!(
+                "--labels-dir {}: the simulator gives ground-truth labels only",
+                self.labels_dir
+            );
+        }
+        let kitti = self
+            .kitti
+            .clone()
+            .unwrap_or_else(|| semgraph::shared::shared_dir().join("kitti"));
+        let trajectory = Trajectory::kitti(&kitti, &self.sequence)?;
+        let range = self.frames.clone().unwrap_or(0..trajectory.len());
+        let frames: Vec<usize> = (range.start..range.end.min(trajectory.len())).collect();
+        if frames.is_empty() {
+            bail!(
+                "--frames {range:?}: {} has {} poses",
+                trajectory.name,
+                trajectory.len()
+            );
+        }
+        let truth = GroundTruth::of_trajectory(&trajectory, &frames);
+        let world = WorldConfig {
+            seed: self.sim_seed,
+            ..WorldConfig::default()
+        };
+        let scans = SimulatedScans::new(&trajectory, self.lidar_config()?, world, frames);
+        Ok(Input {
+            scans: Box::new(scans),
+            truth,
+        })
     }
 }

@@ -4,7 +4,7 @@
 use crate::graph_scorer::GraphScorer;
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
-use crate::trajectory_io::{check_labels, frames, ground_truth, read_frame, write_trajectory};
+use crate::trajectory_io::write_trajectory;
 use anyhow::Context;
 use semgat::ModelKind;
 use semreg::math::Iso3;
@@ -52,10 +52,10 @@ pub struct Args {
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let reg = &args.registration;
-    let sequence = reg.sequence();
-    let frames = frames(&sequence, reg.frames.as_ref())?;
-    check_labels(&sequence, &frames)?;
-    let truth = ground_truth(&sequence, &frames)?;
+    // The scorer builds semantic graphs: labels are needed even with --no-semantics.
+    let input = reg.input(true)?;
+    let frames = input.scans.frames().to_vec();
+    let truth = &input.truth;
     let (kind, released) = match args.model {
         Model::Slc => (ModelKind::Slc, "slc_fusion_best.pth"),
         Model::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
@@ -75,17 +75,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     config.loops.score_threshold = args.score_threshold;
     config.loops.seed = args.seed;
     let mut slam = Slam::new(config, reg.policy()?, &mut scorer);
-    let progress = bar(frames.len(), &format!("slam {}", reg.input.sequence));
+    let progress = bar(frames.len(), &format!("slam {}", reg.sequence));
     let start = Instant::now();
     let mut loops = 0;
     for &frame in &frames {
-        let scan = read_frame(&sequence, frame, true)?;
+        let scan = input
+            .scans
+            .scan(frame)
+            .with_context(|| format!("frame {frame}"))?;
         let step = slam
             .add_scan(frame, &scan)
             .with_context(|| format!("frame {frame}"))?;
         if step.closed.is_some() {
             loops += 1;
-            progress.set_message(format!("slam {} ({loops} loops)", reg.input.sequence));
+            progress.set_message(format!("slam {} ({loops} loops)", reg.sequence));
         }
         progress.inc(1);
     }
@@ -119,7 +122,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
     let (ate_odometry, ate_optimized) = (truth.ate(&odometry)?, truth.ate(&optimized)?);
     let metrics = json!({
-        "sequence": reg.input.sequence,
+        "sequence": reg.sequence,
+        "simulated": reg.simulate,
         "variant": if reg.no_semantics { "geometric" } else { "semantic" },
         "frames": frames.len(),
         "keyframes": result.keyframe_frames.len(),
@@ -137,7 +141,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     println!(
         "slam {}: {} frames, {} loops, {:.1} scans/s; ATE odometry {} -> optimized {} -> {}",
-        reg.input.sequence,
+        reg.sequence,
         frames.len(),
         result.loops.len(),
         frames.len() as f64 / seconds.max(1e-9),
