@@ -50,6 +50,14 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// Processing one frame of a run failed.
+    #[error("frame {frame}: {source}")]
+    Frame {
+        /// The frame number.
+        frame: usize,
+        /// What failed.
+        source: Box<Error>,
+    },
     /// A loop scorer failed.
     #[error("loop scorer: {0}")]
     Scorer(String),

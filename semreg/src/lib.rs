@@ -13,7 +13,8 @@
 //! - [`PoseGraph`] and [`optimize`]: sparse Levenberg-Marquardt with robust loop edges;
 //!   [`g2o`] files;
 //! - [`Slam`]: keyframes, loop candidates scored by a [`LoopScorer`], verified and closed;
-//! - [`ScanSource`]: where the scans come from ([`DatasetScans`] for a folder).
+//! - [`ScanSource`]: where the scans come from ([`DatasetScans`] for a folder);
+//! - [`run_odometry`], [`run_slam`]: whole runs over a source, timed.
 #![warn(missing_docs)]
 
 mod cloud;
@@ -31,6 +32,7 @@ mod pose_graph;
 mod registration;
 mod rings;
 mod robust;
+mod run;
 mod semantics;
 mod slam;
 mod source;
@@ -51,6 +53,7 @@ pub use pose_graph::{EdgeKind, PoseEdge, PoseGraph, information};
 pub use registration::{Registration, RegistrationConfig, Target, register};
 pub use rings::{BeamLayout, RangeLimits, Rings, split_rings};
 pub use robust::RobustKernel;
+pub use run::{OdometryRun, SlamRun, run_odometry, run_slam};
 pub use semantics::{ClassPolicy, SemanticConfig};
 pub use slam::{Slam, SlamConfig, SlamResult, SlamStep};
 pub use source::{DatasetScans, ScanSource};

@@ -1,8 +1,10 @@
 //! `cargo xtask`: the semloop command line. It parses flags and dispatches; the work lives in
 //! the library crates.
 
-mod graph_scorer;
+mod bench;
+mod evaluate;
 mod graphs;
+mod model_arg;
 mod odometry;
 mod pairs;
 mod progress;
@@ -12,9 +14,8 @@ mod reproduce;
 mod score;
 mod sequence_args;
 mod simulate;
-mod simulated_scans;
 mod slam;
-mod trajectory_io;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -48,6 +49,16 @@ enum Command {
     Odometry(odometry::Args),
     /// Odometry, loop closure with the paper's network and pose-graph optimisation.
     Slam(slam::Args),
+    /// Score a pair list with a checkpoint or Scan Context / ISC: scores.csv and metrics.json.
+    Evaluate(evaluate::Args),
+    /// Train a model (the paper's, SGPR, an ablation) with the published recipe.
+    Train(train::Args),
+    /// Measure the performance figures (training, encoding, comparisons, graphs, simulation,
+    /// memory) on this machine.
+    Bench(bench::Args),
+    /// One figure of `bench`, measured in a child process.
+    #[command(hide = true)]
+    BenchRow(bench::RowArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -60,5 +71,9 @@ fn main() -> anyhow::Result<()> {
         Command::Score(args) => score::run(args),
         Command::Odometry(args) => odometry::run(args),
         Command::Slam(args) => slam::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::BenchRow(args) => bench::run_row(args),
     }
 }

@@ -3,12 +3,11 @@
 
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
-use crate::trajectory_io::write_trajectory;
 use anyhow::Context;
-use semreg::Odometry;
+use semreg::run_odometry;
 use serde_json::json;
 use std::path::PathBuf;
-use std::time::Instant;
+use xtask::pipeline::write_trajectory;
 
 /// Flags of `cargo xtask odometry`.
 #[derive(clap::Args)]
@@ -26,26 +25,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let reg = &args.registration;
     let input = reg.input(!reg.no_semantics)?;
     let frames = input.scans.frames().to_vec();
-    let mut odometry = Odometry::new(reg.odometry_config()?, reg.policy()?);
     let progress = bar(frames.len(), &format!("odometry {}", reg.sequence));
-    let mut busy = std::time::Duration::ZERO;
-    let mut low_confidence = 0;
-    for &frame in &frames {
-        let scan = input
-            .scans
-            .scan(frame)
-            .with_context(|| format!("frame {frame}"))?;
-        let start = Instant::now();
-        let step = odometry.step(&scan);
-        busy += start.elapsed();
-        low_confidence += usize::from(step.low_confidence.is_some());
-        progress.inc(1);
-    }
+    let run = run_odometry(
+        input.scans.as_ref(),
+        reg.odometry_config()?,
+        reg.policy()?,
+        &mut |done| progress.set_position(done as u64),
+    )?;
     progress.finish_and_clear();
-    let poses = input.truth.to_camera_frame(odometry.poses());
+    let poses = input.truth.to_camera_frame(&run.poses);
     write_trajectory(&args.out, &poses)?;
     let ate = input.truth.ate(&poses)?;
-    let hz = frames.len() as f64 / busy.as_secs_f64().max(1e-9);
+    let hz = run.scans_per_second();
+    let low_confidence = run.low_confidence.len();
     let variant = if reg.no_semantics {
         "geometric"
     } else {

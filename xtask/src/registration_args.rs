@@ -1,31 +1,36 @@
 //! Flags shared by the odometry and SLAM commands: where the scans come from (a dataset
 //! folder or the simulator), frames, labels, sensor, semantics.
 
-use crate::simulate::parse_range;
-use crate::simulated_scans::SimulatedScans;
-use crate::trajectory_io::GroundTruth;
+use crate::simulate::{load_trajectory, parse_range, set_phenomena};
 use anyhow::{Context, bail};
 use semgraph::ClassMap;
 use semgraph::dataset::SequenceDir;
 use semreg::{BeamLayout, ClassPolicy, DatasetScans, OdometryConfig, ScanSource, SemanticConfig};
-use semsim::{LidarConfig, Trajectory, WorldConfig};
+use semsim::{LidarConfig, SequenceOptions, WorldConfig};
 use std::ops::Range;
 use std::path::PathBuf;
+use xtask::pipeline::{GroundTruth, SimulatedScans};
 
 /// `(--dataset DIR | --simulate [--kitti DIR]) --sequence NN [--frames A..B] ...`.
 #[derive(clap::Args)]
 pub struct RegistrationArgs {
     /// Dataset root (the folder holding `sequences/`).
-    #[arg(long, required_unless_present = "simulate", conflicts_with = "simulate")]
+    #[arg(
+        long,
+        required_unless_present = "simulate",
+        conflicts_with = "simulate"
+    )]
     pub dataset: Option<PathBuf>,
     /// Sequence, e.g. `08`.
     #[arg(long)]
     pub sequence: String,
-    /// Simulate each scan when it is needed along the sequence's KITTI trajectory, as
-    /// `cargo xtask simulate` would write it, instead of reading a dataset (nothing is
-    /// written: a whole sequence needs no disk).
+    /// Simulate each scan when it is needed, as `cargo xtask simulate` would write it,
+    /// instead of reading a dataset (nothing is written: a whole sequence needs no disk).
     #[arg(long)]
     pub simulate: bool,
+    /// With `--simulate`: `kitti`, `generated` or `auto` (as `simulate --trajectory`).
+    #[arg(long, default_value = "auto", requires = "simulate")]
+    pub trajectory: String,
     /// With `--simulate`: folder with KITTI `poses/NN.txt` and `calib/NN.txt` (default:
     /// `../shared/kitti`, or `$SEMLOOP_SHARED/kitti`).
     #[arg(long, requires = "simulate")]
@@ -33,6 +38,9 @@ pub struct RegistrationArgs {
     /// With `--simulate`: seed of the world and the sensor noise (as `simulate --seed`).
     #[arg(long, default_value_t = 0, requires = "simulate")]
     pub sim_seed: u64,
+    /// With `--simulate`: the phenomena to model (as `simulate --phenomena`).
+    #[arg(long, default_value = "all", requires = "simulate")]
+    pub phenomena: String,
     /// Frames to process, `A..B` (end exclusive); default all.
     #[arg(long, value_parser = parse_range)]
     pub frames: Option<Range<usize>>,
@@ -115,26 +123,19 @@ impl RegistrationArgs {
                 self.labels_dir
             );
         }
-        let kitti = self
-            .kitti
-            .clone()
-            .unwrap_or_else(|| semgraph::shared::shared_dir().join("kitti"));
-        let trajectory = Trajectory::kitti(&kitti, &self.sequence)?;
-        let range = self.frames.clone().unwrap_or(0..trajectory.len());
-        let frames: Vec<usize> = (range.start..range.end.min(trajectory.len())).collect();
-        if frames.is_empty() {
-            bail!(
-                "--frames {range:?}: {} has {} poses",
-                trajectory.name,
-                trajectory.len()
-            );
-        }
-        let truth = GroundTruth::of_trajectory(&trajectory, &frames);
-        let world = WorldConfig {
-            seed: self.sim_seed,
-            ..WorldConfig::default()
+        let trajectory = load_trajectory(&self.trajectory, self.kitti.clone(), &self.sequence)?;
+        let mut options = SequenceOptions {
+            frames: self.frames.clone(),
+            world: WorldConfig {
+                seed: self.sim_seed,
+                ..WorldConfig::default()
+            },
+            lidar: self.lidar_config()?,
+            ..SequenceOptions::new("", &self.sequence)
         };
-        let scans = SimulatedScans::new(&trajectory, self.lidar_config()?, world, frames);
+        set_phenomena(&mut options, &self.phenomena)?;
+        let scans = SimulatedScans::new(&trajectory, &options)?;
+        let truth = scans.ground_truth().clone();
         Ok(Input {
             scans: Box::new(scans),
             truth,

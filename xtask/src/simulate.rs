@@ -3,7 +3,8 @@
 use crate::progress::bar;
 use anyhow::{Context, bail};
 use semsim::{
-    LidarConfig, SequenceOptions, Trajectory, TrajectorySource, WorldConfig, simulate_sequence,
+    LidarConfig, Phenomenon, SequenceOptions, Trajectory, TrajectorySource, WorldConfig,
+    simulate_sequence,
 };
 use std::ops::Range;
 use std::path::PathBuf;
@@ -23,9 +24,15 @@ pub struct Args {
     /// Frames to consider, `A..B` (end exclusive), before the stride.
     #[arg(long, value_parser = parse_range)]
     frames: Option<Range<usize>>,
-    /// Seed of the world and the sensor noise.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the world and the sensor noise (give each sequence its own, so that no two
+    /// sequences share a place).
+    #[arg(long, alias = "world-seed", default_value_t = 0)]
     seed: u64,
+    /// The phenomena of real scans to model: `all`, `none`, or a comma-separated list of
+    /// motion-distortion, body-motion, ray-drop, remission, porous-vegetation,
+    /// parked-turnover, repetition, terrain.
+    #[arg(long, default_value = "all")]
+    phenomena: String,
     /// Sensor: `hdl64`, `hdl32`, `vlp16`, `os1-64`, or a JSON file of `semsim::LidarConfig`.
     #[arg(long, default_value = "hdl64")]
     lidar: String,
@@ -58,34 +65,49 @@ pub fn parse_range(text: &str) -> Result<Range<usize>, String> {
     Ok(a..b)
 }
 
-/// Runs the command.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let lidar = LidarConfig::from_name_or_file(&args.lidar)
-        .with_context(|| format!("--lidar {}", args.lidar))?;
-    let kitti = args
-        .kitti
-        .clone()
-        .unwrap_or_else(|| semgraph::shared::shared_dir().join("kitti"));
+/// The trajectory of `sequence`: `kitti` (the ground truth in `kitti`, default
+/// `../shared/kitti`), `generated` (a built-in drive), or `auto` (kitti when its poses are
+/// there).
+pub fn load_trajectory(
+    choice: &str,
+    kitti: Option<PathBuf>,
+    sequence: &str,
+) -> anyhow::Result<Trajectory> {
+    let kitti = kitti.unwrap_or_else(|| semgraph::shared::shared_dir().join("kitti"));
     let has_kitti = kitti
         .join("poses")
-        .join(format!("{}.txt", args.sequence))
+        .join(format!("{sequence}.txt"))
         .is_file();
-    let source = match args.trajectory.as_str() {
+    let source = match choice {
         "kitti" => TrajectorySource::Kitti(kitti),
         "generated" => TrajectorySource::Generated,
         "auto" if has_kitti => TrajectorySource::Kitti(kitti),
         "auto" => {
             eprintln!(
-                "no KITTI poses for {} in {}: using a generated loop",
-                args.sequence,
+                "no KITTI poses for {sequence} in {}: using a generated loop",
                 kitti.display()
             );
             TrajectorySource::Generated
         }
         other => bail!("--trajectory {other}: expected kitti, generated or auto"),
     };
-    let trajectory = Trajectory::load(&source, &args.sequence)?;
-    let options = SequenceOptions {
+    Ok(Trajectory::load(&source, sequence)?)
+}
+
+/// Switches on the phenomena of `list` (`all`, `none`, or names) and off the others.
+pub fn set_phenomena(options: &mut SequenceOptions, list: &str) -> anyhow::Result<()> {
+    let phenomena =
+        Phenomenon::parse_list(list).map_err(|e| anyhow::anyhow!("--phenomena {list}: {e}"))?;
+    options.set_phenomena(&phenomena);
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let lidar = LidarConfig::from_name_or_file(&args.lidar)
+        .with_context(|| format!("--lidar {}", args.lidar))?;
+    let trajectory = load_trajectory(&args.trajectory, args.kitti.clone(), &args.sequence)?;
+    let mut options = SequenceOptions {
         stride: args.stride.max(1),
         frames: args.frames.clone(),
         world: WorldConfig {
@@ -97,6 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         jobs: args.jobs,
         ..SequenceOptions::new(&args.out, &args.sequence)
     };
+    set_phenomena(&mut options, &args.phenomena)?;
     let frames = options.frame_list(trajectory.len());
     if frames.is_empty() {
         bail!(

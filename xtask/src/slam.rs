@@ -1,17 +1,15 @@
 //! `cargo xtask slam`: odometry, loop closure with the paper's network and pose-graph
 //! optimisation of a sequence; trajectories, loops, the g2o graph and the ATE of both.
 
-use crate::graph_scorer::GraphScorer;
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
-use crate::trajectory_io::write_trajectory;
 use anyhow::Context;
 use semgat::ModelKind;
 use semreg::math::Iso3;
-use semreg::{Slam, SlamConfig};
+use semreg::{SlamConfig, run_slam};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use xtask::pipeline::{GraphScorer, write_trajectory};
 
 /// The published models.
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -74,27 +72,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     config.loops.score_threshold = args.score_threshold;
     config.loops.seed = args.seed;
-    let mut slam = Slam::new(config, reg.policy()?, &mut scorer);
     let progress = bar(frames.len(), &format!("slam {}", reg.sequence));
-    let start = Instant::now();
-    let mut loops = 0;
-    for &frame in &frames {
-        let scan = input
-            .scans
-            .scan(frame)
-            .with_context(|| format!("frame {frame}"))?;
-        let step = slam
-            .add_scan(frame, &scan)
-            .with_context(|| format!("frame {frame}"))?;
-        if step.closed.is_some() {
-            loops += 1;
-            progress.set_message(format!("slam {} ({loops} loops)", reg.sequence));
-        }
-        progress.inc(1);
-    }
-    let result = slam.finish()?;
+    let run = run_slam(
+        input.scans.as_ref(),
+        config,
+        reg.policy()?,
+        &mut scorer,
+        &mut |done| progress.set_position(done as u64),
+    )?;
     progress.finish_and_clear();
-    let seconds = start.elapsed().as_secs_f64();
+    let hz = run.scans_per_second();
+    let result = run.result;
 
     let odometry = truth.to_camera_frame(&result.odometry);
     let optimized = truth.to_camera_frame(&result.optimized);
@@ -128,8 +116,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "frames": frames.len(),
         "keyframes": result.keyframe_frames.len(),
         "loops": result.loops.len(),
-        "seconds": seconds,
-        "scans_per_second": frames.len() as f64 / seconds.max(1e-9),
+        "seconds": run.busy.as_secs_f64(),
+        "scans_per_second": hz,
         "low_confidence_frames": result.low_confidence.len(),
         "ate_odometry": ate_odometry,
         "ate_optimized": ate_optimized,
@@ -144,7 +132,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         reg.sequence,
         frames.len(),
         result.loops.len(),
-        frames.len() as f64 / seconds.max(1e-9),
+        hz,
         fmt(&ate_odometry),
         fmt(&ate_optimized),
         args.out.display()

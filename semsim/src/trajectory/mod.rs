@@ -1,0 +1,190 @@
+//! Trajectories to simulate along: the real KITTI ground truth, or built-in generated loops.
+
+mod route;
+
+use crate::noise::mix;
+use crate::{Error, Result};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
+use semgraph::calib::{camera_poses, lidar_poses, read_calib};
+use semgraph::math::Iso3;
+use semgraph::poses::read_poses;
+use std::path::{Path, PathBuf};
+
+/// Where a sequence's poses come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TrajectorySource {
+    /// The KITTI odometry ground truth: `DIR/poses/NN.txt` and `DIR/calib/NN.txt` (a
+    /// `calib.txt` with a `Tr:` line), e.g. `../shared/kitti`.
+    Kitti(PathBuf),
+    /// A built-in generated drive through a street grid (see [`Trajectory::generated`]),
+    /// needing no files.
+    Generated,
+}
+
+/// The camera-frame poses of a sequence and its LiDAR-to-camera calibration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Where the poses came from, for messages.
+    pub name: String,
+    /// One camera-frame pose per frame (what `poses.txt` holds).
+    pub camera_poses: Vec<Iso3>,
+    /// LiDAR to camera (`Tr` of `calib.txt`).
+    pub tr: Iso3,
+    /// Whether the poses carry the car's measured attitude (KITTI's GPS/IMU), so that body
+    /// pitch and roll are not derived again from the accelerations.
+    pub measured_attitude: bool,
+}
+
+/// A KITTI-like LiDAR-to-camera transform (x forward, y left, z up to the camera's x right,
+/// y down, z forward; the camera 27 cm behind and 8 cm below the Velodyne).
+pub fn default_tr() -> Iso3 {
+    let r = Matrix3::new(0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0);
+    Isometry3::from_parts(
+        Translation3::new(0.0, -0.08, -0.27),
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+    )
+}
+
+impl Trajectory {
+    /// Loads the poses of `sequence` (e.g. `"00"`) from `source`.
+    ///
+    /// # Errors
+    /// For [`TrajectorySource::Kitti`]: [`Error::Data`] when a file is missing or malformed,
+    /// [`Error::Trajectory`] when it holds no poses.
+    pub fn load(source: &TrajectorySource, sequence: &str) -> Result<Trajectory> {
+        match source {
+            TrajectorySource::Kitti(dir) => Self::kitti(dir, sequence),
+            TrajectorySource::Generated => Ok(Self::generated(sequence)),
+        }
+    }
+
+    /// The KITTI ground truth of `sequence` from `dir/poses/NN.txt` and `dir/calib/NN.txt`.
+    ///
+    /// # Errors
+    /// As [`Trajectory::load`].
+    pub fn kitti(dir: &Path, sequence: &str) -> Result<Trajectory> {
+        let poses_path = dir.join("poses").join(format!("{sequence}.txt"));
+        let calib_path = dir.join("calib").join(format!("{sequence}.txt"));
+        let camera_poses = read_poses(&poses_path)?;
+        let tr = read_calib(&calib_path)?;
+        if camera_poses.is_empty() {
+            return Err(Error::trajectory(
+                poses_path.display().to_string(),
+                "no poses",
+            ));
+        }
+        Ok(Trajectory {
+            name: poses_path.display().to_string(),
+            camera_poses,
+            tr,
+            measured_attitude: true,
+        })
+    }
+
+    /// A generated drive for `sequence` through a grid of 3 x 3 junctions (block sizes
+    /// varying with the sequence name): once round the outside, then through the middle
+    /// streets, partly in the same direction as before and partly in the opposite one, and
+    /// back round part of the outside the other way. Straight streets run through
+    /// junctions; corners are 10 m arcs; the car keeps 1.25 m right of a street's centre
+    /// line (so opposite-direction revisits are 2.5 m apart, inside the protocol's 3 m),
+    /// cruises at 8 m/s, slows to take corners at 2 m/s^2 of lateral acceleration, and
+    /// brakes and accelerates at 1.5 m/s^2, over gentle hills. 10 poses a second.
+    pub fn generated(sequence: &str) -> Trajectory {
+        let h = sequence
+            .bytes()
+            .fold(0x5eed_u64, |acc, b| mix(acc ^ u64::from(b)));
+        let a = 90.0 + (h % 61) as f64; // block length, metres
+        let b = 70.0 + ((h >> 8) % 41) as f64; // block width
+        let lidar = route::drive(&route::GRID_ROUTE, [a, b]);
+        let tr = default_tr();
+        Trajectory {
+            name: format!("generated drive {sequence} ({:.0} x {:.0} m blocks)", a, b),
+            camera_poses: camera_poses(&lidar, &tr),
+            tr,
+            measured_attitude: false,
+        }
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.camera_poses.len()
+    }
+
+    /// Whether there are no frames.
+    pub fn is_empty(&self) -> bool {
+        self.camera_poses.is_empty()
+    }
+
+    /// A straight drive along x at `speed(t)` m/s, `frames` poses at 10 Hz (test scenes).
+    #[cfg(test)]
+    pub(crate) fn straight(frames: usize, speed: impl Fn(f64) -> f64) -> Trajectory {
+        let mut x = 0.0;
+        let lidar: Vec<Iso3> = (0..frames)
+            .map(|k| {
+                let p = Isometry3::translation(x, 0.0, 0.0);
+                x += speed(k as f64 / 10.0) / 10.0;
+                p
+            })
+            .collect();
+        let tr = default_tr();
+        Trajectory {
+            name: "straight".into(),
+            camera_poses: camera_poses(&lidar, &tr),
+            tr,
+            measured_attitude: false,
+        }
+    }
+
+    /// The LiDAR poses (`Tr^-1 * P * Tr`), in the world of the first LiDAR frame (z up).
+    pub fn lidar_poses(&self) -> Vec<Iso3> {
+        lidar_poses(&self.camera_poses, &self.tr)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use semgraph::pairs::protocol_distance;
+
+    /// Pairs of frames at least 100 apart within the protocol's 3 m, with the cosine of
+    /// their heading difference.
+    fn revisits(t: &Trajectory) -> Vec<(usize, usize, f64)> {
+        let heading = |p: &Iso3| p.rotation * nalgebra::Vector3::x();
+        let lidar = t.lidar_poses();
+        let mut out = Vec::new();
+        for i in (0..t.len()).step_by(5) {
+            for j in (i + 100..t.len()).step_by(5) {
+                if protocol_distance(&t.camera_poses[i], &t.camera_poses[j]) <= 3.0 {
+                    out.push((i, j, heading(&lidar[i]).dot(&heading(&lidar[j]))));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn generated_drives_revisit_in_both_directions_and_cross_at_junctions() {
+        let t = Trajectory::generated("00");
+        assert!(t.len() > 1500, "{}", t.len());
+        assert!(
+            (t.camera_poses[0].to_homogeneous() - Iso3::identity().to_homogeneous())
+                .abs()
+                .max()
+                < 1e-9
+        );
+        let pairs = revisits(&t);
+        let same = pairs.iter().filter(|p| p.2 > 0.95).count();
+        let opposite = pairs.iter().filter(|p| p.2 < -0.95).count();
+        let crossing = pairs.iter().filter(|p| p.2.abs() < 0.3).count();
+        eprintln!("revisits: {same} same direction, {opposite} opposite, {crossing} crossing");
+        assert!(
+            same >= 50 && opposite >= 20 && crossing >= 2,
+            "{same} {opposite} {crossing}"
+        );
+        // Straight streets at cruising speed: 0.8 m a frame.
+        let lidar = t.lidar_poses();
+        let step = (lidar[20].translation.vector - lidar[19].translation.vector).norm();
+        assert!((step - 0.8).abs() < 0.01, "{step}");
+        assert_ne!(Trajectory::generated("05").len(), t.len());
+    }
+}
