@@ -79,6 +79,15 @@ impl Street {
         Street { shapes }
     }
 
+    /// A corridor: two endless smooth walls 6 m either side of the road and nothing else,
+    /// so that nothing tells where along x the sensor is.
+    pub fn corridor() -> Street {
+        let wall = |y0: f64, y1: f64| (Shape::Cuboid([-1e4, y0, 0.0], [1e4, y1, 20.0]), BUILDING);
+        Street {
+            shapes: vec![wall(6.0, 7.0), wall(-7.0, -6.0)],
+        }
+    }
+
     /// The distance along the ray and the label of the first hit within `max_range`.
     fn cast(&self, o: &Vector3<f64>, d: &Vector3<f64>, max_range: f64) -> Option<(f64, u16)> {
         let mut best = (d.z < -1e-9)

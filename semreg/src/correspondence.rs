@@ -2,9 +2,9 @@
 //! or plane that a point's nearest same-label neighbours define.
 
 use crate::cloud::LabelledCloud;
+use crate::eigen3::symmetric_eigen3;
 use crate::math::{Mat3, Vec3};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use nalgebra::SymmetricEigen;
 use std::num::NonZeroUsize;
 
 /// A kd-tree per label over a [`LabelledCloud`] (labels without points have none).
@@ -108,11 +108,7 @@ fn principal_axes(points: &[Vec3]) -> (Vec3, [f64; 3], Mat3) {
         .iter()
         .map(|p| (p - centroid) * (p - centroid).transpose())
         .sum();
-    let eigen = SymmetricEigen::new(scatter);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
-    let values = order.map(|i| eigen.eigenvalues[i]);
-    let vectors = Mat3::from_columns(&order.map(|i| eigen.eigenvectors.column(i).into_owned()));
+    let (values, vectors) = symmetric_eigen3(&scatter);
     (centroid, values, vectors)
 }
 

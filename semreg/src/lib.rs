@@ -19,6 +19,7 @@
 
 mod cloud;
 mod correspondence;
+mod eigen3;
 mod error;
 mod features;
 mod fitness;

@@ -127,8 +127,9 @@ pub fn register(
 ) -> Result<Registration> {
     let mut pose = *initial;
     let mut converged = false;
+    let mut terms = Vec::new();
     for _ in 0..config.associations.max(1) {
-        let terms = associate(source, target, policy, &pose, config);
+        terms = associate(source, target, policy, &pose, config);
         if terms.len() < config.min_correspondences {
             return Err(Error::TooFewCorrespondences {
                 found: terms.len(),
@@ -151,7 +152,8 @@ pub fn register(
             break;
         }
     }
-    let terms = associate(source, target, policy, &pose, config);
+    // The last round's correspondences, at the final pose (re-associating there would
+    // cost a round and change little: the last step was the smallest).
     let residuals: Vec<f64> = terms.iter().map(|t| residual(t, &pose).1.abs()).collect();
     let fitness = Fitness::new(
         &residuals,

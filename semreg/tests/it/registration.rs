@@ -111,3 +111,37 @@ fn fitness_accepts_a_revisit_and_rejects_an_unrelated_place() {
         assert!(r.fitness.inlier_ratio < revisit.fitness.inlier_ratio);
     }
 }
+
+#[test]
+fn a_corridor_is_flagged_ill_conditioned_and_stays_finite() {
+    let corridor = Street::corridor();
+    let config = OdometryConfig::default();
+    for policy in [semantic(), ClassPolicy::geometric()] {
+        // The surfaces of the walls and the road: the ends of the rings at the range limit
+        // make edges that move with the sensor, which a real corridor has too but which
+        // would hide the degeneracy this test is about.
+        let features = |x: f64, seed| {
+            let scan = corridor.scan(&street_pose(x, 0.0, 0.0), 900, 0.01, seed);
+            let mut f = scan_features(&scan, &config, &policy);
+            f.edges = Default::default();
+            f
+        };
+        let target = Target::new(&features(0.0, 1));
+        let r = register(
+            &features(1.0, 2),
+            &target,
+            &policy,
+            &Iso3::identity(),
+            &RegistrationConfig::default(),
+        )
+        .unwrap();
+        // Along the walls nothing is known: flagged, and the pose is still a number.
+        assert!(!r.well_conditioned, "{:?}", r.uncertainty);
+        let c = r.uncertainty.covariance;
+        assert!(c[(0, 0)] > 100.0 * c[(1, 1)].max(c[(2, 2)]), "{c}");
+        assert!(r.pose.to_homogeneous().iter().all(|v| v.is_finite()));
+        // Across the walls and in height the fit is exact.
+        let t = r.pose.translation.vector;
+        assert!(t.y.abs() < 0.02 && t.z.abs() < 0.02, "{t:?}");
+    }
+}

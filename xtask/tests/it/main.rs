@@ -3,5 +3,6 @@
 mod cli;
 mod common;
 mod evaluate;
+mod odometry;
 mod reproduce_quick;
 mod train;
