@@ -6,3 +6,4 @@ mod evaluate;
 mod odometry;
 mod reproduce_quick;
 mod train;
+mod trajectory;

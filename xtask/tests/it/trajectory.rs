@@ -1,28 +1,18 @@
 //! `odometry` and `slam` on a short simulated sequence, and their errors on bad input.
 
+use crate::common::xtask;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .expect("run xtask")
-}
+use std::process::Command;
 
 fn ok(args: &[&str]) -> String {
-    let out = xtask(args);
-    assert!(
-        out.status.success(),
-        "xtask {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    String::from_utf8_lossy(&xtask(args).stdout).into_owned()
 }
 
 fn failure(args: &[&str]) -> String {
-    let out = xtask(args);
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .output()
+        .expect("run xtask");
     assert!(!out.status.success(), "xtask {args:?} should fail");
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
@@ -110,6 +100,23 @@ fn odometry_writes_poses_and_metrics_and_fails_on_bad_input() {
     assert!(err.contains("velodyne"), "{err}");
 }
 
+fn slam_args<'a>(data: &'a Path, out: &'a Path, checkpoint: &'a Path) -> Vec<&'a str> {
+    let path = |p: &'a Path| p.to_str().unwrap();
+    vec![
+        "slam",
+        "--dataset",
+        path(data),
+        "--sequence",
+        "00",
+        "--out",
+        path(out),
+        "--lidar",
+        "vlp16",
+        "--checkpoint",
+        path(checkpoint),
+    ]
+}
+
 #[test]
 fn slam_writes_every_output_and_a_g2o_graph_that_reads_back() {
     let Some(checkpoint) =
@@ -121,19 +128,7 @@ fn slam_writes_every_output_and_a_g2o_graph_that_reads_back() {
     let data = dir.path().join("data");
     simulate(&data);
     let out = dir.path().join("slam");
-    let text = ok(&[
-        "slam",
-        "--dataset",
-        data.to_str().unwrap(),
-        "--sequence",
-        "00",
-        "--out",
-        out.to_str().unwrap(),
-        "--lidar",
-        "vlp16",
-        "--checkpoint",
-        checkpoint.to_str().unwrap(),
-    ]);
+    let text = ok(&slam_args(&data, &out, &checkpoint));
     assert!(text.contains("ATE odometry"), "{text}");
     for file in ["odometry.txt", "optimized.txt"] {
         assert_eq!(
@@ -156,18 +151,6 @@ fn slam_writes_every_output_and_a_g2o_graph_that_reads_back() {
     // A checkpoint that is not one is named.
     let bad = dir.path().join("bad.pth");
     std::fs::write(&bad, b"not a checkpoint").unwrap();
-    let err = failure(&[
-        "slam",
-        "--dataset",
-        data.to_str().unwrap(),
-        "--sequence",
-        "00",
-        "--out",
-        out.to_str().unwrap(),
-        "--lidar",
-        "vlp16",
-        "--checkpoint",
-        bad.to_str().unwrap(),
-    ]);
+    let err = failure(&slam_args(&data, &out, &bad));
     assert!(err.contains("bad.pth"), "{err}");
 }
