@@ -9,6 +9,7 @@
 //! simulator.
 #![warn(missing_docs)]
 
+pub mod ate;
 mod descriptor_scoring;
 mod error;
 mod evaluation;

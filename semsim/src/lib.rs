@@ -16,6 +16,7 @@
 //!   shapes and ground);
 //! - [`predict_labels`]: corrupts labels the way a segmentation network does;
 //! - [`simulate_sequence`]: writes a whole sequence, in parallel and resumably;
+//!   [`FrameSimulator`] gives its scans one by one without writing them;
 //! - [`render_bev`]: a bird's-eye PNG coloured by the SemanticKITTI colour map.
 //!
 //! The phenomena of real scans that make place recognition and odometry hard are modelled,
@@ -29,6 +30,7 @@
 mod body;
 mod classes;
 mod error;
+mod frames;
 mod ground;
 mod labels_noise;
 mod lidar;
@@ -48,6 +50,7 @@ mod world;
 
 pub use body::{BodyMotion, FRAME_RATE, SensorPath};
 pub use error::{Error, Result};
+pub use frames::FrameSimulator;
 pub use labels_noise::{PredictionConfig, predict_labels};
 pub use lidar::LidarConfig;
 pub use phenomena::Phenomenon;

@@ -1,13 +1,13 @@
 //! Writing a whole simulated sequence in the SemanticKITTI layout: in parallel, resumable.
 
-use crate::body::{BodyMotion, SensorPath};
+use crate::body::BodyMotion;
+use crate::frames::FrameSimulator;
 use crate::labels_noise::{PredictionConfig, predict_labels};
 use crate::lidar::LidarConfig;
 use crate::noise::mix;
 use crate::phenomena::Phenomenon;
-use crate::scan::simulate_sweep;
 use crate::trajectory::Trajectory;
-use crate::world::{World, WorldConfig};
+use crate::world::WorldConfig;
 use crate::{Error, Result};
 use semgraph::batch::for_each_frame;
 use semgraph::calib::write_calib;
@@ -115,17 +115,7 @@ pub fn simulate_sequence(
     options: &SequenceOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SequenceReport> {
-    options
-        .lidar
-        .validate()
-        .map_err(|reason| Error::config("lidar", reason))?;
-    options
-        .world
-        .validate()
-        .map_err(|reason| Error::config("world", reason))?;
-    if trajectory.is_empty() {
-        return Err(Error::trajectory(&trajectory.name, "no poses"));
-    }
+    let simulator = FrameSimulator::new(trajectory, options)?;
     let dir = SequenceDir::new(&options.out, &options.sequence);
     let _lock = semgraph::lock_output(&dir.root)?;
     let timestamp = serde_json::to_value(options.lidar.motion_distortion.timestamp)
@@ -157,30 +147,21 @@ pub fn simulate_sequence(
     let json = serde_json::to_string_pretty(&provenance)
         .map_err(|e| Error::config("semsim.json", e.to_string()))?;
     write_atomic(&provenance_path, json.as_bytes())?;
-    let path = SensorPath::new(
-        trajectory,
-        &options.body_motion,
-        mix(options.world.seed ^ 0xb0d1),
-    );
-    let sensor_poses: Vec<_> = (0..path.len()).map(|k| path.frame_pose(k)).collect();
+    let sensor_poses: Vec<_> = (0..simulator.len())
+        .map(|k| simulator.sensor_pose(k))
+        .collect();
     write_poses(
         &dir.poses(),
         &semgraph::calib::camera_poses(&sensor_poses, &trajectory.tr),
     )?;
     write_calib(&dir.calib(), &trajectory.tr)?;
 
-    let lidar_poses = trajectory.lidar_poses();
-    let world = World::new(
-        &lidar_poses,
-        options.lidar.mount_height,
-        options.world.clone(),
-    );
     let predictions = options
         .predicted_labels
         .then(|| dir.clone().with_labels_dir(PREDICTIONS_DIR));
     let frames = options.frame_list(trajectory.len());
     let tally = for_each_frame(&frames, options.jobs, progress, |frame| {
-        simulate_frame(&world, &path, options, &dir, &predictions, frame)
+        simulate_frame(&simulator, options, &dir, &predictions, frame)
     })?;
     Ok(SequenceReport {
         written: tally.done,
@@ -196,8 +177,7 @@ fn prediction_seed(seed: u64, frame: usize) -> u64 {
 
 /// Simulates and writes one frame; `None` when it was already there.
 fn simulate_frame(
-    world: &World,
-    path: &SensorPath,
+    simulator: &FrameSimulator,
     options: &SequenceOptions,
     dir: &SequenceDir,
     predictions: &Option<SequenceDir>,
@@ -206,7 +186,7 @@ fn simulate_frame(
     let (bin, label) = (dir.velodyne(frame), dir.labels(frame));
     let pred_path = predictions.as_ref().map(|p| p.labels(frame));
     let pred_missing = pred_path.as_ref().is_some_and(|p| !p.exists());
-    let seed = world.config().seed;
+    let seed = options.world.seed;
     let prediction = PredictionConfig {
         seed: prediction_seed(seed, frame),
         ..PredictionConfig::default()
@@ -219,13 +199,7 @@ fn simulate_frame(
         }
         return Ok(None);
     }
-    let sim = simulate_sweep(
-        world,
-        &options.lidar,
-        path,
-        frame,
-        mix(seed ^ 0x5ca9) ^ frame as u64,
-    );
+    let sim = simulator.scan(frame);
     if let Some(path) = &pred_path {
         write_labels(
             path,

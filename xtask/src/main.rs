@@ -5,13 +5,16 @@ mod bench;
 mod evaluate;
 mod graphs;
 mod model_arg;
+mod odometry;
 mod pairs;
 mod progress;
+mod registration_args;
 mod render;
 mod reproduce;
 mod score;
 mod sequence_args;
 mod simulate;
+mod slam;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -42,6 +45,10 @@ enum Command {
     Render(render::Args),
     /// Score graph pairs with a checkpoint of the paper's model or SGPR.
     Score(score::Args),
+    /// Scan-to-map odometry of a sequence (semantic, or F-LOAM-like with --no-semantics).
+    Odometry(odometry::Args),
+    /// Odometry, loop closure with the paper's network and pose-graph optimisation.
+    Slam(slam::Args),
     /// Score a pair list with a checkpoint or Scan Context / ISC: scores.csv and metrics.json.
     Evaluate(evaluate::Args),
     /// Train a model (the paper's, SGPR, an ablation) with the published recipe.
@@ -62,6 +69,8 @@ fn main() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Score(args) => score::run(args),
+        Command::Odometry(args) => odometry::run(args),
+        Command::Slam(args) => slam::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Train(args) => train::run(args),
         Command::Bench(args) => bench::run(args),

@@ -53,7 +53,7 @@ pub struct Args {
 }
 
 /// Parses `A..B`.
-fn parse_range(text: &str) -> Result<Range<usize>, String> {
+pub fn parse_range(text: &str) -> Result<Range<usize>, String> {
     let (a, b) = text
         .split_once("..")
         .ok_or_else(|| format!("`{text}` is not A..B"))?;
@@ -65,33 +65,48 @@ fn parse_range(text: &str) -> Result<Range<usize>, String> {
     Ok(a..b)
 }
 
-/// Runs the command.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let lidar = LidarConfig::from_name_or_file(&args.lidar)
-        .with_context(|| format!("--lidar {}", args.lidar))?;
-    let kitti = args
-        .kitti
-        .clone()
-        .unwrap_or_else(|| semgraph::shared::shared_dir().join("kitti"));
+/// The trajectory of `sequence`: `kitti` (the ground truth in `kitti`, default
+/// `../shared/kitti`), `generated` (a built-in drive), or `auto` (kitti when its poses are
+/// there).
+pub fn load_trajectory(
+    choice: &str,
+    kitti: Option<PathBuf>,
+    sequence: &str,
+) -> anyhow::Result<Trajectory> {
+    let kitti = kitti.unwrap_or_else(|| semgraph::shared::shared_dir().join("kitti"));
     let has_kitti = kitti
         .join("poses")
-        .join(format!("{}.txt", args.sequence))
+        .join(format!("{sequence}.txt"))
         .is_file();
-    let source = match args.trajectory.as_str() {
+    let source = match choice {
         "kitti" => TrajectorySource::Kitti(kitti),
         "generated" => TrajectorySource::Generated,
         "auto" if has_kitti => TrajectorySource::Kitti(kitti),
         "auto" => {
             eprintln!(
-                "no KITTI poses for {} in {}: using a generated loop",
-                args.sequence,
+                "no KITTI poses for {sequence} in {}: using a generated loop",
                 kitti.display()
             );
             TrajectorySource::Generated
         }
         other => bail!("--trajectory {other}: expected kitti, generated or auto"),
     };
-    let trajectory = Trajectory::load(&source, &args.sequence)?;
+    Ok(Trajectory::load(&source, sequence)?)
+}
+
+/// Switches on the phenomena of `list` (`all`, `none`, or names) and off the others.
+pub fn set_phenomena(options: &mut SequenceOptions, list: &str) -> anyhow::Result<()> {
+    let phenomena =
+        Phenomenon::parse_list(list).map_err(|e| anyhow::anyhow!("--phenomena {list}: {e}"))?;
+    options.set_phenomena(&phenomena);
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let lidar = LidarConfig::from_name_or_file(&args.lidar)
+        .with_context(|| format!("--lidar {}", args.lidar))?;
+    let trajectory = load_trajectory(&args.trajectory, args.kitti.clone(), &args.sequence)?;
     let mut options = SequenceOptions {
         stride: args.stride.max(1),
         frames: args.frames.clone(),
@@ -104,9 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         jobs: args.jobs,
         ..SequenceOptions::new(&args.out, &args.sequence)
     };
-    let phenomena = Phenomenon::parse_list(&args.phenomena)
-        .map_err(|e| anyhow::anyhow!("--phenomena {}: {e}", args.phenomena))?;
-    options.set_phenomena(&phenomena);
+    set_phenomena(&mut options, &args.phenomena)?;
     let frames = options.frame_list(trajectory.len());
     if frames.is_empty() {
         bail!(

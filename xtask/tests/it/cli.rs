@@ -15,6 +15,8 @@ fn every_command_has_help() {
         "render",
         "score",
         "reproduce",
+        "odometry",
+        "slam",
         "evaluate",
         "train",
         "bench",

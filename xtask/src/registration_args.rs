@@ -1,0 +1,144 @@
+//! Flags shared by the odometry and SLAM commands: where the scans come from (a dataset
+//! folder or the simulator), frames, labels, sensor, semantics.
+
+use crate::simulate::{load_trajectory, parse_range, set_phenomena};
+use anyhow::{Context, bail};
+use semgraph::ClassMap;
+use semgraph::dataset::SequenceDir;
+use semreg::{BeamLayout, ClassPolicy, DatasetScans, OdometryConfig, ScanSource, SemanticConfig};
+use semsim::{LidarConfig, SequenceOptions, WorldConfig};
+use std::ops::Range;
+use std::path::PathBuf;
+use xtask::pipeline::{GroundTruth, SimulatedScans};
+
+/// `(--dataset DIR | --simulate [--kitti DIR]) --sequence NN [--frames A..B] ...`.
+#[derive(clap::Args)]
+pub struct RegistrationArgs {
+    /// Dataset root (the folder holding `sequences/`).
+    #[arg(
+        long,
+        required_unless_present = "simulate",
+        conflicts_with = "simulate"
+    )]
+    pub dataset: Option<PathBuf>,
+    /// Sequence, e.g. `08`.
+    #[arg(long)]
+    pub sequence: String,
+    /// Simulate each scan when it is needed, as `cargo xtask simulate` would write it,
+    /// instead of reading a dataset (nothing is written: a whole sequence needs no disk).
+    #[arg(long)]
+    pub simulate: bool,
+    /// With `--simulate`: `kitti`, `generated` or `auto` (as `simulate --trajectory`).
+    #[arg(long, default_value = "auto", requires = "simulate")]
+    pub trajectory: String,
+    /// With `--simulate`: folder with KITTI `poses/NN.txt` and `calib/NN.txt` (default:
+    /// `../shared/kitti`, or `$SEMLOOP_SHARED/kitti`).
+    #[arg(long, requires = "simulate")]
+    pub kitti: Option<PathBuf>,
+    /// With `--simulate`: seed of the world and the sensor noise (as `simulate --seed`).
+    #[arg(long, default_value_t = 0, requires = "simulate")]
+    pub sim_seed: u64,
+    /// With `--simulate`: the phenomena to model (as `simulate --phenomena`).
+    #[arg(long, default_value = "all", requires = "simulate")]
+    pub phenomena: String,
+    /// Frames to process, `A..B` (end exclusive); default all.
+    #[arg(long, value_parser = parse_range)]
+    pub frames: Option<Range<usize>>,
+    /// Label folder inside the sequence (`labels`, or e.g. `predictions`); the simulator
+    /// gives ground-truth labels.
+    #[arg(long, default_value = "labels")]
+    pub labels_dir: String,
+    /// Sensor whose beam elevations give the rings (and which `--simulate` simulates):
+    /// `hdl64`, `hdl32`, `vlp16`, `os1-64`, a JSON file of `semsim::LidarConfig`, or
+    /// `floam-hdl64` (F-LOAM's HDL-64E model; simulated as `hdl64`).
+    #[arg(long, default_value = "hdl64")]
+    pub lidar: String,
+    /// The F-LOAM-like variant: no class removal, no same-label matching, no class weights.
+    #[arg(long)]
+    pub no_semantics: bool,
+}
+
+/// The scans to process and the ground truth to score them against.
+pub struct Input {
+    /// The scans, in frame order.
+    pub scans: Box<dyn ScanSource>,
+    /// Calibration and (when known) the ground-truth poses of the processed frames.
+    pub truth: GroundTruth,
+}
+
+impl RegistrationArgs {
+    /// The odometry configuration for the chosen sensor.
+    pub fn odometry_config(&self) -> anyhow::Result<OdometryConfig> {
+        let beams = if self.lidar == "floam-hdl64" {
+            BeamLayout::hdl64()
+        } else {
+            BeamLayout::new(self.lidar_config()?.elevations_deg)?
+        };
+        Ok(OdometryConfig {
+            beams,
+            ..OdometryConfig::default()
+        })
+    }
+
+    fn lidar_config(&self) -> anyhow::Result<LidarConfig> {
+        let name = if self.lidar == "floam-hdl64" {
+            "hdl64"
+        } else {
+            &self.lidar
+        };
+        LidarConfig::from_name_or_file(name).with_context(|| format!("--lidar {}", self.lidar))
+    }
+
+    /// The class policy: the paper's semantics, or none with `--no-semantics`.
+    pub fn policy(&self) -> anyhow::Result<ClassPolicy> {
+        Ok(if self.no_semantics {
+            ClassPolicy::geometric()
+        } else {
+            ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default())?
+        })
+    }
+
+    /// The scans (from the dataset, or simulated) and their ground truth. `need_labels`:
+    /// every dataset frame must have a label file.
+    pub fn input(&self, need_labels: bool) -> anyhow::Result<Input> {
+        match &self.dataset {
+            Some(dataset) => {
+                let sequence =
+                    SequenceDir::new(dataset, &self.sequence).with_labels_dir(&self.labels_dir);
+                let scans = DatasetScans::new(sequence.clone(), self.frames.clone(), need_labels)?;
+                let truth = GroundTruth::of_dataset(&sequence, scans.frames())?;
+                Ok(Input {
+                    scans: Box::new(scans),
+                    truth,
+                })
+            }
+            None => self.simulated(),
+        }
+    }
+
+    fn simulated(&self) -> anyhow::Result<Input> {
+        if self.labels_dir != "labels" {
+            bail!(
+                "--labels-dir {}: the simulator gives ground-truth labels only",
+                self.labels_dir
+            );
+        }
+        let trajectory = load_trajectory(&self.trajectory, self.kitti.clone(), &self.sequence)?;
+        let mut options = SequenceOptions {
+            frames: self.frames.clone(),
+            world: WorldConfig {
+                seed: self.sim_seed,
+                ..WorldConfig::default()
+            },
+            lidar: self.lidar_config()?,
+            ..SequenceOptions::new("", &self.sequence)
+        };
+        set_phenomena(&mut options, &self.phenomena)?;
+        let scans = SimulatedScans::new(&trajectory, &options)?;
+        let truth = scans.ground_truth().clone();
+        Ok(Input {
+            scans: Box::new(scans),
+            truth,
+        })
+    }
+}
