@@ -2,6 +2,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use semgat::training::TrainingPair;
 use semgraph::ModelInput;
 
 /// `count` random graphs of `valid` nodes laid out in `node_num` columns (12 classes, boxes
@@ -30,6 +31,35 @@ pub fn random_inputs(count: usize, node_num: usize, valid: usize, seed: u64) -> 
                 input.one_hot[rng.random_range(0..12) * n + col] = 1.0;
             }
             input
+        })
+        .collect()
+}
+
+/// `count` labelled pairs of random graphs: every other pair is a revisit (the first graph
+/// with its centroids and boxes moved by up to 0.5 m), the others two unrelated graphs.
+#[allow(dead_code)] // Not every bench trains.
+pub fn random_pairs(count: usize, node_num: usize, seed: u64) -> Vec<TrainingPair> {
+    let graphs = random_inputs(2 * count, node_num, node_num.min(50), seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    graphs
+        .chunks_exact(2)
+        .enumerate()
+        .map(|(i, g)| {
+            let positive = i % 2 == 0;
+            let second = if positive {
+                let mut moved = g[0].clone();
+                for v in moved.centroid.iter_mut().chain(moved.bbox.iter_mut()) {
+                    *v += rng.random_range(-0.5..0.5);
+                }
+                moved
+            } else {
+                g[1].clone()
+            };
+            TrainingPair {
+                first: g[0].clone(),
+                second,
+                positive,
+            }
         })
         .collect()
 }
