@@ -1,7 +1,6 @@
 //! Multi-head self-attention with torch's packed input projection.
 
-use crate::branch::Kernels;
-use crate::host::{attention_core, from_host, to_host};
+use crate::dropout::Mask;
 use burn::module::Param;
 use burn::nn::{Initializer, Linear, LinearConfig};
 use burn::prelude::*;
@@ -35,8 +34,8 @@ impl SelfAttentionConfig {
     }
 }
 
-/// `torch.nn.MultiheadAttention(E, heads)` applied as self-attention (query = key = value),
-/// without dropout. The packed `[3E, E]` input projection is kept as torch stores it.
+/// `torch.nn.MultiheadAttention(E, heads)` applied as self-attention (query = key = value);
+/// dropout on the attention weights in training, as torch's `dropout` argument. The packed `[3E, E]` input projection is kept as torch stores it.
 #[derive(Module, Debug)]
 pub struct SelfAttention<B: Backend> {
     /// `[3E, E]`: the query, key and value projections stacked (torch layout, rows out).
@@ -50,33 +49,25 @@ pub struct SelfAttention<B: Backend> {
 }
 
 impl<B: Backend> SelfAttention<B> {
-    /// Attends every node of a graph to all nodes of the same graph.
+    /// Attends every node of a graph to all nodes of the same graph, as burn tensor ops (the
+    /// reference; the encoder runs its attentions on the fused kernels, see
+    /// [`crate::Kernels`]).
     ///
     /// # Shapes
     /// - x: `[batch, nodes, E]`
     /// - output: `[batch, nodes, E]`
     pub fn forward(&self, x: Tensor<B, 3>) -> Tensor<B, 3> {
-        let kernels = Kernels::auto::<B>(&x.device());
-        self.forward_with(x, kernels)
+        self.forward_reference(x, None)
     }
 
-    /// Self-attention with the chosen kernels.
+    /// Self-attention as burn tensor ops, with `mask` (element `((b h_count + h) n + i) n + j`
+    /// for query i and key j) applied to the attention weights.
     ///
     /// # Shapes
     /// - x: `[batch, nodes, E]`
     /// - output: `[batch, nodes, E]`
-    pub fn forward_with(&self, x: Tensor<B, 3>, kernels: Kernels) -> Tensor<B, 3> {
+    pub(crate) fn forward_reference(&self, x: Tensor<B, 3>, mask: Option<Mask>) -> Tensor<B, 3> {
         let [batch, nodes, e] = x.dims();
-        if kernels == Kernels::Fused {
-            let device = x.device();
-            let qkv = x
-                .reshape([batch * nodes, e])
-                .matmul(self.in_proj_weight.val().transpose())
-                + self.in_proj_bias.val().unsqueeze_dim(0); // [batch * nodes, 3E]
-            let context = attention_core(&to_host(qkv), batch, nodes, e, self.heads);
-            let context = from_host::<B>(context, batch * nodes, e, &device); // [batch * nodes, E]
-            return self.out_proj.forward(context).reshape([batch, nodes, e]);
-        }
         let h = self.heads;
         let dh = e / h;
         let qkv = x
@@ -93,7 +84,15 @@ impl<B: Backend> SelfAttention<B> {
         let scores = q
             .mul_scalar(1.0 / (dh as f64).sqrt())
             .matmul(k.swap_dims(2, 3)); // [batch, h, nodes, nodes]
-        let context = softmax(scores, 3).matmul(v); // [batch, h, nodes, dh]
+        let mut weights = softmax(scores, 3); // [batch, h, nodes, nodes]
+        if let Some(mask) = mask {
+            let dtype = weights.dtype();
+            weights = weights
+                * mask
+                    .tensor::<B, 4>([batch, h, nodes, nodes], &v.device())
+                    .cast(dtype);
+        }
+        let context = weights.matmul(v); // [batch, h, nodes, dh]
         let context = context.swap_dims(1, 2).reshape([batch * nodes, e]); // [batch * nodes, E]
         self.out_proj.forward(context).reshape([batch, nodes, e]) // [batch, nodes, E]
     }

@@ -1,9 +1,12 @@
 //! One branch of the encoder: a stack of graph layers on one kind of node input.
 
+use crate::Result;
+use crate::dropout::{Dropout, Site};
 use crate::edge_conv::{EdgeConv, EdgeConvConfig};
+use crate::edge_order::EdgeOrder;
 use crate::gat::{GatConv, GatConvConfig, SLOPE};
-use crate::host::from_host;
-use crate::knn::{gram, knn_from_gram};
+use crate::host::to_host;
+use crate::knn::Neighbours;
 use crate::norm::batch_norm_rows;
 use burn::nn::{BatchNorm, BatchNormConfig};
 use burn::prelude::*;
@@ -17,35 +20,6 @@ pub enum Conv {
     Gat,
     /// DGCNN's EdgeConv with max aggregation (SGPR).
     EdgeConv,
-}
-
-/// The order of the two halves of the edge feature of node i and neighbour j.
-///
-/// With `W = [W_top; W_bot]`, `[h_i || h_j - h_i] W = h_i (W_top - W_bot) + h_j W_bot` and
-/// `[h_j - h_i || h_i] W = h_i (W_bot - W_top) + h_j W_top`: one projection per node each.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum EdgeOrder {
-    /// `[h_i || h_j - h_i]` (the paper's released code).
-    CentreFirst,
-    /// `[h_j - h_i || h_i]` (DGCNN's `get_graph_feature`, as in SG_PR).
-    DifferenceFirst,
-}
-
-impl EdgeOrder {
-    /// Splits a `[2F, F']` edge transform into the per-node projections `(centre, neighbour)`
-    /// with `e W = h_i centre + h_j neighbour`.
-    pub(crate) fn split<B: Backend>(
-        self,
-        w: Tensor<B, 2>,
-        d_in: usize,
-    ) -> (Tensor<B, 2>, Tensor<B, 2>) {
-        let top = w.clone().narrow(0, 0, d_in);
-        let bottom = w.narrow(0, d_in, d_in);
-        match self {
-            EdgeOrder::CentreFirst => (top - bottom.clone(), bottom),
-            EdgeOrder::DifferenceFirst => (bottom - top.clone(), top),
-        }
-    }
 }
 
 /// Configuration of a [`Branch`].
@@ -122,43 +96,46 @@ pub struct Branch<B: Backend> {
 }
 
 impl<B: Backend> Branch<B> {
-    /// Runs the branch on a batch of graphs (fused kernels in inference, see [`Kernels`]).
+    /// Runs the branch on a batch of graphs as burn tensor ops (the reference; the encoder
+    /// runs its branches on the fused kernels, see [`Kernels`]).
     ///
     /// # Shapes
     /// - x: `[batch, nodes, d_input]`
     /// - output: `[batch, nodes, last layer's outputs]`
+    ///
+    /// # Panics
+    /// When the backend cannot read the layer inputs back for the kNN selection.
     pub fn forward(&self, x: Tensor<B, 3>) -> Tensor<B, 3> {
-        let kernels = Kernels::auto::<B>(&x.device());
-        self.forward_with(x, kernels)
+        self.forward_reference(x, None, 0)
+            .unwrap_or_else(|e| panic!("branch forward: {e}"))
     }
 
-    /// Runs the branch with the chosen kernels.
-    ///
-    /// # Shapes
-    /// - x: `[batch, nodes, d_input]`
-    /// - output: `[batch, nodes, last layer's outputs]`
-    pub fn forward_with(&self, x: Tensor<B, 3>, kernels: Kernels) -> Tensor<B, 3> {
+    /// The branch as burn tensor ops, with dropout after every layer (masks of branch
+    /// `site`).
+    pub(crate) fn forward_reference(
+        &self,
+        x: Tensor<B, 3>,
+        dropout: Option<Dropout>,
+        site: usize,
+    ) -> Result<Tensor<B, 3>> {
         let [batch, nodes, d_input] = x.dims();
         let rows = batch * nodes;
-        let device = x.device();
         let mut h = x.reshape([rows, d_input]); // [rows, F]
-        for layer in &self.layers {
-            let neighbours = knn_from_gram(&gram(h.clone(), batch, nodes), batch, nodes, self.k);
-            h = match (kernels, &layer.gat, &layer.edge) {
-                (Kernels::Fused, Some(gat), _) => {
-                    let out = gat.forward_fused(h, &neighbours, self.edge_order, &layer.norm);
-                    let d_out = gat.a.dims().iter().product();
-                    from_host(out, rows, d_out, &device) // [rows, F']
-                }
-                (Kernels::Fused, None, Some(edge)) => {
-                    let out = edge.forward_fused(h, &neighbours, self.edge_order, &layer.norm);
-                    from_host(out, rows, edge.weight.dims()[0], &device) // [rows, F']
-                }
-                _ => self.layer_tensor_ops(layer, h, &neighbours, rows),
-            };
+        for (l, layer) in self.layers.iter().enumerate() {
+            let dims = h.dims()[1];
+            let neighbours = Neighbours::of(&to_host(h.clone())?, batch, nodes, dims, self.k);
+            h = self.layer_tensor_ops(layer, h, &neighbours, rows);
+            if let Some(d) = dropout {
+                let mask = d.mask(Site::Layer {
+                    branch: site,
+                    layer: l,
+                });
+                let (shape, device) = (h.dims(), h.device());
+                h = h.clone() * mask.tensor::<B, 2>(shape, &device).cast(h.dtype());
+            }
         }
         let d_out = h.dims()[1];
-        h.reshape([batch, nodes, d_out]) // [batch, nodes, F']
+        Ok(h.reshape([batch, nodes, d_out])) // [batch, nodes, F']
     }
 
     /// One layer as burn tensor ops (differentiable).
@@ -166,7 +143,7 @@ impl<B: Backend> Branch<B> {
         &self,
         layer: &GraphLayer<B>,
         h: Tensor<B, 2>,
-        neighbours: &crate::knn::Neighbours,
+        neighbours: &Neighbours,
         rows: usize,
     ) -> Tensor<B, 2> {
         match (&layer.gat, &layer.edge) {
@@ -187,23 +164,26 @@ impl<B: Backend> Branch<B> {
     }
 }
 
-/// Which implementation runs the graph layers and attentions.
+/// Which implementation runs the encoder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernels {
-    /// Projections as burn matmuls, per-edge and attention work in fused host loops
-    /// (inference only: not differentiable).
+    /// The whole encoder on fused host kernels, forward and backward (one custom autodiff
+    /// operation under `Autodiff<CpuBackend>`, and `Autodiff<GpuBackend>` with the `wgpu`
+    /// feature; inference on any backend). Falls back to [`Kernels::TensorOps`] where it
+    /// does not apply.
     Fused,
-    /// Everything as burn tensor ops (differentiable; used for training).
+    /// Everything as burn tensor ops (the reference implementation).
     TensorOps,
 }
 
 impl Kernels {
-    /// [`Kernels::TensorOps`] when the backend records gradients, else [`Kernels::Fused`].
+    /// [`Kernels::Fused`] where it applies: inference on any backend, training on the
+    /// autodiff backends it is registered for; else [`Kernels::TensorOps`].
     pub fn auto<B: Backend>(device: &B::Device) -> Self {
-        if B::ad_enabled(device) {
-            Kernels::TensorOps
-        } else {
+        if !B::ad_enabled(device) || crate::fused::differentiable::<B>() {
             Kernels::Fused
+        } else {
+            Kernels::TensorOps
         }
     }
 }

@@ -1,9 +1,28 @@
 //! Batching [`ModelInput`]s into the networks' tensors.
 
-use crate::encoder::Geometry;
 use crate::{Error, Result};
 use burn::prelude::*;
 use semgraph::{BBOX_CHANNELS, CENTROID_CHANNELS, ModelInput};
+use serde::{Deserialize, Serialize};
+
+/// The geometry descriptor of the geometry branch (ablation "GEO" and its descriptor).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Geometry {
+    /// The node's box, `[x_lo, x_hi, y_lo, y_hi, z_lo, z_hi]` (the paper).
+    BBox,
+    /// The node's FPFH descriptor (33 values).
+    Fpfh,
+}
+
+impl Geometry {
+    /// Input channels of the descriptor.
+    pub fn channels(self) -> usize {
+        match self {
+            Geometry::BBox => semgraph::BBOX_CHANNELS,
+            Geometry::Fpfh => semgraph::FPFH_LEN,
+        }
+    }
+}
 
 /// A batch of graphs as node-major tensors.
 #[derive(Clone, Debug)]

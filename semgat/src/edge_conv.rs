@@ -1,12 +1,8 @@
 //! The EdgeConv layer of DGCNN (SGPR's graph convolution), without its normalisation.
 
-use crate::branch::EdgeOrder;
-use crate::gat::SLOPE;
-use crate::host::{Affine, edge_max, to_host};
+use crate::edge_order::EdgeOrder;
 use crate::knn::Neighbours;
-use crate::norm::affine_host;
 use burn::module::Param;
-use burn::nn::BatchNorm;
 use burn::nn::Initializer;
 use burn::prelude::*;
 
@@ -63,32 +59,5 @@ impl<B: Backend> EdgeConv<B> {
         let q = h.matmul(w_neighbour); // [rows, F']
         let edges = p.unsqueeze_dim::<3>(1) + neighbours.gather(q); // [rows, k, F']
         edges.reshape([rows * k, d_out]) // [rows * k, F']
-    }
-
-    /// The fused inference path: one matmul projects every node, then
-    /// [`crate::host::edge_max`] applies `norm`, LeakyReLU and the max over the neighbours.
-    ///
-    /// # Shapes
-    /// - h: `[rows, F]`
-    /// - output: `rows * F'` values on the host, row-major
-    pub(crate) fn forward_fused(
-        &self,
-        h: Tensor<B, 2>,
-        neighbours: &Neighbours,
-        order: EdgeOrder,
-        norm: &BatchNorm<B>,
-    ) -> Vec<f32> {
-        let [rows, d_in] = h.dims();
-        let [d_out, d_edge, _, _] = self.weight.dims();
-        let w = self.weight.val().reshape([d_out, d_edge]).transpose(); // [2F, F']
-        let (w_centre, w_neighbour) = order.split(w, d_in);
-        let y = to_host(h.matmul(Tensor::cat(vec![w_centre, w_neighbour], 1))); // [rows, 2F']
-        let (scale, shift) = affine_host(norm);
-        let affine = Affine {
-            scale: &scale,
-            shift: &shift,
-            slope: SLOPE as f32,
-        };
-        edge_max(&y, rows, d_out, neighbours, &affine)
     }
 }

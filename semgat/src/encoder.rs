@@ -1,8 +1,11 @@
 //! The graph encoder: branches, fusion, graph embedding.
 
+use crate::Result;
 use crate::attention::{SelfAttention, SelfAttentionConfig};
-use crate::branch::{Branch, BranchConfig, Conv, EdgeOrder, Kernels};
-use crate::data::GraphBatch;
+use crate::branch::{Branch, BranchConfig, Conv, Kernels};
+use crate::data::{Geometry, GraphBatch};
+use crate::dropout::{Dropout, Site};
+use crate::edge_order::EdgeOrder;
 use crate::gat::SLOPE;
 use crate::norm::batch_norm_rows;
 use crate::pooling::{Pooling, PoolingConfig, PoolingKind};
@@ -11,25 +14,6 @@ use burn::nn::{BatchNorm, BatchNormConfig, Initializer};
 use burn::prelude::*;
 use burn::tensor::activation::leaky_relu;
 use serde::{Deserialize, Serialize};
-
-/// The geometry descriptor of the geometry branch (ablation "GEO" and its descriptor).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Geometry {
-    /// The node's box, `[x_lo, x_hi, y_lo, y_hi, z_lo, z_hi]` (the paper).
-    BBox,
-    /// The node's FPFH descriptor (33 values).
-    Fpfh,
-}
-
-impl Geometry {
-    /// Input channels of the descriptor.
-    pub fn channels(self) -> usize {
-        match self {
-            Geometry::BBox => semgraph::BBOX_CHANNELS,
-            Geometry::Fpfh => semgraph::FPFH_LEN,
-        }
-    }
-}
 
 /// How the branch outputs become one node embedding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -80,6 +64,12 @@ pub struct EncoderConfig {
     /// Heads of the self-attentions.
     #[config(default = 8)]
     pub attention_heads: usize,
+    /// Dropout rate in training (0 = off): on every graph layer's output and on the
+    /// attention weights of the fusion's and the pooling's self-attention (the released
+    /// recipe uses 0.05). Drawn only when a forward pass is given a seed
+    /// ([`Encoder::forward_dropout`]); never in inference.
+    #[config(default = 0.0)]
+    pub dropout: f64,
 }
 
 impl EncoderConfig {
@@ -143,6 +133,7 @@ impl EncoderConfig {
                 .with_kind(self.pooling)
                 .with_heads(self.attention_heads)
                 .init(device),
+            dropout: self.dropout,
         }
     }
 }
@@ -171,55 +162,114 @@ pub struct Encoder<B: Backend> {
     pub fusion_conv: Option<FusionConv<B>>,
     /// The graph embedding.
     pub pooling: Pooling<B>,
+    /// Dropout rate in training (see [`EncoderConfig::dropout`]).
+    pub dropout: f64,
 }
 
 impl<B: Backend> Encoder<B> {
-    /// Node embeddings of a batch of graphs.
+    /// Node embeddings of a batch of graphs as burn tensor ops (the reference).
     ///
     /// # Shapes
     /// - output: `[batch, nodes, vector_size]`
-    pub fn nodes(&self, input: &GraphBatch<B>, kernels: Kernels) -> Tensor<B, 3> {
+    fn nodes_reference(
+        &self,
+        input: &GraphBatch<B>,
+        dropout: Option<Dropout>,
+    ) -> Result<Tensor<B, 3>> {
         let mut parts = Vec::with_capacity(3);
         if let (Some(branch), Some(x)) = (&self.geometry, &input.geometry) {
-            parts.push(branch.forward_with(x.clone(), kernels));
+            parts.push(branch.forward_reference(x.clone(), dropout, 0)?);
         }
-        parts.push(self.centroid.forward_with(input.centroid.clone(), kernels));
-        parts.push(self.semantic.forward_with(input.one_hot.clone(), kernels));
+        parts.push(
+            self.centroid
+                .forward_reference(input.centroid.clone(), dropout, 1)?,
+        );
+        parts.push(
+            self.semantic
+                .forward_reference(input.one_hot.clone(), dropout, 2)?,
+        );
         let branches = parts.len();
         let x = Tensor::cat(parts, 2); // [batch, nodes, branches * d]
         let [batch, nodes, fused] = x.dims();
         if let Some(attention) = &self.fusion_attention {
             // Average pooling, window and stride = branches, over the features.
             let d = fused / branches;
-            return attention
-                .forward_with(x, kernels)
+            let mask = dropout.map(|d| d.mask(Site::FusionAttention));
+            return Ok(attention
+                .forward_reference(x, mask)
                 .reshape([batch, nodes, d, branches])
                 .mean_dim(3)
-                .reshape([batch, nodes, d]); // [batch, nodes, d]
+                .reshape([batch, nodes, d])); // [batch, nodes, d]
         }
         if let Some(conv) = &self.fusion_conv {
             let [d, _, _] = conv.weight.dims();
             let w = conv.weight.val().reshape([d, fused]).transpose(); // [fused, d]
             let y = x.reshape([batch * nodes, fused]).matmul(w); // [rows, d]
-            return leaky_relu(batch_norm_rows(&conv.norm, y), SLOPE).reshape([batch, nodes, d]);
+            return Ok(leaky_relu(batch_norm_rows(&conv.norm, y), SLOPE).reshape([batch, nodes, d]));
         }
-        x
+        Ok(x)
     }
 
-    /// Graph vectors of a batch of graphs (fused kernels in inference, see [`Kernels`]).
+    /// Graph vectors of a batch of graphs ([`Kernels::auto`], no dropout).
     ///
     /// # Shapes
     /// - output: `[batch, vector_size]`
+    ///
+    /// # Panics
+    /// When the backend cannot read a tensor back (see [`Encoder::try_forward`]).
     pub fn forward(&self, input: &GraphBatch<B>) -> Tensor<B, 2> {
         self.forward_with(input, Kernels::auto::<B>(&input.centroid.device()))
     }
 
-    /// Graph vectors of a batch of graphs with the chosen kernels.
+    /// Graph vectors of a batch of graphs with the chosen kernels, no dropout.
     ///
     /// # Shapes
     /// - output: `[batch, vector_size]`
+    ///
+    /// # Panics
+    /// When the backend cannot read a tensor back (see [`Encoder::try_forward`]).
     pub fn forward_with(&self, input: &GraphBatch<B>, kernels: Kernels) -> Tensor<B, 2> {
-        self.pooling
-            .forward_with(self.nodes(input, kernels), kernels)
+        self.try_forward(input, kernels, None)
+            .unwrap_or_else(|e| panic!("encoder forward: {e}"))
+    }
+
+    /// Graph vectors of a batch in training, with dropout (rate [`Encoder::dropout`]) drawn
+    /// from `seed` (see [`crate::dropout_seed`]), [`Kernels::auto`].
+    ///
+    /// # Shapes
+    /// - output: `[batch, vector_size]`
+    ///
+    /// # Panics
+    /// When the backend cannot read a tensor back (see [`Encoder::try_forward`]).
+    pub fn forward_dropout(&self, input: &GraphBatch<B>, seed: u64) -> Tensor<B, 2> {
+        let kernels = Kernels::auto::<B>(&input.centroid.device());
+        self.try_forward(input, kernels, Some(seed))
+            .unwrap_or_else(|e| panic!("encoder forward: {e}"))
+    }
+
+    /// Graph vectors of a batch with the chosen kernels; dropout when `dropout_seed` is
+    /// given and [`Encoder::dropout`] is positive (both kernels draw the same masks).
+    ///
+    /// # Shapes
+    /// - output: `[batch, vector_size]`
+    ///
+    /// # Errors
+    /// [`crate::Error::TensorRead`] when the backend cannot read a tensor back,
+    /// [`crate::Error::Input`] when the batch lacks an input the encoder reads or its widths
+    /// differ from the branches'.
+    pub fn try_forward(
+        &self,
+        input: &GraphBatch<B>,
+        kernels: Kernels,
+        dropout_seed: Option<u64>,
+    ) -> Result<Tensor<B, 2>> {
+        let dropout = Dropout::new(self.dropout, dropout_seed);
+        if kernels == Kernels::Fused {
+            if let Some(vectors) = crate::fused::encode(self, input, dropout) {
+                return vectors;
+            }
+        }
+        let nodes = self.nodes_reference(input, dropout)?;
+        Ok(self.pooling.forward_reference(nodes, dropout))
     }
 }

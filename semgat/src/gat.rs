@@ -1,11 +1,8 @@
 //! The graph attention layer on kNN edges (the paper's graph convolution).
 
-use crate::branch::EdgeOrder;
-use crate::host::{Affine, gat_aggregate, to_host};
+use crate::edge_order::EdgeOrder;
 use crate::knn::Neighbours;
-use crate::norm::affine_host;
 use burn::module::Param;
-use burn::nn::BatchNorm;
 use burn::nn::Initializer;
 use burn::prelude::*;
 use burn::tensor::activation::{leaky_relu, softmax};
@@ -67,7 +64,7 @@ impl<B: Backend> GatConv<B> {
     ///
     /// # Shapes
     /// - h: `[rows, F]` (rows = batch * nodes)
-    /// - neighbours: `rows * k` global row indices
+    /// - neighbours: `k` per row
     /// - output: `[rows, F']`
     pub(crate) fn forward(
         &self,
@@ -85,7 +82,7 @@ impl<B: Backend> GatConv<B> {
         let q = h.matmul(w_neighbour); // [rows, F']
         // Block-diagonal [F', heads]: column z holds a_z in rows 4z..4z+3.
         let a = self.a.val().transpose().reshape([d_out, 1])
-            * head_mask::<B>(heads, head_channels, &device);
+            * head_mask::<B>(heads, head_channels, &device).cast(p.dtype());
         let score_p = p.clone().matmul(a.clone()); // [rows, heads]
         let score_q = q.clone().matmul(a); // [rows, heads]
         let score = score_p.unsqueeze_dim::<3>(1) + neighbours.gather(score_q); // [rows, k, heads]
@@ -98,52 +95,6 @@ impl<B: Backend> GatConv<B> {
             .reshape([rows, d_out]); // [rows, F']
         // The softmax weights sum to one, so the centre term passes through unchanged.
         leaky_relu(p + mixed, SLOPE)
-    }
-}
-
-impl<B: Backend> GatConv<B> {
-    /// The fused inference path: one matmul projects every node (P, Q and both attention
-    /// scores), then [`crate::host::gat_aggregate`] does the per-edge work and `norm`.
-    ///
-    /// # Shapes
-    /// - h: `[rows, F]`
-    /// - output: `rows * F'` values on the host, row-major
-    pub(crate) fn forward_fused(
-        &self,
-        h: Tensor<B, 2>,
-        neighbours: &Neighbours,
-        order: EdgeOrder,
-        norm: &BatchNorm<B>,
-    ) -> Vec<f32> {
-        let [rows, d_in] = h.dims();
-        let [head_channels, heads] = self.a.dims();
-        let device = h.device();
-        let (w_centre, w_neighbour) = order.split(self.weights.val(), d_in);
-        let a = self.a.val().transpose().reshape([heads * head_channels, 1])
-            * head_mask::<B>(heads, head_channels, &device);
-        // Columns in head-minor order: new column t * H + z is channel t of head z.
-        let perm: Vec<i64> = (0..heads * head_channels)
-            .map(|c| ((c % heads) * head_channels + c / heads) as i64)
-            .collect();
-        let perm =
-            Tensor::<B, 1, Int>::from_data(TensorData::new(perm, [heads * head_channels]), &device);
-        let w_all = Tensor::cat(
-            vec![
-                w_centre.clone().select(1, perm.clone()),
-                w_neighbour.clone().select(1, perm),
-                w_centre.matmul(a.clone()),
-                w_neighbour.matmul(a),
-            ],
-            1,
-        ); // [F, 2F' + 2H]
-        let y = to_host(h.matmul(w_all)); // [rows, 2F' + 2H]
-        let (scale, shift) = affine_host(norm);
-        let affine = Affine {
-            scale: &scale,
-            shift: &shift,
-            slope: SLOPE as f32,
-        };
-        gat_aggregate(&y, rows, heads, head_channels, neighbours, &affine)
     }
 }
 

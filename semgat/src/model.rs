@@ -1,5 +1,6 @@
 //! The full model: a shared encoder and the comparison head.
 
+use crate::branch::Kernels;
 use crate::comparator::{Comparator, ComparatorConfig};
 use crate::data::GraphBatch;
 use crate::encoder::{Encoder, EncoderConfig};
@@ -66,19 +67,59 @@ pub struct Model<B: Backend> {
 }
 
 impl<B: Backend> Model<B> {
-    /// Scores pairs of graphs: both batches are encoded (as one batch) and compared row by row.
+    /// Scores pairs of graphs: both batches are encoded (as one batch) and compared row by row
+    /// ([`Kernels::auto`], no dropout).
     ///
     /// # Shapes
     /// - g1, g2: batches of the same length `batch`
     /// - output: scores `[batch]`, graph vectors `[batch, V]` and `[batch, V]`
+    ///
+    /// # Panics
+    /// When the backend cannot read a tensor back (see [`Encoder::try_forward`]).
     pub fn forward(
         &self,
         g1: &GraphBatch<B>,
         g2: &GraphBatch<B>,
     ) -> (Tensor<B, 1>, Tensor<B, 2>, Tensor<B, 2>) {
+        self.forward_with(g1, g2, Kernels::auto::<B>(&g1.centroid.device()), None)
+    }
+
+    /// [`Model::forward`] in training, with the encoder's dropout drawn from `seed` (one seed
+    /// per optimiser step, see [`crate::dropout_seed`]).
+    ///
+    /// # Panics
+    /// When the backend cannot read a tensor back (see [`Encoder::try_forward`]).
+    pub fn forward_dropout(
+        &self,
+        g1: &GraphBatch<B>,
+        g2: &GraphBatch<B>,
+        seed: u64,
+    ) -> (Tensor<B, 1>, Tensor<B, 2>, Tensor<B, 2>) {
+        self.forward_with(
+            g1,
+            g2,
+            Kernels::auto::<B>(&g1.centroid.device()),
+            Some(seed),
+        )
+    }
+
+    /// [`Model::forward`] with the chosen kernels, and dropout when `dropout_seed` is given.
+    ///
+    /// # Panics
+    /// When the backend cannot read a tensor back (see [`Encoder::try_forward`]).
+    pub fn forward_with(
+        &self,
+        g1: &GraphBatch<B>,
+        g2: &GraphBatch<B>,
+        kernels: Kernels,
+        dropout_seed: Option<u64>,
+    ) -> (Tensor<B, 1>, Tensor<B, 2>, Tensor<B, 2>) {
         let batch = g1.len();
         let both = GraphBatch::cat(g1, g2);
-        let e = self.encoder.forward(&both); // [2 * batch, V]
+        let e = self
+            .encoder
+            .try_forward(&both, kernels, dropout_seed)
+            .unwrap_or_else(|err| panic!("model forward: {err}")); // [2 * batch, V]
         let v = e.dims()[1];
         let e1 = e.clone().slice([0..batch, 0..v]);
         let e2 = e.slice([batch..2 * batch, 0..v]);

@@ -17,10 +17,3 @@ pub(crate) fn batch_norm_rows<B: Backend>(norm: &BatchNorm<B>, x: Tensor<B, 2>) 
     let shift = norm.beta.val() - norm.running_mean.value() * scale.clone();
     x * scale.unsqueeze_dim(0) + shift.unsqueeze_dim(0)
 }
-
-/// The inference map of `norm` as per-channel `(scale, shift)` on the host.
-pub(crate) fn affine_host<B: Backend>(norm: &BatchNorm<B>) -> (Vec<f32>, Vec<f32>) {
-    let scale = norm.gamma.val() / (norm.running_var.value().add_scalar(norm.epsilon)).sqrt();
-    let shift = norm.beta.val() - norm.running_mean.value() * scale.clone();
-    (crate::host::to_host(scale), crate::host::to_host(shift))
-}

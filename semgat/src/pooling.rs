@@ -1,7 +1,7 @@
 //! Graph embedding: node features to one graph vector.
 
 use crate::attention::{SelfAttention, SelfAttentionConfig};
-use crate::branch::Kernels;
+use crate::dropout::{Dropout, Site};
 use burn::module::Param;
 use burn::nn::Initializer;
 use burn::prelude::*;
@@ -62,25 +62,30 @@ pub struct Pooling<B: Backend> {
 }
 
 impl<B: Backend> Pooling<B> {
-    /// Pools every graph of a batch.
+    /// Pools every graph of a batch, as burn tensor ops (the reference; the encoder pools on
+    /// the fused kernels, see [`crate::Kernels`]).
     ///
     /// # Shapes
     /// - f: `[batch, nodes, d]`
     /// - output: `[batch, d]`
     pub fn forward(&self, f: Tensor<B, 3>) -> Tensor<B, 2> {
-        let kernels = Kernels::auto::<B>(&f.device());
-        self.forward_with(f, kernels)
+        self.forward_reference(f, None)
     }
 
-    /// Pools with the chosen kernels.
+    /// Pools as burn tensor ops, with dropout on the self-attention's weights.
     ///
     /// # Shapes
     /// - f: `[batch, nodes, d]`
     /// - output: `[batch, d]`
-    pub fn forward_with(&self, f: Tensor<B, 3>, kernels: Kernels) -> Tensor<B, 2> {
+    pub(crate) fn forward_reference(
+        &self,
+        f: Tensor<B, 3>,
+        dropout: Option<Dropout>,
+    ) -> Tensor<B, 2> {
         let [batch, nodes, d] = f.dims();
         let g = match (&self.attention, &self.weight_matrix) {
-            (Some(attention), _) => attention.forward_with(f.clone(), kernels),
+            (Some(attention), _) => attention
+                .forward_reference(f.clone(), dropout.map(|d| d.mask(Site::PoolingAttention))),
             (None, Some(w)) => f
                 .clone()
                 .reshape([batch * nodes, d])

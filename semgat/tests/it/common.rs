@@ -65,3 +65,54 @@ pub fn jittered(rng: &mut ChaCha8Rng, input: &ModelInput, jitter: f32) -> ModelI
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
+
+use burn::backend::Autodiff;
+use burn::module::{Module, ModuleMapper, Param};
+use burn::prelude::*;
+use burn::tensor::DType;
+use semgat::{CpuBackend, Model, ModelConfig};
+
+type Train = Autodiff<CpuBackend>;
+
+/// A copy of `model` (own running statistics) with every float tensor in float64.
+pub fn to_f64(model: &Model<Train>, config: &ModelConfig) -> Model<Train> {
+    let mut copy = config
+        .init::<Train>(&Default::default())
+        .load_record(model.clone().into_record())
+        .map(&mut ToF64);
+    copy.encoder.dropout = model.encoder.dropout;
+    let e = &copy.encoder;
+    let layers = [
+        &e.geometry,
+        &Some(e.centroid.clone()),
+        &Some(e.semantic.clone()),
+    ];
+    let mut norms: Vec<_> = layers
+        .into_iter()
+        .flatten()
+        .flat_map(|b| b.layers.iter().map(|l| l.norm.clone()))
+        .collect();
+    norms.extend(e.fusion_conv.as_ref().map(|c| c.norm.clone()));
+    for norm in norms {
+        for state in [&norm.running_mean, &norm.running_var] {
+            state.update(state.value().cast(DType::F64));
+        }
+    }
+    copy
+}
+
+/// Casts every parameter of a module to float64.
+struct ToF64;
+
+impl ModuleMapper<Train> for ToF64 {
+    fn map_float<const D: usize>(
+        &mut self,
+        param: Param<Tensor<Train, D>>,
+    ) -> Param<Tensor<Train, D>> {
+        let grad = param.is_require_grad();
+        param.map(|t| {
+            let t = t.cast(DType::F64).detach();
+            if grad { t.require_grad() } else { t }
+        })
+    }
+}

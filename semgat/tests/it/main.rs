@@ -2,6 +2,7 @@
 
 mod checkpoints;
 mod common;
+mod gradients;
 mod parity;
 mod training;
 mod variants;

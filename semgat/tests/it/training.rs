@@ -1,9 +1,17 @@
-//! A few hundred steps on a separable toy set drive the loss down.
+//! A few hundred steps on a separable toy set drive the loss down; the fused kernels and the
+//! burn-op reference train alike, and the fused training does not depend on the thread count.
 
 use crate::common::{jittered, random_input, rng};
 use burn::backend::Autodiff;
-use semgat::training::{TrainingConfig, TrainingPair, train};
-use semgat::{ComparatorConfig, CpuBackend, EncoderConfig, ModelConfig};
+use burn::module::Module;
+use burn::optim::{AdamWConfig, GradientsParams, Optimizer};
+use burn::prelude::*;
+use burn::record::{BinBytesRecorder, FullPrecisionSettings, Recorder};
+use semgat::training::{TrainingConfig, TrainingPair, binary_cross_entropy, train};
+use semgat::{
+    ComparatorConfig, Conv, CpuBackend, EncoderConfig, GraphBatch, Kernels, Model, ModelConfig,
+    dropout_seed,
+};
 
 type Train = Autodiff<CpuBackend>;
 
@@ -47,4 +55,170 @@ fn training_on_a_separable_toy_set_drives_the_loss_down() {
     assert!(losses.iter().all(|l| l.is_finite()));
     let (start, end) = (losses[0], trained.final_loss);
     assert!(end < 0.5 * start && end < 0.3, "loss {start} -> {end}");
+}
+
+/// The paper's learning rate.
+const LEARNING_RATE: f64 = 1e-4;
+
+/// Per-step losses of `steps` AdamW steps from `model` on `pairs` (batches taken in order),
+/// with the chosen kernels, and the model after the last step.
+fn loss_curve(
+    mut model: Model<Train>,
+    config: &ModelConfig,
+    pairs: &[TrainingPair],
+    (batch, steps): (usize, usize),
+    kernels: Kernels,
+) -> (Vec<f64>, Model<Train>) {
+    let device = Default::default();
+    let mut optimizer = AdamWConfig::new()
+        .with_epsilon(1e-8)
+        .with_weight_decay(1e-2)
+        .init();
+    let mut losses = Vec::with_capacity(steps);
+    for (step, chunk) in pairs.chunks(batch).cycle().take(steps).enumerate() {
+        let first: Vec<_> = chunk.iter().map(|p| &p.first).collect();
+        let second: Vec<_> = chunk.iter().map(|p| &p.second).collect();
+        let g1 = GraphBatch::new(&first, config.encoder.geometry, &device).unwrap();
+        let g2 = GraphBatch::new(&second, config.encoder.geometry, &device).unwrap();
+        let labels: Vec<f32> = chunk
+            .iter()
+            .map(|p| f32::from(u8::from(p.positive)))
+            .collect();
+        let targets =
+            Tensor::<Train, 1>::from_data(TensorData::new(labels, [chunk.len()]), &device);
+        let seed = dropout_seed(0, step as u64);
+        let (scores, _, _) = model.forward_with(&g1, &g2, kernels, Some(seed));
+        let loss = binary_cross_entropy(scores, targets);
+        losses.push(loss.clone().into_scalar().elem::<f64>());
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        model = optimizer.step(LEARNING_RATE, model, grads);
+    }
+    (losses, model)
+}
+
+/// Freshly initialised weights as bytes, to load into as many independent models as needed:
+/// burn draws a parameter on first use (two clones of an untouched model get different
+/// weights), and clones share their batch norms' running statistics.
+fn initial_weights(config: &ModelConfig) -> Vec<u8> {
+    let recorder = BinBytesRecorder::<FullPrecisionSettings>::default();
+    let record = config.init::<Train>(&Default::default()).into_record();
+    recorder.record(record, ()).unwrap()
+}
+
+/// A model of `config` with the weights `bytes`.
+fn with_weights(config: &ModelConfig, bytes: &[u8]) -> Model<Train> {
+    let recorder = BinBytesRecorder::<FullPrecisionSettings>::default();
+    let device = Default::default();
+    let record = recorder.load(bytes.to_vec(), &device).unwrap();
+    config.init::<Train>(&device).load_record(record)
+}
+
+/// The largest difference between two loss curves, relative to the loss (or to 1).
+fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / y.abs().max(1.0))
+        .fold(0.0, f64::max)
+}
+
+/// The fused loss curve of the first `steps` steps follows the burn-op path's within
+/// `tolerance` (relative to the loss, or to 1).
+fn curves_agree(
+    config: &ModelConfig,
+    pairs: &[TrainingPair],
+    batch: usize,
+    steps: usize,
+    tolerance: f64,
+) {
+    let weights = initial_weights(config);
+    let run = |kernels| {
+        let model = with_weights(config, &weights);
+        loss_curve(model, config, pairs, (batch, steps), kernels).0
+    };
+    let (fused, reference) = (run(Kernels::Fused), run(Kernels::TensorOps));
+    let worst = largest_difference(&fused, &reference);
+    eprintln!(
+        "{steps} steps of {batch} pairs, k {} of {} nodes, dropout {}: losses {:.4} -> {:.4}, \
+         largest difference {worst:.2e}",
+        config.encoder.k,
+        config.encoder.node_num,
+        config.encoder.dropout,
+        reference[0],
+        reference[steps - 1]
+    );
+    // The model learns (else agreeing curves would say little) ...
+    let tail = reference[steps - 5..].iter().sum::<f64>() / 5.0;
+    assert!(tail < 0.85 * reference[0], "losses {reference:.4?}");
+    // ... and the fused kernels follow the curve.
+    assert!(
+        worst <= tolerance,
+        "fused {fused:.6?}\nreference {reference:.6?}"
+    );
+}
+
+/// Both kernels on the paper's model (with and without dropout) and SGPR, every node a
+/// neighbour of every node (k = nodes): the curves then test the arithmetic alone. With
+/// fewer neighbours than nodes a rounding difference occasionally flips a near-tie in a
+/// node's neighbour ranking, a discrete change of ~1e-3 in that step's loss (the ignored
+/// full-size test below).
+#[test]
+fn fused_and_tensor_op_training_follow_the_same_loss_curve() {
+    let pairs = toy_pairs(10, 64);
+    let encoders = [
+        EncoderConfig::paper(),
+        EncoderConfig::paper().with_dropout(0.05),
+        EncoderConfig::sgpr(),
+    ];
+    for encoder in encoders {
+        let comparator = if encoder.conv == Conv::Gat {
+            ComparatorConfig::paper()
+        } else {
+            ComparatorConfig::sgpr()
+        };
+        let config = ModelConfig::new(encoder.with_node_num(10).with_k(10), comparator);
+        curves_agree(&config, &pairs, 8, 50, 1e-4);
+    }
+}
+
+/// The paper's model at full size with the released dropout: 50 optimiser steps of 128
+/// pairs, k = 10 of 50 nodes (so within 1e-2, see above). Several minutes:
+/// `cargo test --release -p semgat --test it -- --ignored full_size`.
+#[test]
+#[ignore]
+fn full_size_fused_and_tensor_op_training_follow_the_same_loss_curve() {
+    let config = ModelConfig::new(
+        EncoderConfig::paper().with_dropout(0.05),
+        ComparatorConfig::paper(),
+    );
+    curves_agree(&config, &toy_pairs(50, 1024), 128, 50, 1e-2);
+}
+
+#[test]
+fn fused_training_is_the_same_on_any_thread_count() {
+    let config = ModelConfig::new(
+        EncoderConfig::paper()
+            .with_node_num(16)
+            .with_k(5)
+            .with_dropout(0.05),
+        ComparatorConfig::paper(),
+    );
+    let pairs = toy_pairs(16, 48);
+    let weights = initial_weights(&config);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let model = with_weights(&config, &weights);
+        let (_, trained) =
+            pool.install(|| loss_curve(model, &config, &pairs, (16, 6), Kernels::Fused));
+        let recorder = BinBytesRecorder::<FullPrecisionSettings>::default();
+        recorder.record(trained.into_record(), ()).unwrap()
+    };
+    let one = run(1);
+    assert_eq!(
+        one,
+        run(3),
+        "weights after 6 steps differ between 1 and 3 threads"
+    );
 }

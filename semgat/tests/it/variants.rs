@@ -12,7 +12,8 @@ use semgat::{
 
 type Train = Autodiff<CpuBackend>;
 
-fn grid() -> Vec<ModelConfig> {
+/// The ablation grid at a small size, and a few other sizes.
+pub fn grid() -> Vec<ModelConfig> {
     let mut configs = Vec::new();
     for conv in [Conv::Gat, Conv::EdgeConv] {
         for geometry in [None, Some(Geometry::BBox), Some(Geometry::Fpfh)] {

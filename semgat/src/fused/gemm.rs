@@ -1,0 +1,183 @@
+//! Single-threaded f32 matrix products on row-major slices (matrixmultiply's kernels).
+//!
+//! The fused kernels run one product per chunk of graphs inside rayon tasks, so every product
+//! must stay on its calling thread: matrixmultiply 0.3 (with the `threading` feature that
+//! burn-ndarray turns on) splits a product over threads once `m k + k n >= 2^15`, so larger
+//! products are cut into blocks below that size. The blocking depends on the shapes only,
+//! never on the thread count, so results are reproducible.
+
+/// A matrix operand of a product: `rows x cols` as it enters the product.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Operand<'a> {
+    data: &'a [f32],
+    rows: usize,
+    cols: usize,
+    row_stride: usize,
+    col_stride: usize,
+}
+
+impl<'a> Operand<'a> {
+    /// `data` holds the `rows x cols` matrix row-major.
+    pub(crate) fn new(data: &'a [f32], rows: usize, cols: usize) -> Self {
+        assert!(data.len() >= rows * cols, "operand shorter than its shape");
+        Operand {
+            data,
+            rows,
+            cols,
+            row_stride: cols,
+            col_stride: 1,
+        }
+    }
+
+    /// `data` holds the transpose (`cols x rows`, row-major) of the `rows x cols` operand.
+    pub(crate) fn transposed(data: &'a [f32], rows: usize, cols: usize) -> Self {
+        assert!(data.len() >= rows * cols, "operand shorter than its shape");
+        Operand {
+            data,
+            rows,
+            cols,
+            row_stride: 1,
+            col_stride: rows,
+        }
+    }
+
+    fn at(&self, row: usize, col: usize) -> *const f32 {
+        self.data[row * self.row_stride + col * self.col_stride..].as_ptr()
+    }
+}
+
+/// matrixmultiply threads a product when `m k + k n` reaches this.
+const THREADING_SIZE: usize = 1 << 15;
+
+/// `out = a b`, or `out += a b` when `accumulate`; `out` is `a.rows x b.cols`, row-major.
+pub(crate) fn matmul(out: &mut [f32], a: Operand<'_>, b: Operand<'_>, accumulate: bool) {
+    let (m, k, n) = (a.rows, a.cols, b.cols);
+    assert_eq!(b.rows, k, "inner dimensions of a product");
+    assert!(out.len() >= m * n, "product output too short");
+    if m == 0 || n == 0 {
+        return;
+    }
+    if k == 0 {
+        if !accumulate {
+            out[..m * n].fill(0.0);
+        }
+        return;
+    }
+    let block_k = k.min(THREADING_SIZE / 4);
+    let block_n = n.min(((THREADING_SIZE / 2 - 1) / block_k).max(1));
+    let block_m = m.min(((THREADING_SIZE / 2 - 1) / block_k).max(1));
+    for k0 in (0..k).step_by(block_k) {
+        let kb = block_k.min(k - k0);
+        let beta = if accumulate || k0 > 0 { 1.0 } else { 0.0 };
+        for m0 in (0..m).step_by(block_m) {
+            let mb = block_m.min(m - m0);
+            for n0 in (0..n).step_by(block_n) {
+                let nb = block_n.min(n - n0);
+                let c = out[m0 * n + n0..].as_mut_ptr();
+                // SAFETY: the operands cover rows m0..m0+mb / k0..k0+kb and columns
+                // k0..k0+kb / n0..n0+nb of their slices (checked by the slice indexing in
+                // `at` and the length asserts), and `c` addresses mb rows of stride n from
+                // (m0, n0) inside `out`, whose length was checked above.
+                unsafe {
+                    matrixmultiply::sgemm(
+                        mb,
+                        kb,
+                        nb,
+                        1.0,
+                        a.at(m0, k0),
+                        a.row_stride as isize,
+                        a.col_stride as isize,
+                        b.at(k0, n0),
+                        b.row_stride as isize,
+                        b.col_stride as isize,
+                        beta,
+                        c,
+                        n as isize,
+                        1,
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Adds `bias` to every row of `rows` (`[n, bias.len()]`).
+pub(crate) fn add_bias(rows: &mut [f32], bias: &[f32]) {
+    for row in rows.chunks_exact_mut(bias.len()) {
+        for (v, b) in row.iter_mut().zip(bias) {
+            *v += b;
+        }
+    }
+}
+
+/// Adds the column sums of `rows` (`[n, acc.len()]`) to `acc`.
+pub(crate) fn add_column_sums(acc: &mut [f32], rows: &[f32]) {
+    for row in rows.chunks_exact(acc.len()) {
+        for (a, v) in acc.iter_mut().zip(row) {
+            *a += v;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn naive(a: &[f32], b: &[f32], m: usize, k: usize, n: usize) -> Vec<f32> {
+        let mut c = vec![0f32; m * n];
+        for i in 0..m {
+            for j in 0..n {
+                c[i * n + j] = (0..k).map(|l| a[i * k + l] * b[l * n + j]).sum();
+            }
+        }
+        c
+    }
+
+    fn values(len: usize, seed: u32) -> Vec<f32> {
+        (0..len)
+            .map(|i| ((i as u32).wrapping_mul(2_654_435_761) ^ seed) as f32 / u32::MAX as f32 - 0.5)
+            .collect()
+    }
+
+    #[test]
+    fn blocked_products_match_the_naive_product() {
+        // Shapes below and above the threading size, including k beyond one block.
+        for (m, k, n) in [(3, 4, 5), (200, 96, 288), (64, 9000, 40), (1, 1, 1)] {
+            let (a, b) = (values(m * k, 1), values(k * n, 2));
+            let want = naive(&a, &b, m, k, n);
+            let mut got = vec![0f32; m * n];
+            matmul(
+                &mut got,
+                Operand::new(&a, m, k),
+                Operand::new(&b, k, n),
+                false,
+            );
+            let worst = got
+                .iter()
+                .zip(&want)
+                .map(|(g, w)| (g - w).abs())
+                .fold(0.0, f32::max);
+            assert!(worst < 1e-3 * (k as f32).sqrt(), "{m}x{k}x{n}: {worst}");
+        }
+    }
+
+    #[test]
+    fn transposed_operands_and_accumulation() {
+        let (m, k, n) = (7, 5, 3);
+        let (a, b) = (values(m * k, 3), values(k * n, 4));
+        // a^T stored as [k, m], b^T stored as [n, k].
+        let at: Vec<f32> = (0..k * m).map(|i| a[(i % m) * k + i / m]).collect();
+        let bt: Vec<f32> = (0..n * k).map(|i| b[(i % k) * n + i / k]).collect();
+        let want = naive(&a, &b, m, k, n);
+        let mut got = vec![1f32; m * n];
+        matmul(
+            &mut got,
+            Operand::transposed(&at, m, k),
+            Operand::transposed(&bt, k, n),
+            true,
+        );
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - (w + 1.0)).abs() < 1e-5);
+        }
+    }
+}

@@ -1,0 +1,117 @@
+//! The fused kernels: the whole encoder on the host, forward and backward.
+//!
+//! burn's CPU backend pays a full pass over memory and an allocation per tensor op, and a
+//! graph layer is about ten ops on `[rows, k, F']`. Here every layer runs per task of a few
+//! graphs with the graphs' rows in cache: one matrix product projects the nodes, one loop
+//! per node does the attention (or the edge maximum), batch norm, LeakyReLU and dropout, and
+//! the backward pass mirrors it. In training the whole encoder is one custom autodiff
+//! operation (see [`autodiff`]); in inference (a backend without autodiff) it runs directly.
+//! The burn-op path ([`crate::Kernels::TensorOps`]) computes the same function and is the
+//! reference the tests compare against.
+
+mod attention;
+mod autodiff;
+mod edge;
+mod gat;
+pub(crate) mod gemm;
+mod layers;
+mod norm;
+mod par;
+mod pass;
+mod plan;
+mod pooling;
+
+use crate::Result;
+use crate::data::GraphBatch;
+use crate::dropout::Dropout;
+use crate::encoder::Encoder;
+use crate::host::to_host;
+use burn::prelude::*;
+use pass::{Dims, HostInput, RunningStats, Stats};
+use plan::Plan;
+
+pub(crate) use autodiff::supported as differentiable;
+
+/// The graph vectors of `input` on the fused kernels, differentiable when `B` records
+/// gradients (batch statistics, running statistics updated as burn's `BatchNorm` does);
+/// `None` when the module or the autodiff backend is not covered.
+pub(crate) fn encode<B: Backend>(
+    encoder: &Encoder<B>,
+    input: &GraphBatch<B>,
+    dropout: Option<Dropout>,
+) -> Option<Result<Tensor<B, 2>>> {
+    let (plan, parts) = Plan::of(encoder)?;
+    let device = input.centroid.device();
+    let training = B::ad_enabled(&device);
+    if training && !differentiable::<B>() {
+        return None;
+    }
+    Some((|| {
+        let host = read_input(input)?;
+        let flat = Tensor::cat(parts.params, 0);
+        if training {
+            let (vectors, stats) =
+                autodiff::encode(flat, plan, &host, dropout).unwrap_or_else(|| {
+                    Err(crate::Error::TensorRead(
+                        "internal: backend not covered".into(),
+                    ))
+                })?;
+            for (norm, stats) in parts.norms.iter().zip(stats) {
+                update_running(norm, stats, &device);
+            }
+            return Ok(vectors);
+        }
+        let params = to_host(flat)?;
+        let running = parts
+            .norms
+            .iter()
+            .map(|norm| {
+                Ok(RunningStats {
+                    mean: to_host(norm.running_mean.value())?,
+                    var: to_host(norm.running_var.value())?,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let out = pass::forward(&plan, &params, &host, &Stats::Running(&running), dropout)?;
+        let shape = [host.dims.graphs, plan.d_model];
+        Ok(Tensor::from_data(
+            TensorData::new(out.vectors, shape),
+            &device,
+        ))
+    })())
+}
+
+/// The inputs of a batch on the host.
+fn read_input<B: Backend>(input: &GraphBatch<B>) -> Result<HostInput> {
+    let [graphs, nodes, centroid] = input.centroid.dims();
+    let read =
+        |t: &Tensor<B, 3>| -> Result<(Vec<f32>, usize)> { Ok((to_host(t.clone())?, t.dims()[2])) };
+    let one_hot = read(&input.one_hot)?;
+    let geometry = input.geometry.as_ref().map(read).transpose()?;
+    Ok(HostInput {
+        dims: Dims { graphs, nodes },
+        geometry,
+        centroid: (to_host(input.centroid.clone())?, centroid),
+        one_hot,
+    })
+}
+
+/// `running = running (1 - momentum) + batch momentum`, as burn's `BatchNorm` updates it.
+fn update_running<B: Backend>(
+    norm: &burn::nn::BatchNorm<B>,
+    stats: RunningStats,
+    device: &B::Device,
+) {
+    let update = |state: &burn::module::RunningState<Tensor<B, 1>>, batch: Vec<f32>| {
+        let len = batch.len();
+        let batch = Tensor::<B, 1>::from_data(TensorData::new(batch, [len]), device);
+        let value = state
+            .value_sync()
+            .to_device(device)
+            .mul_scalar(1.0 - norm.momentum)
+            .add(batch.mul_scalar(norm.momentum));
+        state.update(value.detach());
+    };
+    update(&norm.running_mean, stats.mean);
+    update(&norm.running_var, stats.var);
+}

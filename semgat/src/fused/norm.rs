@@ -1,0 +1,222 @@
+//! Batch normalisation followed by LeakyReLU (and dropout) in the fused kernels.
+//!
+//! Training normalises with the batch's statistics (mean and biased variance over every row
+//! of the batch, as burn's `BatchNorm` does), inference with the running statistics; both
+//! become one per-channel map `v = x * scale + shift`.
+
+use super::par::{GRAPHS_PER_TASK, sum_in_order};
+use crate::dropout::Mask;
+use crate::host::lrelu;
+use rayon::prelude::*;
+
+/// A batch norm's map and the statistics it came from.
+#[derive(Clone, Debug)]
+pub(crate) struct NormMap {
+    /// Per channel: `gamma / std`.
+    pub scale: Vec<f32>,
+    /// Per channel: `beta - mean * scale`.
+    pub shift: Vec<f32>,
+    /// Per channel: the mean subtracted.
+    pub mean: Vec<f32>,
+    /// Per channel: `1 / sqrt(var + eps)`.
+    pub inv_std: Vec<f32>,
+    /// Per channel: the variance (batch or running).
+    pub var: Vec<f32>,
+}
+
+impl NormMap {
+    /// The map of statistics `mean`, `var` with affine parameters `gamma`, `beta`.
+    pub(crate) fn new(
+        mean: Vec<f32>,
+        var: Vec<f32>,
+        gamma: &[f32],
+        beta: &[f32],
+        eps: f64,
+    ) -> Self {
+        let inv_std: Vec<f32> = var.iter().map(|v| 1.0 / (v + eps as f32).sqrt()).collect();
+        let scale: Vec<f32> = gamma.iter().zip(&inv_std).map(|(g, s)| g * s).collect();
+        let shift = beta
+            .iter()
+            .zip(&mean)
+            .zip(&scale)
+            .map(|((b, m), s)| b - m * s)
+            .collect();
+        NormMap {
+            scale,
+            shift,
+            mean,
+            inv_std,
+            var,
+        }
+    }
+
+    /// `(x - mean) / std` of channel `c`.
+    #[inline(always)]
+    pub(crate) fn standard(&self, x: f32, c: usize) -> f32 {
+        (x - self.mean[c]) * self.inv_std[c]
+    }
+}
+
+/// Mean and biased variance per channel of `rows` (`[n, width]`), summed per task of
+/// `task_rows` rows in task order.
+pub(crate) fn batch_moments(rows: &[f32], width: usize, task_rows: usize) -> (Vec<f32>, Vec<f32>) {
+    let n = rows.len() / width.max(1);
+    let chunk = (task_rows * width).max(1);
+    let sums = rows
+        .par_chunks(chunk)
+        .map(|part| {
+            let mut s = vec![0f64; width];
+            for row in part.chunks_exact(width) {
+                for (a, &v) in s.iter_mut().zip(row) {
+                    *a += f64::from(v);
+                }
+            }
+            s
+        })
+        .collect();
+    let mean: Vec<f32> = sum_in_order(sums, width)
+        .iter()
+        .map(|s| (s / n.max(1) as f64) as f32)
+        .collect();
+    let squares = rows
+        .par_chunks(chunk)
+        .map(|part| {
+            let mut s = vec![0f64; width];
+            for row in part.chunks_exact(width) {
+                for ((a, &v), &m) in s.iter_mut().zip(row).zip(&mean) {
+                    let d = f64::from(v - m);
+                    *a += d * d;
+                }
+            }
+            s
+        })
+        .collect();
+    let var = sum_in_order(squares, width)
+        .iter()
+        .map(|s| (s / n.max(1) as f64) as f32)
+        .collect();
+    (mean, var)
+}
+
+/// `out = mask * lrelu(x * scale + shift)` for rows of `width` channels; element `e` of the
+/// slice is element `first + e` of the mask.
+#[inline(always)]
+pub(crate) fn normalise(
+    x: &[f32],
+    map: &NormMap,
+    slope: f32,
+    mask: Option<(&Mask, usize)>,
+    out: &mut [f32],
+) {
+    let width = map.scale.len();
+    for (xr, or) in x.chunks_exact(width).zip(out.chunks_exact_mut(width)) {
+        for c in 0..width {
+            or[c] = lrelu(xr[c] * map.scale[c] + map.shift[c], slope);
+        }
+    }
+    if let Some((mask, first)) = mask {
+        mask.apply(first, out);
+    }
+}
+
+/// The gradient at the map's output `v` from the gradient at the layer's output, for one
+/// element: through the dropout factor and the LeakyReLU.
+#[inline(always)]
+pub(crate) fn grad_at_map(g_out: f32, v: f32, factor: f32, slope: f32) -> f32 {
+    let g = g_out * factor;
+    if v >= 0.0 { g } else { g * slope }
+}
+
+/// What the input gradient of a batch norm needs from the whole batch, per channel.
+#[derive(Clone, Debug)]
+pub(crate) struct NormGrad {
+    /// `gamma / std`.
+    pub coef: Vec<f32>,
+    /// Mean over the batch of the gradient at `v`.
+    pub mean_g: Vec<f32>,
+    /// Mean over the batch of the gradient at `v` times the standardised input.
+    pub mean_gx: Vec<f32>,
+}
+
+impl NormGrad {
+    /// From the batch sums of `g_v` (`= g_beta`) and `g_v * x_hat` (`= g_gamma`) over `count`
+    /// normalised values.
+    pub(crate) fn new(
+        map: &NormMap,
+        gamma: &[f32],
+        g_beta: &[f64],
+        g_gamma: &[f64],
+        count: usize,
+    ) -> Self {
+        let n = count.max(1) as f64;
+        NormGrad {
+            coef: gamma.iter().zip(&map.inv_std).map(|(g, s)| g * s).collect(),
+            mean_g: g_beta.iter().map(|s| (s / n) as f32).collect(),
+            mean_gx: g_gamma.iter().map(|s| (s / n) as f32).collect(),
+        }
+    }
+
+    /// The gradient at the norm's input `x` of channel `c` with gradient `g_v` at its output.
+    #[inline(always)]
+    pub(crate) fn input(&self, g_v: f32, x_hat: f32, c: usize) -> f32 {
+        self.coef[c] * (g_v - self.mean_g[c] - x_hat * self.mean_gx[c])
+    }
+}
+
+/// The batch sums `(g_beta, g_gamma)` of a row-wise batch norm followed by LeakyReLU and the
+/// mask, from its input `x` and the gradient at the layer's output.
+pub(crate) fn row_grad_sums(
+    x: &[f32],
+    g_out: &[f32],
+    map: &NormMap,
+    slope: f32,
+    mask: Option<&Mask>,
+    task_rows: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let width = map.scale.len();
+    let chunk = (task_rows * width).max(1);
+    let parts: Vec<(Vec<f64>, Vec<f64>)> = x
+        .par_chunks(chunk)
+        .zip(g_out.par_chunks(chunk))
+        .enumerate()
+        .map(|(task, (x, g))| {
+            let (mut gb, mut gg) = (vec![0f64; width], vec![0f64; width]);
+            for (e, (&xv, &gv)) in x.iter().zip(g).enumerate() {
+                let c = e % width;
+                let factor = mask.map_or(1.0, |m| m.value(task * chunk + e));
+                let g_v = grad_at_map(gv, xv * map.scale[c] + map.shift[c], factor, slope);
+                gb[c] += f64::from(g_v);
+                gg[c] += f64::from(g_v * map.standard(xv, c));
+            }
+            (gb, gg)
+        })
+        .collect();
+    let (gb, gg): (Vec<_>, Vec<_>) = parts.into_iter().unzip();
+    (sum_in_order(gb, width), sum_in_order(gg, width))
+}
+
+/// The input gradient of a row-wise batch norm followed by LeakyReLU and the mask, for the
+/// rows `x` (elements `first..` of the mask).
+#[inline(always)]
+pub(crate) fn row_input_grad(
+    x: &[f32],
+    g_out: &[f32],
+    map: &NormMap,
+    grad: &NormGrad,
+    slope: f32,
+    mask: Option<(&Mask, usize)>,
+    g_x: &mut [f32],
+) {
+    let width = map.scale.len();
+    for (e, ((&xv, &gv), o)) in x.iter().zip(g_out).zip(g_x.iter_mut()).enumerate() {
+        let c = e % width;
+        let factor = mask.map_or(1.0, |(m, first)| m.value(first + e));
+        let g_v = grad_at_map(gv, xv * map.scale[c] + map.shift[c], factor, slope);
+        *o = grad.input(g_v, map.standard(xv, c), c);
+    }
+}
+
+/// Rows per task for `nodes`-node graphs.
+pub(crate) fn task_rows(nodes: usize) -> usize {
+    GRAPHS_PER_TASK * nodes.max(1)
+}

@@ -1,0 +1,276 @@
+//! The fused kernels' gradients against the burn-op reference (`Kernels::TensorOps`), on
+//! every parameter of the model: random weights over the ablation grid, dropout, and the
+//! released checkpoints on the published graphs.
+//!
+//! The oracle is the burn-op path evaluated in float64 (parameters, inputs and masks cast):
+//! the float32 burn-op path itself is off from it by up to a few 1e-4 on the first layers'
+//! attention vectors (printed beside), so it cannot judge a 1e-4 tolerance.
+
+use crate::common::{random_input, reference, rng, to_f64};
+use crate::variants::grid;
+use burn::backend::Autodiff;
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::prelude::*;
+use burn::tensor::DType;
+use burn::tensor::backend::AutodiffBackend;
+use semgat::inference::{load_checkpoint, read_pairs};
+use semgat::training::binary_cross_entropy;
+use semgat::{
+    ComparatorConfig, CpuBackend, EncoderConfig, GraphBatch, Kernels, Model, ModelConfig, ModelKind,
+};
+use semgraph::ModelInput;
+
+type Train = Autodiff<CpuBackend>;
+type Gradients = Vec<(String, Option<Vec<f64>>)>;
+
+/// Every float parameter's gradient, by path.
+struct Collect<'a> {
+    grads: &'a <Train as AutodiffBackend>::Gradients,
+    path: Vec<String>,
+    out: Gradients,
+}
+
+impl ModuleVisitor<Train> for Collect<'_> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<Train, D>>) {
+        let grad = param.grad(self.grads).map(|g| {
+            g.into_data()
+                .convert::<f64>()
+                .to_vec::<f64>()
+                .expect("float gradient")
+        });
+        self.out.push((self.path.join("."), grad));
+    }
+
+    fn enter_module(&mut self, name: &str, _container: &str) {
+        self.path.push(name.to_string());
+    }
+
+    fn exit_module(&mut self, _name: &str, _container: &str) {
+        self.path.pop();
+    }
+}
+
+/// A batch of pairs: the first graphs, the second graphs, the labels.
+struct Pairs<'a> {
+    first: Vec<&'a ModelInput>,
+    second: Vec<&'a ModelInput>,
+}
+
+/// The loss of one batch and every parameter's gradient, with the inputs in `dtype`.
+fn loss_and_grads(
+    model: &Model<Train>,
+    config: &ModelConfig,
+    pairs: &Pairs<'_>,
+    kernels: Kernels,
+    seed: Option<u64>,
+    dtype: DType,
+) -> (f64, Gradients) {
+    let device = Default::default();
+    let batch = |graphs: &[&ModelInput]| {
+        let g = GraphBatch::<Train>::new(graphs, config.encoder.geometry, &device).unwrap();
+        GraphBatch {
+            geometry: g.geometry.map(|t| t.cast(dtype)),
+            centroid: g.centroid.cast(dtype),
+            one_hot: g.one_hot.cast(dtype),
+        }
+    };
+    let (g1, g2) = (batch(&pairs.first), batch(&pairs.second));
+    let labels: Vec<f32> = (0..pairs.first.len()).map(|i| (i % 2) as f32).collect();
+    let (scores, _, _) = model.forward_with(&g1, &g2, kernels, seed);
+    let targets =
+        Tensor::<Train, 1>::from_data(TensorData::new(labels, [pairs.first.len()]), &device)
+            .cast(dtype);
+    let loss = binary_cross_entropy(scores, targets);
+    let value: f64 = loss.clone().into_scalar().elem();
+    let grads = loss.backward();
+    let mut collect = Collect {
+        grads: &grads,
+        path: Vec::new(),
+        out: Vec::new(),
+    };
+    model.visit(&mut collect);
+    (value, collect.out)
+}
+
+fn norm(v: impl Iterator<Item = f64>) -> f64 {
+    v.map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The largest relative error (in norm) of `got` against `want` over the parameters, and
+/// where it is.
+fn worst(got: &Gradients, want: &Gradients) -> (f64, String) {
+    let mut worst = (0.0, String::new());
+    for ((path, g), (_, w)) in got.iter().zip(want) {
+        let (Some(g), Some(w)) = (g, w) else {
+            assert!(
+                g.is_none() && w.is_none(),
+                "{path}: a gradient on one side only"
+            );
+            continue;
+        };
+        let scale = norm(w.iter().copied());
+        assert!(scale > 0.0, "{path}: zero gradient");
+        let err = norm(g.iter().zip(w).map(|(a, b)| a - b)) / scale;
+        if err > worst.0 {
+            worst = (err, path.clone());
+        }
+    }
+    worst
+}
+
+/// Checks the fused gradients against the burn-op reference on one batch: the reference in
+/// float64 is the oracle, the reference in float32 is shown beside it.
+fn check(
+    what: &str,
+    model: &Model<Train>,
+    config: &ModelConfig,
+    pairs: &Pairs<'_>,
+    seed: Option<u64>,
+) {
+    let (loss_f, fused) = loss_and_grads(model, config, pairs, Kernels::Fused, seed, DType::F32);
+    let (loss_r, reference) =
+        loss_and_grads(model, config, pairs, Kernels::TensorOps, seed, DType::F32);
+    let exact_model = to_f64(model, config);
+    let (loss_e, exact) = loss_and_grads(
+        &exact_model,
+        config,
+        pairs,
+        Kernels::TensorOps,
+        seed,
+        DType::F64,
+    );
+    let counted = exact.iter().filter(|(_, g)| g.is_some()).count();
+    let (fe, fe_at) = worst(&fused, &exact);
+    let (re, re_at) = worst(&reference, &exact);
+    let (fr, _) = worst(&fused, &reference);
+    eprintln!(
+        "{what}: loss {loss_f:.8} (fused) {loss_r:.8} (reference f32) {loss_e:.8} (reference f64); \
+         {counted} parameters; worst relative gradient error vs f64: fused {fe:.2e} ({fe_at}), \
+         f32 reference {re:.2e} ({re_at}); fused vs f32 reference {fr:.2e}"
+    );
+    assert!(
+        counted >= 20,
+        "{what}: only {counted} parameters have gradients"
+    );
+    // (Against float32: BCE's clamp at 1 - 1e-7 rounds differently in float64.)
+    assert!(
+        (loss_f - loss_r).abs() <= 1e-5 * loss_r.abs().max(1.0),
+        "{what}: loss {loss_f} vs {loss_r}"
+    );
+    assert!(
+        fe <= 1e-4,
+        "{what}: {fe_at} gradient off by {fe:.3e} relative"
+    );
+}
+
+fn random_pairs(config: &ModelConfig, seed: u64, count: usize) -> Vec<(ModelInput, ModelInput)> {
+    let mut r = rng(seed);
+    let n = config.encoder.node_num;
+    (0..count)
+        .map(|i| {
+            (
+                random_input(&mut r, n, n - i % 3, true),
+                random_input(&mut r, n, n - (i + 1) % 3, true),
+            )
+        })
+        .collect()
+}
+
+fn pairs(list: &[(ModelInput, ModelInput)]) -> Pairs<'_> {
+    Pairs {
+        first: list.iter().map(|p| &p.0).collect(),
+        second: list.iter().map(|p| &p.1).collect(),
+    }
+}
+
+#[test]
+fn fused_gradients_match_the_reference_on_every_variant() {
+    let device = Default::default();
+    for (i, config) in grid().into_iter().enumerate() {
+        let model = config.init::<Train>(&device);
+        let list = random_pairs(&config, 10 + i as u64, 4);
+        check(
+            &format!("variant {i}"),
+            &model,
+            &config,
+            &pairs(&list),
+            None,
+        );
+    }
+}
+
+#[test]
+fn fused_dropout_draws_the_reference_masks() {
+    let device = Default::default();
+    for config in [
+        ModelConfig::new(
+            EncoderConfig::paper()
+                .with_node_num(16)
+                .with_k(5)
+                .with_dropout(0.2),
+            ComparatorConfig::paper(),
+        ),
+        ModelConfig::new(
+            EncoderConfig::sgpr()
+                .with_node_num(16)
+                .with_k(5)
+                .with_dropout(0.2),
+            ComparatorConfig::sgpr(),
+        ),
+    ] {
+        let model = config.init::<Train>(&device);
+        let list = random_pairs(&config, 1, 4);
+        let batch = pairs(&list);
+        check("dropout 0.2", &model, &config, &batch, Some(77));
+        // The masks change the function, and another seed draws other masks.
+        let loss =
+            |seed| loss_and_grads(&model, &config, &batch, Kernels::Fused, seed, DType::F32).0;
+        let (a, b, c) = (loss(Some(77)), loss(Some(78)), loss(None));
+        assert!(a != b && a != c && b != c, "losses {a} {b} {c}");
+    }
+}
+
+/// The released checkpoint of `kind` on the first 16 published pairs.
+fn check_checkpoint(kind: ModelKind, checkpoint: &str, file: &str, dropout: f64) {
+    let (Some(ckpt), Some(file)) = (reference(checkpoint), reference(file)) else {
+        return;
+    };
+    let device = Default::default();
+    let (mut model, config) = load_checkpoint::<Train>(kind, &ckpt, &device).unwrap();
+    model.encoder.dropout = dropout;
+    let inputs = read_pairs(&file, &config.encoder.input_config()).unwrap();
+    let seed = (dropout > 0.0).then_some(5);
+    check(
+        &format!("{checkpoint}, dropout {dropout}"),
+        &model,
+        &config,
+        &pairs(&inputs[..16]),
+        seed,
+    );
+}
+
+#[test]
+fn fused_gradients_match_the_reference_on_the_released_paper_model() {
+    check_checkpoint(
+        ModelKind::Slc,
+        "checkpoints/slc_fusion_best.pth",
+        "vectors/slc_fusion_pairs.json",
+        0.0,
+    );
+    check_checkpoint(
+        ModelKind::Slc,
+        "checkpoints/slc_fusion_best.pth",
+        "vectors/slc_fusion_pairs.json",
+        0.05,
+    );
+}
+
+#[test]
+fn fused_gradients_match_the_reference_on_the_released_sgpr_model() {
+    check_checkpoint(
+        ModelKind::Sgpr,
+        "checkpoints/sgpr_model.pth",
+        "vectors/sgpr_pairs.json",
+        0.0,
+    );
+}
