@@ -4,17 +4,29 @@
 use crate::{Error, Result};
 use burn::prelude::*;
 
-/// Defines `$name`, which runs `$body` compiled for AVX2 when the CPU has it (wider vectors
-/// only: Rust does not contract `a * b + c` into FMA, so the results are the same bits).
+/// Defines `$name`, which runs `$body` compiled for AVX-512 or AVX2 when the CPU has them
+/// (wider vectors only: Rust does not contract `a * b + c` into FMA nor reorder sums, so the
+/// results are the same bits on every path).
 macro_rules! dispatch_wide {
     ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:ident) => {
         $(#[$meta])*
+        #[allow(clippy::too_many_arguments)]
         $vis fn $name($($arg: $ty),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             {
+                #[target_feature(enable = "avx512f")]
+                #[allow(clippy::too_many_arguments)]
+                fn wide512($($arg: $ty),*) -> $ret {
+                    $body($($arg),*)
+                }
                 #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
                 fn wide($($arg: $ty),*) -> $ret {
                     $body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU supports AVX-512F, checked just above.
+                    return unsafe { wide512($($arg),*) };
                 }
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU supports AVX2, checked just above.

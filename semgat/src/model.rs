@@ -4,6 +4,7 @@ use crate::branch::Kernels;
 use crate::comparator::{Comparator, ComparatorConfig};
 use crate::data::GraphBatch;
 use crate::encoder::{Encoder, EncoderConfig};
+use burn::module::{ModuleVisitor, Param};
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -44,16 +45,30 @@ impl ModelConfig {
         }
     }
 
-    /// Initialises the model with random weights.
+    /// Initialises the model with random weights (from the backend's seeded generator).
+    ///
+    /// burn draws a parameter on its first use; here every parameter is drawn at once, in
+    /// the module's order, so that a seed gives the same weights whichever kernels run first.
     pub fn init<B: Backend>(&self, device: &B::Device) -> Model<B> {
-        Model {
+        let model = Model {
             encoder: self.encoder.init(device),
             comparator: self
                 .comparator
                 .clone()
                 .with_vector_size(self.encoder.vector_size)
                 .init(device),
-        }
+        };
+        model.visit(&mut DrawNow);
+        model
+    }
+}
+
+/// Draws every parameter it visits.
+struct DrawNow;
+
+impl<B: Backend> ModuleVisitor<B> for DrawNow {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<B, D>>) {
+        param.val();
     }
 }
 

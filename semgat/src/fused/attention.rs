@@ -5,7 +5,7 @@
 //! `A V`; then the output projection. The weights `A` are recomputed in the backward pass
 //! instead of kept.
 
-use super::gemm::{Operand, add_bias, add_column_sums, matmul};
+use super::gemm::{Operand, add_bias, add_column_sums, matmul, matmul_strided};
 use crate::dropout::Mask;
 use crate::host::{dispatch_wide, softmax_columns};
 
@@ -62,7 +62,7 @@ pub(crate) fn forward(
     );
     add_bias(saved.qkv, w.in_b);
     let n = graphs.nodes;
-    let mut scratch = Scratch::new(n, w.e / w.heads);
+    let mut scratch = Scratch::new(n);
     for (g, (qkv, ctx)) in saved
         .qkv
         .chunks_exact(n * 3 * w.e)
@@ -73,7 +73,7 @@ pub(crate) fn forward(
             let mask = graphs
                 .mask
                 .map(|(m, first)| (m, ((first + g) * w.heads + h) * n * n));
-            head_forward(qkv, w.e, w.heads, h, n, mask, &mut scratch, ctx);
+            head_forward(qkv, w.e, w.heads, h, mask, &mut scratch, ctx);
         }
     }
     matmul(
@@ -85,125 +85,116 @@ pub(crate) fn forward(
     add_bias(out, w.out_b);
 }
 
-/// Per-head buffers, node-minor so that the inner loops run over the query nodes `i`.
+/// Per-head buffers: `[n (key j), n (query i)]` matrices, so that the softmax runs over the
+/// rows with the queries in the vector lanes.
 struct Scratch {
-    /// `[dh, n]`: the head's queries, scaled by `1 / sqrt(dh)`.
-    queries_t: Vec<f32>,
-    /// `[n (key j), n (query i)]`: the softmax weights `A^T`.
+    /// The softmax weights `A^T`.
     weights_t: Vec<f32>,
-    /// `[n, n]`: the weights after dropout.
+    /// The weights after dropout.
     dropped_t: Vec<f32>,
-    /// `[dh, n]`: the head's context, or its gradient.
-    context_t: Vec<f32>,
-    /// `[n, n]`: a gradient at the weights.
+    /// A gradient at the weights.
     grad_t: Vec<f32>,
-    /// `[dh, n]`: the gradient at the queries.
-    grad_q_t: Vec<f32>,
     max: Vec<f32>,
     sum: Vec<f32>,
 }
 
 impl Scratch {
-    fn new(n: usize, dh: usize) -> Self {
+    fn new(n: usize) -> Self {
         Scratch {
-            queries_t: vec![0f32; dh * n],
             weights_t: vec![0f32; n * n],
             dropped_t: vec![0f32; n * n],
-            context_t: vec![0f32; dh * n],
             grad_t: vec![0f32; n * n],
-            grad_q_t: vec![0f32; dh * n],
             max: vec![0f32; n],
             sum: vec![0f32; n],
         }
     }
 }
 
-/// The softmax weights of head `h` of one graph (`qkv` `[n, 3E]`) into `scratch`, and the
-/// weights after dropout (element `(i, j)` is mask element `first + i n + j`).
+/// Head `h`'s queries, keys or values (`part` 0, 1, 2) of one graph (`qkv` `[n, 3E]`) as an
+/// `[n, dh]` operand, or transposed.
+fn part<'a>(
+    qkv: &'a [f32],
+    e: usize,
+    dh: usize,
+    h: usize,
+    part: usize,
+    transposed: bool,
+) -> Operand<'a> {
+    let n = qkv.len() / (3 * e);
+    let data = &qkv[part * e + h * dh..];
+    if transposed {
+        Operand::strided(data, (dh, n), 1, 3 * e)
+    } else {
+        Operand::strided(data, (n, dh), 3 * e, 1)
+    }
+}
+
+/// The softmax weights of head `h` of one graph into `scratch`, and the weights after dropout
+/// (element `(i, j)` is mask element `first + i n + j`).
 #[inline(always)]
 fn weights(
     qkv: &[f32],
     e: usize,
     heads: usize,
     h: usize,
-    n: usize,
     mask: Option<(&Mask, usize)>,
     s: &mut Scratch,
 ) {
     let dh = e / heads;
+    let n = qkv.len() / (3 * e);
     let scale = 1.0 / (dh as f32).sqrt();
-    for (i, row) in qkv.chunks_exact(3 * e).enumerate() {
-        for d in 0..dh {
-            s.queries_t[d * n + i] = row[h * dh + d] * scale;
-        }
-    }
-    // weights_t[j][i] = q_i . k_j / sqrt(dh)
-    for (j, row) in qkv.chunks_exact(3 * e).enumerate() {
-        let key = &row[e + h * dh..e + (h + 1) * dh];
-        let st = &mut s.weights_t[j * n..(j + 1) * n];
-        st.fill(0.0);
-        for (d, &kd) in key.iter().enumerate() {
-            for (v, &q) in st.iter_mut().zip(&s.queries_t[d * n..(d + 1) * n]) {
-                *v += q * kd;
-            }
-        }
-    }
+    // weights_t[j][i] = k_j . q_i / sqrt(dh)
+    matmul_strided(
+        &mut s.weights_t,
+        n,
+        part(qkv, e, dh, h, 1, false),
+        part(qkv, e, dh, h, 0, true),
+        scale,
+        false,
+    );
     softmax_columns(&mut s.weights_t, n, n, &mut s.max, &mut s.sum);
     s.dropped_t.copy_from_slice(&s.weights_t);
     if let Some((mask, first)) = mask {
-        for j in 0..n {
-            for i in 0..n {
-                s.dropped_t[j * n + i] *= mask.value(first + i * n + j);
-            }
+        apply_mask_t(&mut s.dropped_t, n, mask, first);
+    }
+}
+
+/// Multiplies a `[j][i]` matrix by the mask of the `[i][j]` weights.
+fn apply_mask_t(values_t: &mut [f32], n: usize, mask: &Mask, first: usize) {
+    for (j, row) in values_t.chunks_exact_mut(n).enumerate() {
+        for (i, v) in row.iter_mut().enumerate() {
+            *v *= mask.value(first + i * n + j);
         }
     }
 }
 
-dispatch_wide! {
-    /// Head `h` of one graph: its context into `ctx` (`[n, E]`).
-    #[allow(clippy::too_many_arguments)]
-    fn head_forward(
-        qkv: &[f32],
-        e: usize,
-        heads: usize,
-        h: usize,
-        n: usize,
-        mask: Option<(&Mask, usize)>,
-        s: &mut Scratch,
-        ctx: &mut [f32],
-    ) -> () => head_forward_body
-}
-
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn head_forward_body(
+/// Head `h` of one graph: its context into `ctx` (`[n, E]`).
+fn head_forward(
     qkv: &[f32],
     e: usize,
     heads: usize,
     h: usize,
-    n: usize,
     mask: Option<(&Mask, usize)>,
     s: &mut Scratch,
     ctx: &mut [f32],
 ) {
     let dh = e / heads;
-    weights(qkv, e, heads, h, n, mask, s);
-    // context_t[d][i] = sum_j v_j[d] A'[i][j]
-    s.context_t.fill(0.0);
-    for (j, row) in qkv.chunks_exact(3 * e).enumerate() {
-        let value = &row[2 * e + h * dh..2 * e + (h + 1) * dh];
-        let wt = &s.dropped_t[j * n..(j + 1) * n];
-        for (d, &vd) in value.iter().enumerate() {
-            for (c, &a) in s.context_t[d * n..(d + 1) * n].iter_mut().zip(wt) {
-                *c += a * vd;
-            }
-        }
-    }
-    for (i, row) in ctx.chunks_exact_mut(e).enumerate() {
-        for d in 0..dh {
-            row[h * dh + d] = s.context_t[d * n + i];
-        }
-    }
+    let n = qkv.len() / (3 * e);
+    head_weights(qkv, e, heads, h, mask, s);
+    // ctx[i][h dh + d] = sum_j A'[i][j] v_j[d]
+    matmul_strided(
+        &mut ctx[h * dh..],
+        e,
+        Operand::transposed(&s.dropped_t, n, n),
+        part(qkv, e, dh, h, 2, false),
+        1.0,
+        false,
+    );
+}
+
+dispatch_wide! {
+    /// [`weights`], vectorised for the CPU.
+    fn head_weights(qkv: &[f32], e: usize, heads: usize, h: usize, mask: Option<(&Mask, usize)>, s: &mut Scratch) -> () => weights
 }
 
 /// The gradients of a self-attention's parameters (added to) and input.
@@ -247,7 +238,7 @@ pub(crate) fn backward(
     );
     add_column_sums(grads.out_b, g_out);
     let mut g_qkv = vec![0f32; rows * 3 * w.e];
-    let mut scratch = Scratch::new(n, w.e / w.heads);
+    let mut scratch = Scratch::new(n);
     for (g, ((qkv, g_ctx), g_qkv)) in qkv
         .chunks_exact(n * 3 * w.e)
         .zip(g_ctx.chunks_exact(n * w.e))
@@ -258,7 +249,7 @@ pub(crate) fn backward(
             let mask = graphs
                 .mask
                 .map(|(m, first)| (m, ((first + g) * w.heads + h) * n * n));
-            head_backward(qkv, g_ctx, w.e, w.heads, h, n, mask, &mut scratch, g_qkv);
+            head_backward(qkv, g_ctx, w.e, w.heads, h, mask, &mut scratch, g_qkv);
         }
     }
     if let Some(g_x) = grads.x {
@@ -278,111 +269,88 @@ pub(crate) fn backward(
     add_column_sums(grads.in_b, &g_qkv);
 }
 
-dispatch_wide! {
-    /// The gradient at head `h`'s queries, keys and values of one graph, from the gradient at
-    /// its context (`g_ctx` `[n, E]`), into `g_qkv` (`[n, 3E]`).
-    #[allow(clippy::too_many_arguments)]
-    fn head_backward(
-        qkv: &[f32],
-        g_ctx: &[f32],
-        e: usize,
-        heads: usize,
-        h: usize,
-        n: usize,
-        mask: Option<(&Mask, usize)>,
-        s: &mut Scratch,
-        g_qkv: &mut [f32],
-    ) -> () => head_backward_body
-}
-
+/// The gradient at head `h`'s queries, keys and values of one graph, from the gradient at its
+/// context (`g_ctx` `[n, E]`), into `g_qkv` (`[n, 3E]`).
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn head_backward_body(
+fn head_backward(
     qkv: &[f32],
     g_ctx: &[f32],
     e: usize,
     heads: usize,
     h: usize,
-    n: usize,
     mask: Option<(&Mask, usize)>,
     s: &mut Scratch,
     g_qkv: &mut [f32],
 ) {
     let dh = e / heads;
+    let n = qkv.len() / (3 * e);
     let scale = 1.0 / (dh as f32).sqrt();
-    weights(qkv, e, heads, h, n, mask, s);
-    // The context gradient, node-minor.
-    for (i, row) in g_ctx.chunks_exact(e).enumerate() {
-        for d in 0..dh {
-            s.context_t[d * n + i] = row[h * dh + d];
+    head_weights(qkv, e, heads, h, mask, s);
+    let g_ctx_h = |transposed: bool| {
+        if transposed {
+            Operand::strided(&g_ctx[h * dh..], (dh, n), 1, e)
+        } else {
+            Operand::strided(&g_ctx[h * dh..], (n, dh), e, 1)
         }
-    }
-    // grad_t[j][i] = dL/dA'[i][j] = v_j . g_ctx_i; g_v_j[d] = sum_i A'[i][j] g_ctx_i[d].
-    for (j, row) in qkv.chunks_exact(3 * e).enumerate() {
-        let value = &row[2 * e + h * dh..2 * e + (h + 1) * dh];
-        let gt = &mut s.grad_t[j * n..(j + 1) * n];
-        gt.fill(0.0);
-        for (d, &vd) in value.iter().enumerate() {
-            for (g, &c) in gt.iter_mut().zip(&s.context_t[d * n..(d + 1) * n]) {
-                *g += vd * c;
-            }
-        }
-        let wt = &s.dropped_t[j * n..(j + 1) * n];
-        let g_value = &mut g_qkv[j * 3 * e + 2 * e + h * dh..j * 3 * e + 2 * e + (h + 1) * dh];
-        for (d, gv) in g_value.iter_mut().enumerate() {
-            *gv = wt
-                .iter()
-                .zip(&s.context_t[d * n..(d + 1) * n])
-                .map(|(a, c)| a * c)
-                .sum();
-        }
-    }
-    // Through the dropout, then the softmax over the keys of each query.
+    };
+    // grad_t[j][i] = dL/dA'[i][j] = v_j . g_ctx_i
+    matmul_strided(
+        &mut s.grad_t,
+        n,
+        part(qkv, e, dh, h, 2, false),
+        g_ctx_h(true),
+        1.0,
+        false,
+    );
+    // g_v_j = sum_i A'[i][j] g_ctx_i
+    matmul_strided(
+        &mut g_qkv[2 * e + h * dh..],
+        3 * e,
+        Operand::new(&s.dropped_t, n, n),
+        g_ctx_h(false),
+        1.0,
+        false,
+    );
     if let Some((mask, first)) = mask {
-        for j in 0..n {
-            for i in 0..n {
-                s.grad_t[j * n + i] *= mask.value(first + i * n + j);
-            }
-        }
+        apply_mask_t(&mut s.grad_t, n, mask, first);
     }
-    let dot = &mut s.sum;
+    softmax_backward_t(&s.weights_t, n, &mut s.sum, &mut s.grad_t);
+    // grad_t now holds dL/dS^T, with S = q k^T / sqrt(dh).
+    matmul_strided(
+        &mut g_qkv[h * dh..],
+        3 * e,
+        Operand::transposed(&s.grad_t, n, n),
+        part(qkv, e, dh, h, 1, false),
+        scale,
+        false,
+    );
+    matmul_strided(
+        &mut g_qkv[e + h * dh..],
+        3 * e,
+        Operand::new(&s.grad_t, n, n),
+        part(qkv, e, dh, h, 0, false),
+        scale,
+        false,
+    );
+}
+
+dispatch_wide! {
+    /// The softmax's backward pass over the keys of each query, on `[j][i]` matrices:
+    /// `g <- A (g - sum_j A g)` per query `i`.
+    fn softmax_backward_t(weights_t: &[f32], n: usize, dot: &mut [f32], grad_t: &mut [f32]) -> () => softmax_backward_t_body
+}
+
+#[inline(always)]
+fn softmax_backward_t_body(weights_t: &[f32], n: usize, dot: &mut [f32], grad_t: &mut [f32]) {
     dot.fill(0.0);
-    for (wt, gt) in s.weights_t.chunks_exact(n).zip(s.grad_t.chunks_exact(n)) {
+    for (wt, gt) in weights_t.chunks_exact(n).zip(grad_t.chunks_exact(n)) {
         for ((d, &a), &g) in dot.iter_mut().zip(wt).zip(gt) {
             *d += a * g;
         }
     }
-    for (wt, gt) in s
-        .weights_t
-        .chunks_exact(n)
-        .zip(s.grad_t.chunks_exact_mut(n))
-    {
+    for (wt, gt) in weights_t.chunks_exact(n).zip(grad_t.chunks_exact_mut(n)) {
         for ((g, &a), &d) in gt.iter_mut().zip(wt).zip(dot.iter()) {
             *g = a * (*g - d);
-        }
-    }
-    // grad_t now holds dL/dS^T; S = q k^T / sqrt(dh).
-    s.grad_q_t.fill(0.0);
-    for (j, row) in qkv.chunks_exact(3 * e).enumerate() {
-        let key = &row[e + h * dh..e + (h + 1) * dh];
-        let gt = &s.grad_t[j * n..(j + 1) * n];
-        for (d, &kd) in key.iter().enumerate() {
-            for (g, &gs) in s.grad_q_t[d * n..(d + 1) * n].iter_mut().zip(gt) {
-                *g += gs * kd * scale;
-            }
-        }
-        let g_key = &mut g_qkv[j * 3 * e + e + h * dh..j * 3 * e + e + (h + 1) * dh];
-        for (d, gk) in g_key.iter_mut().enumerate() {
-            *gk = gt
-                .iter()
-                .zip(&s.queries_t[d * n..(d + 1) * n])
-                .map(|(g, q)| g * q)
-                .sum();
-        }
-    }
-    for (i, row) in g_qkv.chunks_exact_mut(3 * e).enumerate() {
-        for d in 0..dh {
-            row[h * dh + d] = s.grad_q_t[d * n + i];
         }
     }
 }

@@ -1,9 +1,12 @@
 //! The GAT layer's attention over the kNN edges, forward and backward, one chunk of graphs at
 //! a time (see [`crate::GatConv`] for the function).
 //!
-//! Per node `i` with projections `P = h W_c`, `Q = h W_n` (`[rows, F']`, head `z` owning
-//! channels `z c .. z c + c`) and scores `sp_i = P_i a`, `sq_j = Q_j a` per head:
-//! `alpha_ij = softmax_j(LeakyReLU(sp_i + sq_j))`, output `LeakyReLU(P_i + sum_j alpha_ij Q_j)`.
+//! Per node `i` with projections `P = h W_c`, `Q = h W_n` (`[rows, F']`) and scores
+//! `sp_i = P_i a`, `sq_j = Q_j a` per head: `alpha_ij = softmax_j(LeakyReLU(sp_i + sq_j))`,
+//! output `LeakyReLU(P_i + sum_j alpha_ij Q_j)`. Inside the kernels `P` and `Q` are kept in
+//! head-minor channel order (channel `t` of head `z` at `t H + z`, the layout of `a`), so
+//! that every loop runs over the heads with one weight per head and no sum runs across a
+//! vector; the layer's output is written in its own order (`z c + t`).
 
 use super::gemm::{Operand, matmul};
 use crate::host::{dispatch_wide, lrelu, softmax_columns};
@@ -23,6 +26,34 @@ impl GatShape {
     /// Output features `F'`.
     pub(crate) fn d_out(&self) -> usize {
         self.heads * self.channels
+    }
+
+    /// `[W_c | W_n]` (`[F, 2F']`, layer order) with both halves' columns in head-minor order.
+    pub(crate) fn head_minor(&self, w_cat: &[f32]) -> Vec<f32> {
+        let (h, c, d) = (self.heads, self.channels, self.d_out());
+        let mut out = vec![0f32; w_cat.len()];
+        for (src, dst) in w_cat.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
+            for z in 0..h {
+                for t in 0..c {
+                    dst[t * h + z] = src[z * c + t];
+                }
+            }
+        }
+        out
+    }
+
+    /// The inverse of [`GatShape::head_minor`].
+    pub(crate) fn layer_order(&self, w: &[f32]) -> Vec<f32> {
+        let (h, c, d) = (self.heads, self.channels, self.d_out());
+        let mut out = vec![0f32; w.len()];
+        for (src, dst) in w.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
+            for z in 0..h {
+                for t in 0..c {
+                    dst[z * c + t] = src[t * h + z];
+                }
+            }
+        }
+        out
     }
 }
 
@@ -53,27 +84,39 @@ impl<'a> Chunk<'a> {
     pub(crate) fn neighbour(&self, r: usize, m: usize) -> usize {
         (r / self.nodes) * self.nodes + self.neighbours[r * self.k + m] as usize
     }
+
+    /// The chunk rows of row `r`'s neighbours into `rows`.
+    #[inline(always)]
+    fn neighbour_rows(&self, r: usize, rows: &mut [usize]) {
+        let base = (r / self.nodes) * self.nodes;
+        for (o, &j) in rows
+            .iter_mut()
+            .zip(&self.neighbours[r * self.k..(r + 1) * self.k])
+        {
+            *o = base + j as usize;
+        }
+    }
 }
 
 /// What the forward pass of a chunk keeps for the backward pass.
 #[derive(Clone, Copy)]
 pub(crate) struct Saved<'a> {
-    /// `[rows, 2F']`: `P | Q`.
+    /// `[rows, 2F']`: `P | Q`, head-minor.
     pub y: &'a [f32],
     /// `[rows, 2H]`: `sp | sq`.
     pub scores: &'a [f32],
-    /// `[rows, F']`: the layer's output (before its batch norm).
+    /// `[rows, F']`: the layer's output (before its batch norm), layer order.
     pub z: &'a [f32],
 }
 
 /// The forward pass of a chunk: projections `y`, scores and output `z`.
 ///
-/// `h` is `[rows, F]`, `w_cat` `[F, 2F']` (`W_c | W_n`), `a` `[c, H]`.
+/// `h` is `[rows, F]`, `w` `[F, 2F']` (`W_c | W_n`, head-minor), `a` `[c, H]`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn forward(
     h: &[f32],
     shape: GatShape,
-    w_cat: &[f32],
+    w: &[f32],
     a: &[f32],
     chunk: Chunk<'_>,
     slope: f32,
@@ -86,72 +129,82 @@ pub(crate) fn forward(
     matmul(
         y,
         Operand::new(h, rows, shape.d_in),
-        Operand::new(w_cat, shape.d_in, 2 * d_out),
+        Operand::new(w, shape.d_in, 2 * d_out),
         false,
     );
     project_scores(y, shape, a, scores);
     aggregate(y, scores, shape, chunk, slope, z);
 }
 
-/// `scores[r] = [P_r a | Q_r a]` per head.
-fn project_scores(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) {
-    let (heads, c) = (shape.heads, shape.channels);
+dispatch_wide! {
+    /// `scores[r] = [P_r a | Q_r a]` per head.
+    fn project_scores(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) -> () => project_scores_body
+}
+
+#[inline(always)]
+fn project_scores_body(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) {
+    let heads = shape.heads;
     let d_out = shape.d_out();
     for (yr, sr) in y
         .chunks_exact(2 * d_out)
         .zip(scores.chunks_exact_mut(2 * heads))
     {
-        for (half, s) in sr.chunks_exact_mut(heads).enumerate() {
-            let v = &yr[half * d_out..(half + 1) * d_out];
-            for (zi, s) in s.iter_mut().enumerate() {
-                *s = (0..c).map(|t| v[zi * c + t] * a[t * heads + zi]).sum();
+        for (v, s) in yr.chunks_exact(d_out).zip(sr.chunks_exact_mut(heads)) {
+            s.fill(0.0);
+            for (vt, at) in v.chunks_exact(heads).zip(a.chunks_exact(heads)) {
+                for ((o, &x), &w) in s.iter_mut().zip(vt).zip(at) {
+                    *o += x * w;
+                }
             }
         }
     }
 }
 
-/// One row's attention: scores before the LeakyReLU and weights (`[k, H]`), and each
-/// channel's weight (`[k, F']`).
+/// One row's attention: its neighbours' rows, the scores before the LeakyReLU and the
+/// weights (both `[k, H]`).
 struct Attention {
+    rows: Vec<usize>,
     pre: Vec<f32>,
     alpha: Vec<f32>,
-    per_channel: Vec<f32>,
-    work: Vec<f32>,
+    max: Vec<f32>,
+    sum: Vec<f32>,
 }
 
 impl Attention {
     fn new(shape: GatShape, k: usize) -> Self {
         Attention {
+            rows: vec![0; k],
             pre: vec![0f32; k * shape.heads],
             alpha: vec![0f32; k * shape.heads],
-            per_channel: vec![0f32; k * shape.d_out()],
-            work: vec![0f32; 2 * shape.heads],
+            max: vec![0f32; shape.heads],
+            sum: vec![0f32; shape.heads],
         }
     }
 
     /// Computes the attention of row `r` from the chunk's scores.
     #[inline(always)]
-    fn of_row(&mut self, scores: &[f32], shape: GatShape, chunk: Chunk<'_>, r: usize, slope: f32) {
-        let heads = shape.heads;
+    fn of_row(&mut self, scores: &[f32], heads: usize, chunk: Chunk<'_>, r: usize, slope: f32) {
+        chunk.neighbour_rows(r, &mut self.rows);
         let sp = &scores[r * 2 * heads..r * 2 * heads + heads];
-        for m in 0..chunk.k {
-            let j = chunk.neighbour(r, m);
+        for ((&j, pre), alpha) in self
+            .rows
+            .iter()
+            .zip(self.pre.chunks_exact_mut(heads))
+            .zip(self.alpha.chunks_exact_mut(heads))
+        {
             let sq = &scores[j * 2 * heads + heads..(j + 1) * 2 * heads];
-            for zi in 0..heads {
-                let s = sp[zi] + sq[zi];
-                self.pre[m * heads + zi] = s;
-                self.alpha[m * heads + zi] = lrelu(s, slope);
+            for (((p, a), &x), &y) in pre.iter_mut().zip(alpha.iter_mut()).zip(sp).zip(sq) {
+                *p = x + y;
+                *a = lrelu(x + y, slope);
             }
         }
-        let (max, sum) = self.work.split_at_mut(heads);
-        softmax_columns(&mut self.alpha, chunk.k, heads, max, sum);
-        let (d_out, c) = (shape.d_out(), shape.channels);
-        for m in 0..chunk.k {
-            for zi in 0..heads {
-                let w = self.alpha[m * heads + zi];
-                self.per_channel[m * d_out + zi * c..m * d_out + (zi + 1) * c].fill(w);
-            }
-        }
+        softmax_columns(
+            &mut self.alpha,
+            chunk.k,
+            heads,
+            &mut self.max,
+            &mut self.sum,
+        );
     }
 }
 
@@ -176,22 +229,25 @@ fn aggregate_body(
     slope: f32,
     z: &mut [f32],
 ) {
-    let (d_out, k) = (shape.d_out(), chunk.k);
-    let mut att = Attention::new(shape, k);
+    let (d_out, heads, c) = (shape.d_out(), shape.heads, shape.channels);
+    let mut att = Attention::new(shape, chunk.k);
+    let mut acc = vec![0f32; d_out];
     for (r, out) in z.chunks_exact_mut(d_out).enumerate() {
-        att.of_row(scores, shape, chunk, r, slope);
+        att.of_row(scores, heads, chunk, r, slope);
         // The weights sum to one, so the centre term passes through unchanged.
-        out.copy_from_slice(&y[r * 2 * d_out..r * 2 * d_out + d_out]);
-        for m in 0..k {
-            let j = chunk.neighbour(r, m);
+        acc.copy_from_slice(&y[r * 2 * d_out..r * 2 * d_out + d_out]);
+        for (&j, alpha) in att.rows.iter().zip(att.alpha.chunks_exact(heads)) {
             let q = &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-            let w = &att.per_channel[m * d_out..(m + 1) * d_out];
-            for ((o, &wv), &qv) in out.iter_mut().zip(w).zip(q) {
-                *o += wv * qv;
+            for (acc_t, q_t) in acc.chunks_exact_mut(heads).zip(q.chunks_exact(heads)) {
+                for ((o, &w), &v) in acc_t.iter_mut().zip(alpha).zip(q_t) {
+                    *o += w * v;
+                }
             }
         }
-        for o in out.iter_mut() {
-            *o = lrelu(*o, slope);
+        for (t, acc_t) in acc.chunks_exact(heads).enumerate() {
+            for (zi, &v) in acc_t.iter().enumerate() {
+                out[zi * c + t] = lrelu(v, slope);
+            }
         }
     }
 }
@@ -200,8 +256,8 @@ fn aggregate_body(
 pub(crate) struct Grads<'a> {
     /// `[rows, F]`: the input gradient, when wanted (not for a branch's first layer).
     pub h: Option<&'a mut [f32]>,
-    /// `[F, 2F']`: added to.
-    pub w_cat: &'a mut [f32],
+    /// `[F, 2F']`, head-minor: added to.
+    pub w: &'a mut [f32],
     /// `[c, H]`: added to.
     pub a: &'a mut [f32],
 }
@@ -213,7 +269,7 @@ pub(crate) fn backward(
     saved: Saved<'_>,
     g_z: &[f32],
     shape: GatShape,
-    w_cat: &[f32],
+    w: &[f32],
     a: &[f32],
     chunk: Chunk<'_>,
     slope: f32,
@@ -229,12 +285,12 @@ pub(crate) fn backward(
         matmul(
             g_h,
             Operand::new(&g_y, rows, 2 * d_out),
-            Operand::transposed(w_cat, 2 * d_out, shape.d_in),
+            Operand::transposed(w, 2 * d_out, shape.d_in),
             false,
         );
     }
     matmul(
-        grads.w_cat,
+        grads.w,
         Operand::transposed(h, shape.d_in, rows),
         Operand::new(&g_y, rows, 2 * d_out),
         true,
@@ -269,17 +325,18 @@ fn scatter_grads_body(
     let mut dot = vec![0f32; heads];
     let mut g_acc = vec![0f32; d_out];
     let mut g_alpha = vec![0f32; k * heads];
-    let mut product = vec![0f32; d_out];
-    let rows = g_z.len() / d_out;
-    for r in 0..rows {
-        att.of_row(saved.scores, shape, chunk, r, slope);
-        // Through the output LeakyReLU (z and its argument share their sign).
-        for ((g, &gz), &zv) in g_acc
-            .iter_mut()
-            .zip(&g_z[r * d_out..(r + 1) * d_out])
-            .zip(&saved.z[r * d_out..(r + 1) * d_out])
-        {
-            *g = if zv >= 0.0 { gz } else { gz * slope };
+    for (r, (gz, zr)) in g_z
+        .chunks_exact(d_out)
+        .zip(saved.z.chunks_exact(d_out))
+        .enumerate()
+    {
+        att.of_row(saved.scores, heads, chunk, r, slope);
+        // Through the output LeakyReLU (z and its argument share their sign), to head-minor.
+        for zi in 0..heads {
+            for t in 0..c {
+                let (g, v) = (gz[zi * c + t], zr[zi * c + t]);
+                g_acc[t * heads + zi] = if v >= 0.0 { g } else { g * slope };
+            }
         }
         for (o, &g) in g_y[r * 2 * d_out..r * 2 * d_out + d_out]
             .iter_mut()
@@ -287,46 +344,74 @@ fn scatter_grads_body(
         {
             *o += g;
         }
-        for m in 0..k {
-            let j = chunk.neighbour(r, m);
+        for ((&j, alpha), ga) in att
+            .rows
+            .iter()
+            .zip(att.alpha.chunks_exact(heads))
+            .zip(g_alpha.chunks_exact_mut(heads))
+        {
             let q = &saved.y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-            for ((p, &g), &qv) in product.iter_mut().zip(&g_acc).zip(q) {
-                *p = g * qv;
+            ga.fill(0.0);
+            for (g_t, q_t) in g_acc.chunks_exact(heads).zip(q.chunks_exact(heads)) {
+                for ((o, &g), &v) in ga.iter_mut().zip(g_t).zip(q_t) {
+                    *o += g * v;
+                }
             }
-            for (zi, ga) in g_alpha[m * heads..(m + 1) * heads].iter_mut().enumerate() {
-                *ga = product[zi * c..(zi + 1) * c].iter().sum();
-            }
-            let w = &att.per_channel[m * d_out..(m + 1) * d_out];
-            for ((o, &wv), &g) in g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out]
-                .iter_mut()
-                .zip(w)
-                .zip(&g_acc)
-            {
-                *o += wv * g;
+            let g_q = &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
+            for (o_t, g_t) in g_q.chunks_exact_mut(heads).zip(g_acc.chunks_exact(heads)) {
+                for ((o, &w), &g) in o_t.iter_mut().zip(alpha).zip(g_t) {
+                    *o += w * g;
+                }
             }
         }
         // Softmax over the neighbours, then the score's LeakyReLU.
         dot.fill(0.0);
-        for m in 0..k {
-            for zi in 0..heads {
-                dot[zi] += att.alpha[m * heads + zi] * g_alpha[m * heads + zi];
+        for (alpha, ga) in att
+            .alpha
+            .chunks_exact(heads)
+            .zip(g_alpha.chunks_exact(heads))
+        {
+            for ((d, &w), &g) in dot.iter_mut().zip(alpha).zip(ga) {
+                *d += w * g;
             }
         }
-        for m in 0..k {
-            let j = chunk.neighbour(r, m);
-            for zi in 0..heads {
-                let at = m * heads + zi;
-                let g = att.alpha[at] * (g_alpha[at] - dot[zi]);
-                let g = if att.pre[at] >= 0.0 { g } else { g * slope };
-                g_scores[r * 2 * heads + zi] += g;
-                g_scores[j * 2 * heads + heads + zi] += g;
+        for (((&j, alpha), ga), pre) in att
+            .rows
+            .iter()
+            .zip(att.alpha.chunks_exact(heads))
+            .zip(g_alpha.chunks_exact_mut(heads))
+            .zip(att.pre.chunks_exact(heads))
+        {
+            for (((g, &w), &d), &p) in ga.iter_mut().zip(alpha).zip(&dot).zip(pre) {
+                let v = w * (*g - d);
+                *g = if p >= 0.0 { v } else { v * slope };
+            }
+            let g_sq = &mut g_scores[j * 2 * heads + heads..(j + 1) * 2 * heads];
+            for (o, &g) in g_sq.iter_mut().zip(ga.iter()) {
+                *o += g;
+            }
+            let g_sp = &mut g_scores[r * 2 * heads..r * 2 * heads + heads];
+            for (o, &g) in g_sp.iter_mut().zip(ga.iter()) {
+                *o += g;
             }
         }
     }
 }
 
-/// Adds the score gradients to `P | Q` (`sp = P a`, `sq = Q a`) and to `a`.
-fn fold_score_grads(
+dispatch_wide! {
+    /// Adds the score gradients to `P | Q` (`sp = P a`, `sq = Q a`) and to `a`.
+    fn fold_score_grads(
+        y: &[f32],
+        g_scores: &[f32],
+        shape: GatShape,
+        a: &[f32],
+        g_y: &mut [f32],
+        g_a: &mut [f32],
+    ) -> () => fold_score_grads_body
+}
+
+#[inline(always)]
+fn fold_score_grads_body(
     y: &[f32],
     g_scores: &[f32],
     shape: GatShape,
@@ -334,20 +419,32 @@ fn fold_score_grads(
     g_y: &mut [f32],
     g_a: &mut [f32],
 ) {
-    let (heads, c, d_out) = (shape.heads, shape.channels, shape.d_out());
+    let (heads, d_out) = (shape.heads, shape.d_out());
     for ((yr, gs), gy) in y
         .chunks_exact(2 * d_out)
         .zip(g_scores.chunks_exact(2 * heads))
         .zip(g_y.chunks_exact_mut(2 * d_out))
     {
-        for half in 0..2 {
-            let v = &yr[half * d_out..(half + 1) * d_out];
-            let g = &gs[half * heads..(half + 1) * heads];
-            let gv = &mut gy[half * d_out..(half + 1) * d_out];
-            for zi in 0..heads {
-                for t in 0..c {
-                    gv[zi * c + t] += g[zi] * a[t * heads + zi];
-                    g_a[t * heads + zi] += g[zi] * v[zi * c + t];
+        for ((v, g), gv) in yr
+            .chunks_exact(d_out)
+            .zip(gs.chunks_exact(heads))
+            .zip(gy.chunks_exact_mut(d_out))
+        {
+            for (((gv_t, v_t), a_t), ga_t) in gv
+                .chunks_exact_mut(heads)
+                .zip(v.chunks_exact(heads))
+                .zip(a.chunks_exact(heads))
+                .zip(g_a.chunks_exact_mut(heads))
+            {
+                for ((((o, &x), &w), ga), &gz) in gv_t
+                    .iter_mut()
+                    .zip(v_t)
+                    .zip(a_t)
+                    .zip(ga_t.iter_mut())
+                    .zip(g)
+                {
+                    *o += gz * w;
+                    *ga += gz * x;
                 }
             }
         }

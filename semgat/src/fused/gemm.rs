@@ -17,28 +17,35 @@ pub(crate) struct Operand<'a> {
 }
 
 impl<'a> Operand<'a> {
-    /// `data` holds the `rows x cols` matrix row-major.
-    pub(crate) fn new(data: &'a [f32], rows: usize, cols: usize) -> Self {
-        assert!(data.len() >= rows * cols, "operand shorter than its shape");
+    /// Element `(i, j)` of the `rows x cols` operand is `data[i * row_stride + j * col_stride]`.
+    pub(crate) fn strided(
+        data: &'a [f32],
+        (rows, cols): (usize, usize),
+        row_stride: usize,
+        col_stride: usize,
+    ) -> Self {
+        let last = (rows.max(1) - 1) * row_stride + (cols.max(1) - 1) * col_stride;
+        assert!(
+            rows == 0 || cols == 0 || last < data.len(),
+            "operand shorter than its shape"
+        );
         Operand {
             data,
             rows,
             cols,
-            row_stride: cols,
-            col_stride: 1,
+            row_stride,
+            col_stride,
         }
+    }
+
+    /// `data` holds the `rows x cols` matrix row-major.
+    pub(crate) fn new(data: &'a [f32], rows: usize, cols: usize) -> Self {
+        Self::strided(data, (rows, cols), cols, 1)
     }
 
     /// `data` holds the transpose (`cols x rows`, row-major) of the `rows x cols` operand.
     pub(crate) fn transposed(data: &'a [f32], rows: usize, cols: usize) -> Self {
-        assert!(data.len() >= rows * cols, "operand shorter than its shape");
-        Operand {
-            data,
-            rows,
-            cols,
-            row_stride: 1,
-            col_stride: rows,
-        }
+        Self::strided(data, (rows, cols), 1, rows)
     }
 
     fn at(&self, row: usize, col: usize) -> *const f32 {
@@ -51,15 +58,34 @@ const THREADING_SIZE: usize = 1 << 15;
 
 /// `out = a b`, or `out += a b` when `accumulate`; `out` is `a.rows x b.cols`, row-major.
 pub(crate) fn matmul(out: &mut [f32], a: Operand<'_>, b: Operand<'_>, accumulate: bool) {
+    let n = b.cols;
+    matmul_strided(out, n, a, b, 1.0, accumulate);
+}
+
+/// `out = alpha a b`, or `out += alpha a b` when `accumulate`; row `i` of the
+/// `a.rows x b.cols` product starts at `out[i * out_stride]`.
+pub(crate) fn matmul_strided(
+    out: &mut [f32],
+    out_stride: usize,
+    a: Operand<'_>,
+    b: Operand<'_>,
+    alpha: f32,
+    accumulate: bool,
+) {
     let (m, k, n) = (a.rows, a.cols, b.cols);
     assert_eq!(b.rows, k, "inner dimensions of a product");
-    assert!(out.len() >= m * n, "product output too short");
     if m == 0 || n == 0 {
         return;
     }
+    assert!(
+        n <= out_stride && out.len() >= (m - 1) * out_stride + n,
+        "product output too short"
+    );
     if k == 0 {
         if !accumulate {
-            out[..m * n].fill(0.0);
+            for row in out.chunks_mut(out_stride).take(m) {
+                row[..n].fill(0.0);
+            }
         }
         return;
     }
@@ -73,17 +99,17 @@ pub(crate) fn matmul(out: &mut [f32], a: Operand<'_>, b: Operand<'_>, accumulate
             let mb = block_m.min(m - m0);
             for n0 in (0..n).step_by(block_n) {
                 let nb = block_n.min(n - n0);
-                let c = out[m0 * n + n0..].as_mut_ptr();
+                let c = out[m0 * out_stride + n0..].as_mut_ptr();
                 // SAFETY: the operands cover rows m0..m0+mb / k0..k0+kb and columns
-                // k0..k0+kb / n0..n0+nb of their slices (checked by the slice indexing in
-                // `at` and the length asserts), and `c` addresses mb rows of stride n from
-                // (m0, n0) inside `out`, whose length was checked above.
+                // k0..k0+kb / n0..n0+nb of their slices (their last elements were checked
+                // in `Operand::strided`), and `c` addresses mb rows of stride out_stride
+                // from (m0, n0) inside `out`, whose length was checked above.
                 unsafe {
                     matrixmultiply::sgemm(
                         mb,
                         kb,
                         nb,
-                        1.0,
+                        alpha,
                         a.at(m0, k0),
                         a.row_stride as isize,
                         a.col_stride as isize,
@@ -92,7 +118,7 @@ pub(crate) fn matmul(out: &mut [f32], a: Operand<'_>, b: Operand<'_>, accumulate
                         b.col_stride as isize,
                         beta,
                         c,
-                        n as isize,
+                        out_stride as isize,
                         1,
                     );
                 }

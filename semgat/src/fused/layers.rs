@@ -113,6 +113,7 @@ pub(crate) fn forward(
     let chunks = |nb| Chunk::new(n, k, nb);
     let tape = match layer.conv {
         ConvPlan::Gat { a, shape, .. } => {
+            let w_cat = shape.head_minor(&w_cat);
             let mut scores = vec![0f32; rows * 2 * shape.heads];
             let mut z = vec![0f32; rows * d_out];
             h.par_chunks(tr * d_in)
@@ -231,6 +232,7 @@ pub(crate) fn backward(
     let map = &tape.map;
     let parts: Vec<Vec<Vec<f32>>> = match layer.conv {
         ConvPlan::Gat { a, shape, .. } => {
+            let w_cat = shape.head_minor(&w_cat);
             let (g_beta, g_gamma) = row_grad_sums(&tape.z, g_out, map, SLOPE_F32, mask, tr);
             add_norm_grads(&layer.norm, &g_beta, &g_gamma, grads);
             let grad = NormGrad::new(map, gamma, &g_beta, &g_gamma, rows);
@@ -256,7 +258,7 @@ pub(crate) fn backward(
                     let nb = &tape.neighbours.local[r0 * k..(r0 + rows_t) * k];
                     let grads = gat::Grads {
                         h: g_h,
-                        w_cat: &mut g_w,
+                        w: &mut g_w,
                         a: &mut g_a,
                     };
                     let h = &h[r0 * d_in..(r0 + rows_t) * d_in];
@@ -325,6 +327,11 @@ pub(crate) fn backward(
     };
     let mut total = sum_grads_in_order(parts).into_iter();
     if let Some(g_w) = total.next() {
+        let g_w = match layer.conv {
+            // The kernels' columns are head-minor.
+            ConvPlan::Gat { shape, .. } => shape.layer_order(&g_w),
+            ConvPlan::Edge { .. } => g_w,
+        };
         add_transform_grad(branch, layer, &g_w, grads);
     }
     if let (ConvPlan::Gat { a, .. }, Some(g_a)) = (layer.conv, total.next()) {

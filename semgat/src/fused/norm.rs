@@ -6,7 +6,7 @@
 
 use super::par::{GRAPHS_PER_TASK, sum_in_order};
 use crate::dropout::Mask;
-use crate::host::lrelu;
+use crate::host::{dispatch_wide, lrelu};
 use rayon::prelude::*;
 
 /// A batch norm's map and the statistics it came from.
@@ -163,6 +163,71 @@ impl NormGrad {
     }
 }
 
+/// The gradient at the map's output `v` of a row (`g_v`), from the row's input `x` and the
+/// gradient at the layer's output; `factors` receives the row's mask factors (elements
+/// `first..` of the mask) when there is one.
+#[inline(always)]
+fn row_grad_at_map(
+    x: &[f32],
+    g_out: &[f32],
+    map: &NormMap,
+    slope: f32,
+    mask: Option<(&Mask, usize)>,
+    factors: &mut [f32],
+    g_v: &mut [f32],
+) {
+    match mask {
+        Some((mask, first)) => {
+            for (c, f) in factors.iter_mut().enumerate() {
+                *f = mask.value(first + c);
+            }
+        }
+        None => factors.fill(1.0),
+    }
+    for c in 0..map.scale.len() {
+        let v = x[c] * map.scale[c] + map.shift[c];
+        g_v[c] = grad_at_map(g_out[c], v, factors[c], slope);
+    }
+}
+
+dispatch_wide! {
+    /// The batch sums `(g_beta, g_gamma)` of the rows of one task (elements `first..` of the
+    /// mask).
+    fn task_grad_sums(
+        x: &[f32],
+        g_out: &[f32],
+        map: &NormMap,
+        slope: f32,
+        mask: Option<(&Mask, usize)>,
+    ) -> (Vec<f64>, Vec<f64>) => task_grad_sums_body
+}
+
+#[inline(always)]
+fn task_grad_sums_body(
+    x: &[f32],
+    g_out: &[f32],
+    map: &NormMap,
+    slope: f32,
+    mask: Option<(&Mask, usize)>,
+) -> (Vec<f64>, Vec<f64>) {
+    let width = map.scale.len();
+    let (mut gb, mut gg) = (vec![0f64; width], vec![0f64; width]);
+    let (mut factors, mut g_v) = (vec![0f32; width], vec![0f32; width]);
+    for (r, (xr, gr)) in x
+        .chunks_exact(width)
+        .zip(g_out.chunks_exact(width))
+        .enumerate()
+    {
+        let mask = mask.map(|(m, first)| (m, first + r * width));
+        row_grad_at_map(xr, gr, map, slope, mask, &mut factors, &mut g_v);
+        for c in 0..width {
+            gb[c] += f64::from(g_v[c]);
+            gg[c] += f64::from(g_v[c] * map.standard(xr[c], c));
+        }
+    }
+    (gb, gg)
+}
+
 /// The batch sums `(g_beta, g_gamma)` of a row-wise batch norm followed by LeakyReLU and the
 /// mask, from its input `x` and the gradient at the layer's output.
 pub(crate) fn row_grad_sums(
@@ -179,26 +244,28 @@ pub(crate) fn row_grad_sums(
         .par_chunks(chunk)
         .zip(g_out.par_chunks(chunk))
         .enumerate()
-        .map(|(task, (x, g))| {
-            let (mut gb, mut gg) = (vec![0f64; width], vec![0f64; width]);
-            for (e, (&xv, &gv)) in x.iter().zip(g).enumerate() {
-                let c = e % width;
-                let factor = mask.map_or(1.0, |m| m.value(task * chunk + e));
-                let g_v = grad_at_map(gv, xv * map.scale[c] + map.shift[c], factor, slope);
-                gb[c] += f64::from(g_v);
-                gg[c] += f64::from(g_v * map.standard(xv, c));
-            }
-            (gb, gg)
-        })
+        .map(|(task, (x, g))| task_grad_sums(x, g, map, slope, mask.map(|m| (m, task * chunk))))
         .collect();
     let (gb, gg): (Vec<_>, Vec<_>) = parts.into_iter().unzip();
     (sum_in_order(gb, width), sum_in_order(gg, width))
 }
 
-/// The input gradient of a row-wise batch norm followed by LeakyReLU and the mask, for the
-/// rows `x` (elements `first..` of the mask).
+dispatch_wide! {
+    /// The input gradient of a row-wise batch norm followed by LeakyReLU and the mask, for
+    /// the rows `x` (elements `first..` of the mask).
+    pub(crate) fn row_input_grad(
+        x: &[f32],
+        g_out: &[f32],
+        map: &NormMap,
+        grad: &NormGrad,
+        slope: f32,
+        mask: Option<(&Mask, usize)>,
+        g_x: &mut [f32],
+    ) -> () => row_input_grad_body
+}
+
 #[inline(always)]
-pub(crate) fn row_input_grad(
+fn row_input_grad_body(
     x: &[f32],
     g_out: &[f32],
     map: &NormMap,
@@ -208,11 +275,18 @@ pub(crate) fn row_input_grad(
     g_x: &mut [f32],
 ) {
     let width = map.scale.len();
-    for (e, ((&xv, &gv), o)) in x.iter().zip(g_out).zip(g_x.iter_mut()).enumerate() {
-        let c = e % width;
-        let factor = mask.map_or(1.0, |(m, first)| m.value(first + e));
-        let g_v = grad_at_map(gv, xv * map.scale[c] + map.shift[c], factor, slope);
-        *o = grad.input(g_v, map.standard(xv, c), c);
+    let (mut factors, mut g_v) = (vec![0f32; width], vec![0f32; width]);
+    for (r, ((xr, gr), o)) in x
+        .chunks_exact(width)
+        .zip(g_out.chunks_exact(width))
+        .zip(g_x.chunks_exact_mut(width))
+        .enumerate()
+    {
+        let mask = mask.map(|(m, first)| (m, first + r * width));
+        row_grad_at_map(xr, gr, map, slope, mask, &mut factors, &mut g_v);
+        for c in 0..width {
+            o[c] = grad.input(g_v[c], map.standard(xr[c], c), c);
+        }
     }
 }
 

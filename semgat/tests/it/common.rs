@@ -116,3 +116,53 @@ impl ModuleMapper<Train> for ToF64 {
         })
     }
 }
+
+/// A model of `config` whose weights come from `seed` alone (burn's own initialisers draw
+/// from the backend's process-wide generator, which tests running in parallel share): every
+/// weight outside the batch norms uniform in `±sqrt(1.5 / (fan_in + fan_out))`, half of
+/// Xavier's bound so that random models seldom saturate the score's sigmoid.
+pub fn seeded_model(config: &ModelConfig, seed: u64) -> Model<Train> {
+    config
+        .init::<Train>(&Default::default())
+        .map(&mut SeededInit {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            path: Vec::new(),
+        })
+}
+
+struct SeededInit {
+    rng: ChaCha8Rng,
+    path: Vec<String>,
+}
+
+impl ModuleMapper<Train> for SeededInit {
+    fn enter_module(&mut self, name: &str, _container: &str) {
+        self.path.push(name.to_string());
+    }
+
+    fn exit_module(&mut self, _name: &str, _container: &str) {
+        self.path.pop();
+    }
+
+    fn map_float<const D: usize>(
+        &mut self,
+        param: Param<Tensor<Train, D>>,
+    ) -> Param<Tensor<Train, D>> {
+        if self.path.iter().any(|p| p == "norm") {
+            return param;
+        }
+        let dims = param.dims();
+        let fan_out = dims[D - 1];
+        let fan_in = if D > 1 { dims[D - 2] } else { 1 };
+        let bound = (1.5 / (fan_in + fan_out) as f32).sqrt();
+        let len: usize = dims.iter().product();
+        let values: Vec<f32> = (0..len)
+            .map(|_| self.rng.random_range(-bound..bound))
+            .collect();
+        param.map(|t| {
+            Tensor::<Train, D>::from_data(TensorData::new(values, dims), &t.device())
+                .detach()
+                .require_grad()
+        })
+    }
+}

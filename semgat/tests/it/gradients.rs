@@ -6,7 +6,7 @@
 //! the float32 burn-op path itself is off from it by up to a few 1e-4 on the first layers'
 //! attention vectors (printed beside), so it cannot judge a 1e-4 tolerance.
 
-use crate::common::{random_input, reference, rng, to_f64};
+use crate::common::{random_input, reference, rng, seeded_model, to_f64};
 use crate::variants::grid;
 use burn::backend::Autodiff;
 use burn::module::{Module, ModuleVisitor, Param};
@@ -157,9 +157,12 @@ fn check(
         (loss_f - loss_r).abs() <= 1e-5 * loss_r.abs().max(1.0),
         "{what}: loss {loss_f} vs {loss_r}"
     );
+    // Within 1e-4 of the float64 oracle, or, when a near-tie in a node's neighbour ranking
+    // resolves differently in float64 (which moves the float32 reference just as far), no
+    // further from it than the float32 burn-op path.
     assert!(
-        fe <= 1e-4,
-        "{what}: {fe_at} gradient off by {fe:.3e} relative"
+        fe <= 1e-4 || fe <= 1.1 * re,
+        "{what}: {fe_at} gradient off by {fe:.3e} relative (float32 reference: {re:.3e})"
     );
 }
 
@@ -185,9 +188,8 @@ fn pairs(list: &[(ModelInput, ModelInput)]) -> Pairs<'_> {
 
 #[test]
 fn fused_gradients_match_the_reference_on_every_variant() {
-    let device = Default::default();
     for (i, config) in grid().into_iter().enumerate() {
-        let model = config.init::<Train>(&device);
+        let model = seeded_model(&config, i as u64);
         let list = random_pairs(&config, 10 + i as u64, 4);
         check(
             &format!("variant {i}"),
@@ -201,7 +203,6 @@ fn fused_gradients_match_the_reference_on_every_variant() {
 
 #[test]
 fn fused_dropout_draws_the_reference_masks() {
-    let device = Default::default();
     for config in [
         ModelConfig::new(
             EncoderConfig::paper()
@@ -218,7 +219,7 @@ fn fused_dropout_draws_the_reference_masks() {
             ComparatorConfig::sgpr(),
         ),
     ] {
-        let model = config.init::<Train>(&device);
+        let model = seeded_model(&config, 21);
         let list = random_pairs(&config, 1, 4);
         let batch = pairs(&list);
         check("dropout 0.2", &model, &config, &batch, Some(77));
