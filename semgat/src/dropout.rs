@@ -64,12 +64,6 @@ impl Dropout {
     }
 }
 
-/// The dropout seed of optimiser step `step` of a run seeded with `seed`: pass it to
-/// [`crate::Model::forward_dropout`] so that a resumed run draws the masks it drew before.
-pub fn dropout_seed(seed: u64, step: u64) -> u64 {
-    mix(mix(seed ^ 0xd00d_f00d_5eed_0001).wrapping_add(step.wrapping_mul(GOLDEN)))
-}
-
 const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
 
 /// SplitMix64's finaliser.
@@ -195,8 +189,6 @@ mod tests {
             )
         );
         assert_ne!(a, draw(1, Site::PoolingAttention));
-        assert_ne!(dropout_seed(0, 0), dropout_seed(0, 1));
-        assert_ne!(dropout_seed(0, 5), dropout_seed(1, 5));
     }
 
     #[test]

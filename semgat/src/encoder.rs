@@ -234,7 +234,7 @@ impl<B: Backend> Encoder<B> {
     }
 
     /// Graph vectors of a batch in training, with dropout (rate [`Encoder::dropout`]) drawn
-    /// from `seed` (see [`crate::dropout_seed`]), [`Kernels::auto`].
+    /// from `seed` (see [`crate::training::step_seed`]), [`Kernels::auto`].
     ///
     /// # Shapes
     /// - output: `[batch, vector_size]`

@@ -10,6 +10,7 @@
 
 mod attention;
 mod branch;
+mod cached;
 pub mod checkpoint;
 mod comparator;
 mod data;
@@ -23,6 +24,7 @@ mod gat;
 mod host;
 pub mod inference;
 mod knn;
+mod lanes;
 mod model;
 mod norm;
 mod pooling;
@@ -30,9 +32,9 @@ pub mod training;
 
 pub use attention::{SelfAttention, SelfAttentionConfig};
 pub use branch::{Branch, BranchConfig, Conv, GraphLayer, Kernels};
+pub use cached::{HostComparator, HostQuery, HostVectors, MAX_SLICES};
 pub use comparator::{Comparator, ComparatorConfig, PreparedVectors};
 pub use data::{Geometry, GraphBatch};
-pub use dropout::dropout_seed;
 pub use edge_conv::{EdgeConv, EdgeConvConfig};
 pub use edge_order::EdgeOrder;
 pub use encoder::{Encoder, EncoderConfig, Fusion, FusionConv};

@@ -100,7 +100,7 @@ impl<B: Backend> Model<B> {
     }
 
     /// [`Model::forward`] in training, with the encoder's dropout drawn from `seed` (one seed
-    /// per optimiser step, see [`crate::dropout_seed`]).
+    /// per optimiser step, see [`crate::training::step_seed`]).
     ///
     /// # Panics
     /// When the backend cannot read a tensor back (see [`Encoder::try_forward`]).

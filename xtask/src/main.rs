@@ -1,7 +1,10 @@
 //! `cargo xtask`: the semloop command line. It parses flags and dispatches; the work lives in
 //! the library crates.
 
+mod bench;
+mod evaluate;
 mod graphs;
+mod model_arg;
 mod pairs;
 mod progress;
 mod render;
@@ -9,6 +12,7 @@ mod reproduce;
 mod score;
 mod sequence_args;
 mod simulate;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -38,6 +42,16 @@ enum Command {
     Render(render::Args),
     /// Score graph pairs with a checkpoint of the paper's model or SGPR.
     Score(score::Args),
+    /// Score a pair list with a checkpoint or Scan Context / ISC: scores.csv and metrics.json.
+    Evaluate(evaluate::Args),
+    /// Train a model (the paper's, SGPR, an ablation) with the published recipe.
+    Train(train::Args),
+    /// Measure the performance figures (training, encoding, comparisons, graphs, simulation,
+    /// memory) on this machine.
+    Bench(bench::Args),
+    /// One figure of `bench`, measured in a child process.
+    #[command(hide = true)]
+    BenchRow(bench::RowArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -48,5 +62,9 @@ fn main() -> anyhow::Result<()> {
         Command::Render(args) => render::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Score(args) => score::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::BenchRow(args) => bench::run_row(args),
     }
 }

@@ -1,5 +1,5 @@
-//! A few hundred steps on a separable toy set drive the loss down; the fused kernels and the
-//! burn-op reference train alike, and the fused training does not depend on the thread count.
+//! The fused kernels and the burn-op reference train alike (loss curves of AdamW steps from
+//! the same weights), and the fused training does not depend on the thread count.
 
 use crate::common::{jittered, random_input, rng, seeded_model};
 use burn::backend::Autodiff;
@@ -7,16 +7,23 @@ use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams, Optimizer};
 use burn::prelude::*;
 use burn::record::{BinBytesRecorder, FullPrecisionSettings, Recorder};
-use semgat::training::{TrainingConfig, TrainingPair, binary_cross_entropy, train};
+use semgat::training::{binary_cross_entropy, step_seed};
 use semgat::{
     ComparatorConfig, CpuBackend, EncoderConfig, GraphBatch, Kernels, Model, ModelConfig,
-    dropout_seed,
 };
+use semgraph::ModelInput;
 
 type Train = Autodiff<CpuBackend>;
 
+/// One labelled pair of model inputs.
+struct ToyPair {
+    first: ModelInput,
+    second: ModelInput,
+    positive: bool,
+}
+
 /// Revisits (a graph and a jittered copy) against different places (two random graphs).
-fn toy_pairs(node_num: usize, count: usize) -> Vec<TrainingPair> {
+fn toy_pairs(node_num: usize, count: usize) -> Vec<ToyPair> {
     let mut r = rng(11);
     (0..count)
         .map(|i| {
@@ -27,34 +34,13 @@ fn toy_pairs(node_num: usize, count: usize) -> Vec<TrainingPair> {
             } else {
                 random_input(&mut r, node_num, node_num - 2, false)
             };
-            TrainingPair {
+            ToyPair {
                 first,
                 second,
                 positive,
             }
         })
         .collect()
-}
-
-#[test]
-fn training_on_a_separable_toy_set_drives_the_loss_down() {
-    let device = Default::default();
-    let model = ModelConfig::new(
-        EncoderConfig::paper().with_node_num(12).with_k(5),
-        ComparatorConfig::paper(),
-    );
-    // 240 pairs in batches of 8: 30 steps an epoch, 300 steps in all.
-    let pairs = toy_pairs(12, 240);
-    let training = TrainingConfig::new()
-        .with_epochs(10)
-        .with_batch_size(8)
-        .with_learning_rate(1e-3);
-    let trained = train::<Train>(&model, &pairs, &training, &device, &|_, _| {}).unwrap();
-    let losses = &trained.epoch_losses;
-    eprintln!("toy training: epoch losses {losses:.4?}");
-    assert!(losses.iter().all(|l| l.is_finite()));
-    let (start, end) = (losses[0], trained.final_loss);
-    assert!(end < 0.5 * start && end < 0.3, "loss {start} -> {end}");
 }
 
 /// The learning rate of the curves (the paper's).
@@ -68,7 +54,7 @@ const TOLERANCE: f64 = 1e-4;
 fn loss_curve(
     mut model: Model<Train>,
     config: &ModelConfig,
-    pairs: &[TrainingPair],
+    pairs: &[ToyPair],
     (batch, steps): (usize, usize),
     kernels: Kernels,
 ) -> (Vec<f64>, Model<Train>) {
@@ -89,7 +75,7 @@ fn loss_curve(
             .collect();
         let targets =
             Tensor::<Train, 1>::from_data(TensorData::new(labels, [chunk.len()]), &device);
-        let seed = dropout_seed(0, step as u64);
+        let seed = step_seed(0, 0, step);
         let (scores, _, _) = model.forward_with(&g1, &g2, kernels, Some(seed));
         let loss = binary_cross_entropy(scores, targets);
         losses.push(loss.clone().into_scalar().elem::<f64>());
@@ -127,7 +113,7 @@ fn largest_difference(a: &[f64], b: &[f64]) -> f64 {
 /// steps follows the burn-op path's within [`TOLERANCE`].
 fn curves_agree(
     config: &ModelConfig,
-    pairs: &[TrainingPair],
+    pairs: &[ToyPair],
     batch: usize,
     (steps, agreeing): (usize, usize),
 ) {

@@ -1,27 +1,9 @@
 //! The command line as a user runs it: `--help` everywhere, and `graphs` / `pairs` on a small
 //! dataset written here (resumable, outputs readable by the libraries).
 
-use semgraph::calib::write_calib;
-use semgraph::labels::write_labels;
-use semgraph::math::Iso3;
-use semgraph::poses::write_poses;
-use semgraph::{Label, Scan};
+use crate::common::{write_dataset, xtask};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn xtask(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .expect("run xtask");
-    assert!(
-        out.status.success(),
-        "xtask {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use std::process::Command;
 
 #[test]
 fn every_command_has_help() {
@@ -33,48 +15,27 @@ fn every_command_has_help() {
         "render",
         "score",
         "reproduce",
+        "evaluate",
+        "train",
+        "bench",
     ] {
         assert!(top.contains(command), "`{command}` missing from:\n{top}");
         let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();
         assert!(help.contains("Usage"), "{command}: {help}");
     }
-}
-
-/// A sequence of `frames` scans of one car instance and a wall, 10 m apart along z.
-fn write_dataset(root: &Path, frames: usize) {
-    let seq = semgraph::dataset::SequenceDir::new(root, "00");
-    for f in 0..frames {
-        let mut xyz: Vec<[f32; 3]> = (0..200)
-            .map(|i| {
-                [
-                    5.0 + (i % 20) as f32 * 0.1,
-                    2.0 + (i / 20) as f32 * 0.1,
-                    -1.0,
-                ]
-            })
-            .collect();
-        let mut labels = vec![Label::new(10, 1); xyz.len()];
-        xyz.extend((0..400).map(|i| {
-            [
-                -10.0 + (i % 40) as f32 * 0.5,
-                12.0,
-                -1.5 + (i / 40) as f32 * 0.5,
-            ]
-        }));
-        labels.resize(xyz.len(), Label::new(50, 0));
-        Scan {
-            remission: vec![0.2; xyz.len()],
-            xyz,
-        }
-        .write(&seq.velodyne(f))
-        .unwrap();
-        write_labels(&seq.labels(f), &labels).unwrap();
+    let help = String::from_utf8(xtask(&["evaluate", "--help"]).stdout).unwrap();
+    for flag in [
+        "--graphs",
+        "--pairs",
+        "--checkpoint",
+        "--out",
+        "--model",
+        "--method",
+        "--dataset",
+        "--sequence",
+    ] {
+        assert!(help.contains(flag), "`{flag}` missing from:\n{help}");
     }
-    let poses: Vec<Iso3> = (0..frames)
-        .map(|f| Iso3::translation(0.0, 0.0, f as f64 * 10.0))
-        .collect();
-    write_poses(&seq.poses(), &poses).unwrap();
-    write_calib(&seq.calib(), &Iso3::identity()).unwrap();
 }
 
 /// `graphs --dataset DATASET --sequence 00 --out OUT`.
@@ -95,7 +56,7 @@ fn graphs_args<'a>(dataset: &'a Path, out: &'a Path) -> [&'a str; 7] {
 fn graphs_and_pairs_run_and_resume() {
     let dir = tempfile::tempdir().unwrap();
     let (dataset, graphs) = (dir.path().join("data"), dir.path().join("graphs"));
-    write_dataset(&dataset, 3);
+    write_dataset(&dataset, "00", 3);
     let args = graphs_args(&dataset, &graphs);
     let first = String::from_utf8(xtask(&args).stdout).unwrap();
     assert!(
@@ -136,7 +97,7 @@ fn graphs_and_pairs_run_and_resume() {
 fn bad_input_fails_with_the_file_named() {
     let dir = tempfile::tempdir().unwrap();
     let dataset = dir.path().join("data");
-    write_dataset(&dataset, 1);
+    write_dataset(&dataset, "00", 1);
     let bin = semgraph::dataset::SequenceDir::new(&dataset, "00").velodyne(0);
     std::fs::write(&bin, [0u8; 21]).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
@@ -149,4 +110,41 @@ fn bad_input_fails_with_the_file_named() {
         err.contains("000000.bin") && err.contains("not a multiple of 16"),
         "{err}"
     );
+}
+
+#[test]
+fn bench_quick_writes_every_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench.json");
+    let printed = xtask(&["bench", "--quick", "--out", out.to_str().unwrap()]);
+    let table = String::from_utf8(printed.stdout).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    for key in [
+        "train_pairs_per_s",
+        "encode_graphs_per_s",
+        "compare_per_s",
+        "graph_build_ms",
+        "sim_scans_per_s",
+        "train_peak_rss_bytes",
+    ] {
+        let value = json[key].as_f64().unwrap_or(f64::NAN);
+        assert!(value.is_finite() && value > 0.0, "{key} = {value}");
+    }
+    assert!(json["threads"].as_u64().unwrap() >= 1);
+    assert!(!json["cpu_model"].as_str().unwrap().is_empty());
+    assert_eq!(json["quick"], serde_json::Value::Bool(true));
+    // The one-core rows ran on one thread; the table shows each row's threads and target.
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    for row in rows {
+        let one_core = !matches!(
+            row["key"].as_str(),
+            Some("train_pairs_per_s" | "train_peak_rss_bytes")
+        );
+        if one_core {
+            assert_eq!(row["threads"], 1, "{row}");
+        }
+        assert!(table.contains(row["figure"].as_str().unwrap()), "{table}");
+    }
 }
