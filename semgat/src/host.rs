@@ -79,6 +79,11 @@ pub(crate) fn exp_nonpositive(x: f32) -> f32 {
 }
 
 /// In-place softmax of `k` rows of `width` values over the rows (per column).
+///
+/// The columns go in blocks of 16, each block's loops with a constant trip count, so that
+/// they compile to whole vectors whatever `width` is (a width known only at run time leaves
+/// short rows to narrow remainder loops). Every column is computed alone, so the blocking
+/// does not change a bit.
 #[inline(always)]
 pub(crate) fn softmax_columns(
     values: &mut [f32],
@@ -87,14 +92,39 @@ pub(crate) fn softmax_columns(
     max: &mut [f32],
     sum: &mut [f32],
 ) {
+    const BLOCK: usize = 16;
+    let whole = width - width % BLOCK;
+    for start in (0..whole).step_by(BLOCK) {
+        softmax_block::<BLOCK>(values, k, width, start, BLOCK, max, sum);
+    }
+    if whole < width {
+        softmax_block::<0>(values, k, width, whole, width - whole, max, sum);
+    }
+}
+
+/// [`softmax_columns`] on the columns `start..start + len`; `len` is `W` unless `W` is 0.
+#[inline(always)]
+fn softmax_block<const W: usize>(
+    values: &mut [f32],
+    k: usize,
+    width: usize,
+    start: usize,
+    len: usize,
+    max: &mut [f32],
+    sum: &mut [f32],
+) {
+    let len = if W == 0 { len } else { W };
+    let (max, sum) = (&mut max[start..start + len], &mut sum[start..start + len]);
+    let block = |r: usize| r * width + start..r * width + start + len;
     max.fill(f32::NEG_INFINITY);
-    for row in values.chunks_exact(width).take(k) {
-        for (m, &v) in max.iter_mut().zip(row) {
+    for r in 0..k {
+        for (m, &v) in max.iter_mut().zip(&values[block(r)]) {
             *m = m.max(v);
         }
     }
     sum.fill(0.0);
-    for row in values.chunks_exact_mut(width).take(k) {
+    for r in 0..k {
+        let row = &mut values[block(r)];
         for ((v, &m), s) in row.iter_mut().zip(max.iter()).zip(sum.iter_mut()) {
             *v = exp_nonpositive(*v - m);
             *s += *v;
@@ -103,8 +133,8 @@ pub(crate) fn softmax_columns(
     for s in sum.iter_mut() {
         *s = 1.0 / *s;
     }
-    for row in values.chunks_exact_mut(width).take(k) {
-        for (v, &s) in row.iter_mut().zip(sum.iter()) {
+    for r in 0..k {
+        for (v, &s) in values[block(r)].iter_mut().zip(sum.iter()) {
             *v *= s;
         }
     }

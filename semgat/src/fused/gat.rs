@@ -57,6 +57,26 @@ impl GatShape {
     }
 }
 
+/// Calls `$f::<H>` with the head count `H` as a constant for the common counts, so that the
+/// per-head loops compile to whole vectors (with a count known only at run time the compiler
+/// vectorises them for long runs and leaves 8 or 16 heads to a 4-lane remainder loop), and
+/// `$f::<0>` (the count read from the shape) otherwise. The same arithmetic either way.
+macro_rules! by_heads {
+    ($heads:expr, $f:ident($($arg:expr),* $(,)?)) => {
+        match $heads {
+            8 => $f::<8>($($arg),*),
+            16 => $f::<16>($($arg),*),
+            _ => $f::<0>($($arg),*),
+        }
+    };
+}
+
+/// The head count of a kernel specialised by [`by_heads`]: `H`, or the shape's when `H` is 0.
+#[inline(always)]
+fn heads_of<const H: usize>(shape: GatShape) -> usize {
+    if H == 0 { shape.heads } else { H }
+}
+
 /// One chunk of graphs: `rows = graphs * nodes` rows and each row's `k` neighbours (node
 /// indices within the row's graph).
 #[derive(Clone, Copy, Debug)]
@@ -143,8 +163,13 @@ dispatch_wide! {
 
 #[inline(always)]
 fn project_scores_body(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) {
-    let heads = shape.heads;
-    let d_out = shape.d_out();
+    by_heads!(shape.heads, project_scores_rows(y, shape, a, scores))
+}
+
+#[inline(always)]
+fn project_scores_rows<const H: usize>(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) {
+    let heads = heads_of::<H>(shape);
+    let d_out = heads * shape.channels;
     for (yr, sr) in y
         .chunks_exact(2 * d_out)
         .zip(scores.chunks_exact_mut(2 * heads))
@@ -198,12 +223,13 @@ impl Attention {
                 *a = lrelu(x + y, slope);
             }
         }
+        // (Sliced to `heads`, so that a constant head count bounds the loops.)
         softmax_columns(
             &mut self.alpha,
             chunk.k,
             heads,
-            &mut self.max,
-            &mut self.sum,
+            &mut self.max[..heads],
+            &mut self.sum[..heads],
         );
     }
 }
@@ -229,7 +255,23 @@ fn aggregate_body(
     slope: f32,
     z: &mut [f32],
 ) {
-    let (d_out, heads, c) = (shape.d_out(), shape.heads, shape.channels);
+    by_heads!(
+        shape.heads,
+        aggregate_rows(y, scores, shape, chunk, slope, z)
+    )
+}
+
+#[inline(always)]
+fn aggregate_rows<const H: usize>(
+    y: &[f32],
+    scores: &[f32],
+    shape: GatShape,
+    chunk: Chunk<'_>,
+    slope: f32,
+    z: &mut [f32],
+) {
+    let (heads, c) = (heads_of::<H>(shape), shape.channels);
+    let d_out = heads * c;
     let mut att = Attention::new(shape, chunk.k);
     let mut acc = vec![0f32; d_out];
     for (r, out) in z.chunks_exact_mut(d_out).enumerate() {
@@ -320,9 +362,27 @@ fn scatter_grads_body(
     g_y: &mut [f32],
     g_scores: &mut [f32],
 ) {
-    let (d_out, heads, c, k) = (shape.d_out(), shape.heads, shape.channels, chunk.k);
+    by_heads!(
+        shape.heads,
+        scatter_grads_rows(saved, g_z, shape, chunk, slope, g_y, g_scores)
+    )
+}
+
+#[inline(always)]
+fn scatter_grads_rows<const H: usize>(
+    saved: Saved<'_>,
+    g_z: &[f32],
+    shape: GatShape,
+    chunk: Chunk<'_>,
+    slope: f32,
+    g_y: &mut [f32],
+    g_scores: &mut [f32],
+) {
+    let (heads, c, k) = (heads_of::<H>(shape), shape.channels, chunk.k);
+    let d_out = heads * c;
     let mut att = Attention::new(shape, k);
-    let mut dot = vec![0f32; heads];
+    let mut dot_buffer = vec![0f32; heads];
+    let dot = &mut dot_buffer[..heads];
     let mut g_acc = vec![0f32; d_out];
     let mut g_alpha = vec![0f32; k * heads];
     for (r, (gz, zr)) in g_z
@@ -382,7 +442,7 @@ fn scatter_grads_body(
             .zip(g_alpha.chunks_exact_mut(heads))
             .zip(att.pre.chunks_exact(heads))
         {
-            for (((g, &w), &d), &p) in ga.iter_mut().zip(alpha).zip(&dot).zip(pre) {
+            for (((g, &w), &d), &p) in ga.iter_mut().zip(alpha).zip(dot.iter()).zip(pre) {
                 let v = w * (*g - d);
                 *g = if p >= 0.0 { v } else { v * slope };
             }
@@ -419,7 +479,23 @@ fn fold_score_grads_body(
     g_y: &mut [f32],
     g_a: &mut [f32],
 ) {
-    let (heads, d_out) = (shape.heads, shape.d_out());
+    by_heads!(
+        shape.heads,
+        fold_score_grads_rows(y, g_scores, shape, a, g_y, g_a)
+    )
+}
+
+#[inline(always)]
+fn fold_score_grads_rows<const H: usize>(
+    y: &[f32],
+    g_scores: &[f32],
+    shape: GatShape,
+    a: &[f32],
+    g_y: &mut [f32],
+    g_a: &mut [f32],
+) {
+    let heads = heads_of::<H>(shape);
+    let d_out = heads * shape.channels;
     for ((yr, gs), gy) in y
         .chunks_exact(2 * d_out)
         .zip(g_scores.chunks_exact(2 * heads))
