@@ -264,10 +264,10 @@ impl<B: Backend> Encoder<B> {
         dropout_seed: Option<u64>,
     ) -> Result<Tensor<B, 2>> {
         let dropout = Dropout::new(self.dropout, dropout_seed);
-        if kernels == Kernels::Fused {
-            if let Some(vectors) = crate::fused::encode(self, input, dropout) {
-                return vectors;
-            }
+        if kernels == Kernels::Fused
+            && let Some(vectors) = crate::fused::encode(self, input, dropout)
+        {
+            return vectors;
         }
         let nodes = self.nodes_reference(input, dropout)?;
         Ok(self.pooling.forward_reference(nodes, dropout))
