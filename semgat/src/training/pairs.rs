@@ -97,6 +97,25 @@ impl GraphPairs {
         Ok(())
     }
 
+    /// `count` pairs over `graphs` seeded random graphs of `nodes` nodes
+    /// ([`semgraph::synthetic::random_graphs`]): pair `i` joins graphs `2i` and `2i + 1`
+    /// (modulo `graphs`), every other pair labelled a revisit. A workload for throughput and
+    /// memory measurements; the labels carry no signal.
+    pub fn random(count: usize, graphs: usize, nodes: usize, seed: u64) -> Self {
+        let graphs = graphs.max(1);
+        let pairs = (0..count)
+            .map(|i| GraphPair {
+                first: (2 * i) % graphs,
+                second: (2 * i + 1) % graphs,
+                positive: i % 2 == 0,
+            })
+            .collect();
+        GraphPairs {
+            graphs: semgraph::synthetic::random_graphs(graphs, nodes, seed),
+            pairs,
+        }
+    }
+
     /// The graphs.
     pub fn graphs(&self) -> &[SemanticGraph] {
         &self.graphs

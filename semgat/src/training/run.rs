@@ -6,7 +6,7 @@ use super::progress::{BestEpoch, EpochReport, Progress};
 use super::session::{Session, train_epoch};
 use super::state::{RunFolder, RunState};
 use super::validation::{ValidationSet, validation_scores};
-use crate::encoder::Geometry;
+use crate::data::Geometry;
 use crate::model::{Model, ModelConfig};
 use crate::{Error, Result};
 use burn::module::AutodiffModule;

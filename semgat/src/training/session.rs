@@ -22,7 +22,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 /// Serialises the steps that seed burn's backend generator and draw from it (a process-wide
-/// generator): weight initialisation, and forward passes with dropout.
+/// generator): weight initialisation.
 static BACKEND_RNG: Mutex<()> = Mutex::new(());
 
 /// Runs `f` with the backend generator seeded with `seed`, no other run drawing meanwhile.
@@ -158,7 +158,7 @@ pub(crate) fn train_epoch<B: AutodiffBackend>(
         let batch = draw_batch::<B>(run.pairs, chunk, &config.encoder, draw, device)?;
         let dropout_seed =
             (config.encoder.dropout > 0.0).then(|| step_seed(training.seed, epoch, step));
-        let scores = forward_step(&model, &batch, dropout_seed, device);
+        let scores = forward_step(&model, &batch, dropout_seed);
         let loss = binary_cross_entropy(scores, batch.targets);
         let value = f64::from(loss.clone().into_scalar().elem::<f32>());
         if !value.is_finite() {
@@ -181,18 +181,15 @@ pub(crate) fn train_epoch<B: AutodiffBackend>(
     Ok((model, loss_sum / steps as f64))
 }
 
-/// The scores of one training step's forward pass. With a dropout seed (a model with
-/// dropout), the backend generator is seeded with it first, so that the masks are a function
-/// of (seed, epoch, step).
+/// The scores of one training step's forward pass; with a dropout seed (a model with
+/// dropout), the encoder's masks are drawn from it, a function of (seed, epoch, step).
 fn forward_step<B: AutodiffBackend>(
     model: &Model<B>,
     batch: &DrawnBatch<B>,
     dropout_seed: Option<u64>,
-    device: &B::Device,
 ) -> Tensor<B, 1> {
-    let forward = || model.forward(&batch.first, &batch.second).0;
     match dropout_seed {
-        Some(seed) => with_backend_seed::<B, _>(device, seed, forward),
-        None => forward(),
+        Some(seed) => model.forward_dropout(&batch.first, &batch.second, seed).0,
+        None => model.forward(&batch.first, &batch.second).0,
     }
 }

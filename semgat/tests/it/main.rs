@@ -3,5 +3,7 @@
 mod cached;
 mod checkpoints;
 mod common;
+mod gradients;
 mod parity;
+mod training;
 mod variants;

@@ -4,9 +4,9 @@ use super::Row;
 use anyhow::Context;
 use burn::backend::Autodiff;
 use burn::prelude::*;
-use semgat::training::{GraphPair, GraphPairs, Run, TrainingConfig};
+use semgat::training::{GraphPairs, Run, TrainingConfig};
 use semgat::{CpuBackend, ModelConfig};
-use semgraph::synthetic::{random_graphs, random_inputs, suburban_scan};
+use semgraph::synthetic::{random_inputs, suburban_scan};
 use semgraph::{GraphConfig, build_graph};
 use semsim::{LidarConfig, Trajectory, World, WorldConfig, simulate_scan};
 use std::hint::black_box;
@@ -40,50 +40,45 @@ fn median_seconds(
     Ok(times[times.len() / 2])
 }
 
-/// `count` seeded pairs drawn from 2 * `count` random 50-node graphs (at most 4,096 of them:
-/// the recipe redraws the nodes of a graph at every draw), every other one labelled a revisit.
-fn synthetic_pairs(count: usize, seed: u64) -> anyhow::Result<GraphPairs> {
-    let mut pairs = GraphPairs::new();
-    let graphs = random_graphs((2 * count).clamp(2, 4096), 50, seed);
-    let indices: Vec<usize> = graphs.into_iter().map(|g| pairs.push_graph(g)).collect();
-    for i in 0..count {
-        pairs.push_pair(GraphPair {
-            first: indices[(2 * i) % indices.len()],
-            second: indices[(2 * i + 1) % indices.len()],
-            positive: i % 2 == 0,
-        })?;
-    }
-    Ok(pairs)
-}
+/// Nodes of the synthetic training graphs: more than the paper's 50, so that every draw
+/// subsamples, as on real scans.
+const TRAIN_GRAPH_NODES: usize = 60;
 
-/// One epoch of the ordinary training entry point over `pairs` (the only call into
-/// training here, so that it follows that API).
-fn train_epoch(pairs: &GraphPairs, batch_size: usize) -> anyhow::Result<()> {
-    let training = TrainingConfig::new()
-        .with_epochs(1)
-        .with_batch_size(batch_size);
-    let model = ModelConfig::paper();
-    semgat::training::train::<Autodiff<CpuBackend>>(
-        &Run::new(&model, &training, pairs),
-        &Default::default(),
-        &mut |_| {},
-    )?;
+/// One epoch of the recipe's entry point over `pairs` in batches of `batch` (node
+/// subsampling and augmentation redrawn, AdamW step included), the paper's model.
+fn train_epoch(pairs: &GraphPairs, batch: usize) -> anyhow::Result<()> {
+    let config = ModelConfig::paper();
+    let training = TrainingConfig::new().with_epochs(1).with_batch_size(batch);
+    let run = Run::new(&config, &training, pairs);
+    semgat::training::train::<Autodiff<CpuBackend>>(&run, &Default::default(), &mut |_| {})?;
     Ok(())
 }
 
+/// `batch * steps` training pairs over as many graphs again.
+fn train_workload(batch: usize, steps: usize, seed: u64) -> GraphPairs {
+    GraphPairs::random(batch * steps, 2 * batch * steps, TRAIN_GRAPH_NODES, seed)
+}
+
 fn train_pairs_per_s(quick: bool) -> anyhow::Result<f64> {
-    let (batch, steps, reps) = if quick { (4, 1, 1) } else { (128, 2, 2) };
-    let pairs = synthetic_pairs(batch * steps, 1)?;
+    let (batch, steps, reps) = if quick { (4, 1, 1) } else { (128, 4, 2) };
+    let pairs = train_workload(batch, steps, 1);
     let seconds = median_seconds(reps, || train_epoch(&pairs, batch))?;
     Ok(pairs.len() as f64 / seconds)
 }
 
-/// The resident set of 36k training pairs plus a few training steps on them.
+/// The peak resident set of training while a set of 36k pairs over 5,000 graphs (the size of
+/// the published training lists of 01 03 04 09 10) is held: an epoch of a few steps of the
+/// recipe beside it (a step's memory does not grow with the epoch's length: batches are drawn
+/// one at a time).
 fn train_peak_rss_bytes(quick: bool) -> anyhow::Result<f64> {
-    let (count, batch, steps) = if quick { (64, 4, 1) } else { (36_000, 128, 2) };
-    let pairs = synthetic_pairs(count, 2)?;
-    train_epoch(&synthetic_pairs(batch * steps, 3)?, batch)?;
-    black_box(&pairs);
+    let (count, graphs, batch, steps) = if quick {
+        (64, 64, 4, 1)
+    } else {
+        (36_000, 5_000, 128, 2)
+    };
+    let held = GraphPairs::random(count, graphs, TRAIN_GRAPH_NODES, 2);
+    train_epoch(&train_workload(batch, steps, 3), batch)?;
+    black_box(&held);
     peak_rss_bytes()
 }
 
