@@ -188,6 +188,7 @@ fn pairs(list: &[(ModelInput, ModelInput)]) -> Pairs<'_> {
 
 #[test]
 fn fused_gradients_match_the_reference_on_every_variant() {
+    let _autodiff = crate::common::autodiff_lock();
     for (i, config) in grid().into_iter().enumerate() {
         let model = seeded_model(&config, i as u64);
         let list = random_pairs(&config, 10 + i as u64, 4);
@@ -203,6 +204,7 @@ fn fused_gradients_match_the_reference_on_every_variant() {
 
 #[test]
 fn fused_dropout_draws_the_reference_masks() {
+    let _autodiff = crate::common::autodiff_lock();
     for config in [
         ModelConfig::new(
             EncoderConfig::paper()
@@ -252,6 +254,7 @@ fn check_checkpoint(kind: ModelKind, checkpoint: &str, file: &str, dropout: f64)
 
 #[test]
 fn fused_gradients_match_the_reference_on_the_released_paper_model() {
+    let _autodiff = crate::common::autodiff_lock();
     check_checkpoint(
         ModelKind::Slc,
         "checkpoints/slc_fusion_best.pth",
@@ -268,6 +271,7 @@ fn fused_gradients_match_the_reference_on_the_released_paper_model() {
 
 #[test]
 fn fused_gradients_match_the_reference_on_the_released_sgpr_model() {
+    let _autodiff = crate::common::autodiff_lock();
     check_checkpoint(
         ModelKind::Sgpr,
         "checkpoints/sgpr_model.pth",

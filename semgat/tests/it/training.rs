@@ -154,6 +154,7 @@ fn curves_agree(
 /// full-size test below).
 #[test]
 fn fused_and_tensor_op_training_follow_the_same_loss_curve() {
+    let _autodiff = crate::common::autodiff_lock();
     let pairs = toy_pairs(10, 64);
     for dropout in [0.0, 0.05] {
         let encoder = EncoderConfig::paper()
@@ -169,6 +170,7 @@ fn fused_and_tensor_op_training_follow_the_same_loss_curve() {
 /// its curve drifts apart sooner (printed): the first ten of fifty steps agree.
 #[test]
 fn fused_and_tensor_op_sgpr_training_follow_the_same_first_steps() {
+    let _autodiff = crate::common::autodiff_lock();
     let encoder = EncoderConfig::sgpr().with_node_num(12).with_k(12);
     let config = ModelConfig::new(encoder, ComparatorConfig::sgpr());
     curves_agree(&config, &toy_pairs(12, 256), 32, (50, 10));
@@ -181,6 +183,7 @@ fn fused_and_tensor_op_sgpr_training_follow_the_same_first_steps() {
 #[test]
 #[ignore]
 fn full_size_fused_and_tensor_op_training_follow_the_same_loss_curve() {
+    let _autodiff = crate::common::autodiff_lock();
     let config = ModelConfig::new(
         EncoderConfig::paper().with_dropout(0.05),
         ComparatorConfig::paper(),
@@ -190,6 +193,7 @@ fn full_size_fused_and_tensor_op_training_follow_the_same_loss_curve() {
 
 #[test]
 fn fused_training_is_the_same_on_any_thread_count() {
+    let _autodiff = crate::common::autodiff_lock();
     let config = ModelConfig::new(
         EncoderConfig::paper()
             .with_node_num(16)

@@ -66,6 +66,7 @@ fn batch<B: Backend>(config: &ModelConfig, seed: u64, device: &B::Device) -> Gra
 
 #[test]
 fn every_variant_runs_forward_and_backward() {
+    let _autodiff = crate::common::autodiff_lock();
     let device = Default::default();
     for config in grid() {
         let model = config.init::<Train>(&device);
@@ -100,6 +101,7 @@ fn every_variant_runs_forward_and_backward() {
 
 #[test]
 fn fused_kernels_match_the_tensor_ops() {
+    let _autodiff = crate::common::autodiff_lock();
     let device = Default::default();
     for config in grid() {
         let model = config.init::<CpuBackend>(&device);
@@ -117,6 +119,7 @@ fn fused_kernels_match_the_tensor_ops() {
 
 #[test]
 fn cached_comparisons_match_the_pairwise_formula() {
+    let _autodiff = crate::common::autodiff_lock();
     let device = Default::default();
     for diff in [true, false] {
         let comparator = ComparatorConfig::new()

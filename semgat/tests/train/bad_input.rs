@@ -19,6 +19,7 @@ fn train_into(
 
 #[test]
 fn zero_epochs_and_empty_sets_are_errors_before_anything_is_written() {
+    let _autodiff = crate::common::autodiff_lock();
     let set = pairs(&places(4, 10, 0), 8, 0);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
@@ -54,6 +55,7 @@ fn zero_epochs_and_empty_sets_are_errors_before_anything_is_written() {
 
 #[test]
 fn a_checkpoint_of_another_model_or_setting_is_not_resumed_nor_overwritten() {
+    let _autodiff = crate::common::autodiff_lock();
     let set = pairs(&places(4, 10, 0), 8, 0);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");

@@ -44,3 +44,12 @@ pub fn weights<B: Backend>(model: &Model<B>) -> Vec<Vec<u32>> {
         .map(|t| t.iter().map(|v| v.to_bits()).collect())
         .collect()
 }
+
+/// Serialises the tests that run burn's autodiff: a `backward()` in one thread can free the
+/// graph another thread is still building (tracel-ai/burn#5573), which loses a gradient.
+/// Training itself runs one backward at a time; only tests run several at once.
+pub fn autodiff_lock() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}

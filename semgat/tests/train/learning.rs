@@ -9,6 +9,7 @@ use semgat::training::{Progress, Run, TrainingConfig, ValidationSet, train, vali
 
 #[test]
 fn training_beats_chance_on_held_out_places() {
+    let _autodiff = crate::common::autodiff_lock();
     let training_places = places(40, 20, 10);
     let held_out = places(20, 20, 11);
     let training_pairs = pairs(&training_places, 320, 12);

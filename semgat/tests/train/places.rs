@@ -125,6 +125,7 @@ pub fn chance_max_f1(labels: &[bool]) -> f64 {
 
 #[test]
 fn the_oracle_scores_ties_together() {
+    let _autodiff = crate::common::autodiff_lock();
     // Threshold 0.8 admits both 0.8s: P = 2/3, R = 1, F1 = 0.8; 0.9 alone: P = 1, R = 1/2.
     let labels = [true, false, true, false];
     assert!((max_f1(&[0.9, 0.8, 0.8, 0.1], &labels) - 0.8).abs() < 1e-12);

@@ -29,6 +29,7 @@ fn big_pair() -> GraphPairs {
 
 #[test]
 fn nodes_are_subsampled_anew_at_every_draw() {
+    let _autodiff = crate::common::autodiff_lock();
     let set = big_pair();
     let encoder = small_model().encoder; // 12 of the 30 nodes
     let (a, b) = draw_pair(&set, 0, &encoder, 3, 0, false);
@@ -47,6 +48,7 @@ fn nodes_are_subsampled_anew_at_every_draw() {
 
 #[test]
 fn drawn_pairs_are_augmented_in_geometry_only() {
+    let _autodiff = crate::common::autodiff_lock();
     let set = big_pair();
     let encoder = small_model().encoder;
     let (plain, _) = draw_pair(&set, 0, &encoder, 3, 0, false);
@@ -85,6 +87,7 @@ fn trains_one_epoch(model: &ModelConfig, set: &GraphPairs) {
 
 #[test]
 fn every_model_of_the_tables_trains_through_one_path() {
+    let _autodiff = crate::common::autodiff_lock();
     let world = places(6, 24, 4);
     let set = pairs(&world, 8, 5);
     trains_one_epoch(&small_model(), &set);

@@ -7,6 +7,7 @@ use semgat::training::{Progress, Run, TrainingConfig, ValidationSet, train};
 
 #[test]
 fn a_resumed_run_ends_with_the_weights_of_an_uninterrupted_one() {
+    let _autodiff = crate::common::autodiff_lock();
     let world = places(12, 20, 1);
     let (training_pairs, validation_pairs) = (pairs(&world, 48, 2), pairs(&world, 24, 3));
     let model = small_model_with(|e| e.with_dropout(0.05));
