@@ -36,11 +36,13 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     eprintln!("stage seconds: {:?}", run.seconds);
 
     // Held-out places: the drives of 01 and 08 both start at the origin, in worlds of their
-    // own, so the scans taken at the same pose see different places.
+    // own, so the scans taken at the same pose (up to the body's few-millimetre vibration)
+    // see different places.
     let graphs = dir.path().join("graphs/clean");
     let first = |s: &str| read_graph(&graph_path(&graphs, s, 0)).unwrap();
     let (train, test) = (first("01"), first("08"));
-    assert_eq!(train.pose, test.pose);
+    let (a, b) = (train.pose.unwrap(), test.pose.unwrap());
+    assert!((a.translation.vector - b.translation.vector).norm() < 0.05);
     assert_ne!(
         train.nodes, test.nodes,
         "the same place in training and test"
