@@ -105,7 +105,7 @@ pub fn ate(estimate: &[Iso3], reference: &[Iso3], alignment: Alignment) -> Resul
     let mean = errors.iter().sum::<f64>() / n;
     errors.sort_by(f64::total_cmp);
     let mid = errors.len() / 2;
-    let median = if errors.len() % 2 == 0 {
+    let median = if errors.len().is_multiple_of(2) {
         0.5 * (errors[mid - 1] + errors[mid])
     } else {
         errors[mid]
