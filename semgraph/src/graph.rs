@@ -25,6 +25,20 @@ impl Node {
         [lo.x, hi.x, lo.y, hi.y, lo.z, hi.z]
     }
 
+    /// A node of `class` with its centroid at `centre` and its box spanning `half` either
+    /// side of it, of `point_count` points and without a descriptor.
+    pub fn centred_box(class: u8, centre: [f32; 3], half: [f32; 3], point_count: usize) -> Node {
+        let [x, y, z] = centre;
+        let [hx, hy, hz] = half;
+        Node {
+            class,
+            centroid: Point3::new(x, y, z),
+            bbox: Node::bbox_from_channels([x - hx, x + hx, y - hy, y + hy, z - hz, z + hz]),
+            point_count,
+            descriptor: None,
+        }
+    }
+
     /// A box from the 6 bbox channels `[x_lo, x_hi, y_lo, y_hi, z_lo, z_hi]`.
     pub fn bbox_from_channels(c: [f32; 6]) -> Aabb {
         Aabb::new(

@@ -1,7 +1,6 @@
 //! Seeded synthetic inputs for benchmarks (criterion and `cargo xtask bench`): a labelled scan
 //! shaped like a suburban SemanticKITTI scan, random graphs and random model inputs.
 
-use crate::math::Point3;
 use crate::{Label, LabelledScan, ModelInput, Node, Scan, SemanticGraph};
 use rand::{Rng, SeedableRng};
 
@@ -192,20 +191,7 @@ pub fn random_graphs(count: usize, nodes: usize, seed: u64) -> Vec<SemanticGraph
                 .map(|_| {
                     let c: [f32; 3] = [(); 3].map(|_| rng.random_range(-40.0..40.0));
                     let h: [f32; 3] = [(); 3].map(|_| rng.random_range(0.2..3.0));
-                    Node {
-                        class: rng.random_range(0..12),
-                        centroid: Point3::new(c[0], c[1], c[2]),
-                        bbox: Node::bbox_from_channels([
-                            c[0] - h[0],
-                            c[0] + h[0],
-                            c[1] - h[1],
-                            c[1] + h[1],
-                            c[2] - h[2],
-                            c[2] + h[2],
-                        ]),
-                        point_count: 100,
-                        descriptor: None,
-                    }
+                    Node::centred_box(rng.random_range(0..12), c, h, 100)
                 })
                 .collect(),
             ..Default::default()

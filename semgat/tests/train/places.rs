@@ -6,7 +6,6 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use semgat::training::{GraphPair, GraphPairs};
-use semgraph::math::Point3;
 use semgraph::{Node, SemanticGraph};
 
 /// `count` places of `nodes` nodes each.
@@ -33,20 +32,7 @@ pub fn places(count: usize, nodes: usize, seed: u64) -> Vec<Vec<Node>> {
 
 /// A node of `class` centred at `c` with half-sizes `h`.
 pub fn node(class: u8, c: [f32; 3], h: [f32; 3]) -> Node {
-    Node {
-        class,
-        centroid: Point3::new(c[0], c[1], c[2]),
-        bbox: Node::bbox_from_channels([
-            c[0] - h[0],
-            c[0] + h[0],
-            c[1] - h[1],
-            c[1] + h[1],
-            c[2] - h[2],
-            c[2] + h[2],
-        ]),
-        point_count: 100,
-        descriptor: None,
-    }
+    Node::centred_box(class, c, h, 100)
 }
 
 /// One scan of `place`.
