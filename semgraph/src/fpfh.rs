@@ -2,10 +2,14 @@
 //! ablation: one 33-bin FPFH at the node's centroid, with the neighbourhood radius set to the
 //! farthest point (so every point of the node is a neighbour) and normals from 30 neighbours.
 //!
-//! The neighbours' own SPFHs use their 30 nearest neighbours (the normal neighbourhood), which
-//! keeps the cost linear in the node size.
+//! The node's points are first reduced to one per 0.25 m voxel (their centroid), as Open3D's
+//! FPFH pipelines downsample before estimating normals: a 20,000-point building then costs
+//! what a few thousand points cost, and the descriptor no longer depends on how densely the
+//! sensor sampled the object. The neighbours' own SPFHs use their 30 nearest neighbours (the
+//! normal neighbourhood), which keeps the cost linear in the number of voxels.
 
 use crate::math::{Point3, Vector3};
+use crate::voxel::voxel_centroids;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Matrix3, SymmetricEigen};
 use std::num::NonZeroUsize;
@@ -14,12 +18,19 @@ use std::num::NonZeroUsize;
 pub const FPFH_LEN: usize = 33;
 const BINS: usize = 11;
 const NORMAL_NEIGHBOURS: usize = 30;
+/// Edge of the voxels the points are reduced to, in metres.
+pub const FPFH_VOXEL: f32 = 0.25;
 
-/// The FPFH of `points` at `keypoint` (usually their centroid). Normals are oriented towards
-/// the sensor at the origin. Fewer than three points give an all-zero descriptor.
+/// The FPFH of `points` at `keypoint` (usually their centroid), on their [`FPFH_VOXEL`]
+/// centroids. Normals are oriented towards the sensor at the origin. Fewer than three voxels
+/// give an all-zero descriptor.
 pub fn fpfh_descriptor(points: &[[f32; 3]], keypoint: &Point3) -> [f32; FPFH_LEN] {
     let mut out = [0.0; FPFH_LEN];
-    let Ok(tree) = ImmutableKdTree::<f32, 3>::new_from_slice(points) else {
+    let points: Vec<[f32; 3]> = voxel_centroids(points.iter().map(|&p| (p, ())), FPFH_VOXEL)
+        .into_iter()
+        .map(|(p, ())| p)
+        .collect();
+    let Ok(tree) = ImmutableKdTree::<f32, 3>::new_from_slice(&points) else {
         return out;
     };
     if points.len() < 3 {

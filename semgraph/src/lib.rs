@@ -33,11 +33,12 @@ pub mod robustness;
 pub mod scan;
 pub mod shared;
 pub mod synthetic;
+pub mod voxel;
 
 pub use classes::{ClassMap, NodeClassSpec, Segmentation};
 pub use cluster::{ClusterParams, euclidean_clusters};
 pub use error::{Error, Result};
-pub use fpfh::{FPFH_LEN, fpfh_descriptor};
+pub use fpfh::{FPFH_LEN, FPFH_VOXEL, fpfh_descriptor};
 pub use graph::{Edge, Node, SemanticGraph};
 pub use graph_builder::{Descriptor, GraphConfig, build_graph};
 pub use input::{BBOX_CHANNELS, CENTROID_CHANNELS, InputConfig, ModelInput};

@@ -1,7 +1,7 @@
 //! Labelled point clouds: the feature points of a scan or a map, with one matching label each.
 
 use crate::math::Iso3;
-use rustc_hash::FxHashMap;
+use semgraph::voxel::voxel_centroids;
 
 /// Points with a matching label each (see [`crate::ClassPolicy`]).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -54,44 +54,13 @@ impl LabelledCloud {
     /// One point per occupied (voxel, label) cell: the centroid of its points, in the order
     /// the cells were first met.
     pub fn voxel_downsampled(&self, voxel: f32) -> LabelledCloud {
-        let mut cells: FxHashMap<([i32; 3], u8), usize> = FxHashMap::default();
-        let mut sums: Vec<([f64; 3], u32, u8)> = Vec::new();
-        for (p, &label) in self.points.iter().zip(&self.labels) {
-            let slot = *cells
-                .entry((voxel_key(p, voxel), label))
-                .or_insert_with(|| {
-                    sums.push(([0.0; 3], 0, label));
-                    sums.len() - 1
-                });
-            let (sum, count, _) = &mut sums[slot];
-            for (s, v) in sum.iter_mut().zip(p) {
-                *s += f64::from(*v);
-            }
-            *count += 1;
-        }
+        let tagged = self.points.iter().copied().zip(self.labels.iter().copied());
         let mut out = LabelledCloud::default();
-        for (sum, count, label) in sums {
-            let n = f64::from(count);
-            out.push(
-                [
-                    (sum[0] / n) as f32,
-                    (sum[1] / n) as f32,
-                    (sum[2] / n) as f32,
-                ],
-                label,
-            );
+        for (p, label) in voxel_centroids(tagged, voxel) {
+            out.push(p, label);
         }
         out
     }
-}
-
-/// The integer cell of a point in a grid of `voxel`-metre cubes.
-pub(crate) fn voxel_key(p: &[f32; 3], voxel: f32) -> [i32; 3] {
-    [
-        (p[0] / voxel).floor() as i32,
-        (p[1] / voxel).floor() as i32,
-        (p[2] / voxel).floor() as i32,
-    ]
 }
 
 #[cfg(test)]

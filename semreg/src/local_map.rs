@@ -1,10 +1,11 @@
 //! The local map of scan-to-map odometry: edge and surface points in the world frame, kept
 //! on voxel grids (a few points per voxel and label) and cropped around the sensor.
 
-use crate::cloud::{LabelledCloud, voxel_key};
+use crate::cloud::LabelledCloud;
 use crate::features::Features;
 use crate::registration::Target;
 use rustc_hash::FxHashMap;
+use semgraph::voxel::voxel_key;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the local map.
