@@ -6,6 +6,7 @@ mod common;
 mod evaluate;
 mod kill_resume;
 mod odometry;
+mod reproduce_dataset;
 mod reproduce_errors;
 mod reproduce_quick;
 mod resource_bounds;
