@@ -7,6 +7,7 @@
 //!   each label a residual weight (or, for the F-LOAM-like variant, none of that);
 //! - [`split_rings`] and [`extract_features`]: rings from vertical angles, F-LOAM edge and
 //!   surface features;
+//! - [`deskewed`]: the features moved to the scan's timestamp under constant velocity;
 //! - [`register`]: same-label point-to-line / point-to-plane Gauss-Newton over SE(3) with a
 //!   Huber kernel, and its [`Fitness`];
 //! - [`Odometry`]: scan-to-map odometry on a [`LocalMap`];
@@ -19,6 +20,7 @@
 
 mod cloud;
 mod correspondence;
+mod deskew;
 mod eigen3;
 mod error;
 mod features;
@@ -41,6 +43,7 @@ mod uncertainty;
 
 pub use cloud::LabelledCloud;
 pub use correspondence::{LabelIndex, Line, Plane, fit_line, fit_plane};
+pub use deskew::{Deskew, deskewed, sweep_fraction};
 pub use error::{Error, Result};
 pub use features::{FeatureConfig, Features, extract_features};
 pub use fitness::{Fitness, FitnessThresholds};

@@ -1,6 +1,7 @@
 //! Scan-to-map odometry: preprocess, extract features, predict with constant velocity,
 //! register to the local map, update the map.
 
+use crate::deskew::{Deskew, deskewed};
 use crate::features::{FeatureConfig, Features, extract_features};
 use crate::fitness::Fitness;
 use crate::local_map::{LocalMap, LocalMapConfig};
@@ -23,10 +24,12 @@ pub struct OdometryConfig {
     pub registration: RegistrationConfig,
     /// The local map.
     pub map: LocalMapConfig,
+    /// Motion compensation of each scan's features.
+    pub deskew: Deskew,
 }
 
 impl Default for OdometryConfig {
-    /// The HDL-64E and F-LOAM's settings.
+    /// The HDL-64E and F-LOAM's settings, deskewed.
     fn default() -> Self {
         OdometryConfig {
             beams: BeamLayout::hdl64(),
@@ -34,6 +37,7 @@ impl Default for OdometryConfig {
             features: FeatureConfig::default(),
             registration: RegistrationConfig::default(),
             map: LocalMapConfig::default(),
+            deskew: Deskew::default(),
         }
     }
 }
@@ -43,7 +47,8 @@ impl Default for OdometryConfig {
 pub struct OdometryStep {
     /// The scan's pose in the frame of the first scan.
     pub pose: Iso3,
-    /// The scan's features in its own frame (kept for loop closure).
+    /// The scan's features in its own frame at its timestamp (deskewed as configured; kept
+    /// for loop closure).
     pub features: Features,
     /// The registration's fitness (`None` for the first scan and failed registrations).
     pub fitness: Option<Fitness>,
@@ -63,16 +68,23 @@ pub fn scan_features(
     extract_features(&rings, &config.features)
 }
 
+/// The last frame's motion `T₀⁻¹ T₁` (the identity before the second scan).
+fn last_motion(poses: &[Iso3]) -> Iso3 {
+    match poses {
+        [.., before, last] => renormalized(before.inverse() * last),
+        _ => Iso3::identity(),
+    }
+}
+
 /// The constant-velocity prediction of the next pose from the poses so far: the last
 /// motion `T₀⁻¹ T₁` repeated (identity before the first scan, the last pose after it).
 fn constant_velocity(poses: &[Iso3]) -> Iso3 {
-    match poses {
-        [] => Iso3::identity(),
-        [only] => *only,
+    match poses.last() {
+        None => Iso3::identity(),
         // Renormalised: the product squares the quaternion's norm error, which then grows by
         // 1 + √2 a frame through the chain of predictions (|q| = 0.82 by frame 40 of
         // simulated KITTI 00 before this was done, scaling every point by |q|²).
-        [.., before, last] => renormalized(last * (before.inverse() * last)),
+        Some(last) => renormalized(last * last_motion(poses)),
     }
 }
 
@@ -111,8 +123,13 @@ impl Odometry {
     /// keeps the predicted pose and says why in [`OdometryStep::low_confidence`]; poses are
     /// never NaN.
     pub fn step(&mut self, scan: &LabelledScan) -> OdometryStep {
-        // Features of the scan (dynamic classes removed, rings, curvature, voxel grids).
+        // Features of the scan (dynamic classes removed, rings, curvature, voxel grids),
+        // moved to the scan's timestamp along the last frame's motion.
         let features = scan_features(scan, &self.config, &self.policy);
+        let features = match self.config.deskew {
+            Deskew::Off => features,
+            Deskew::ConstantVelocity => deskewed(&features, &last_motion(&self.poses)),
+        };
         // Constant-velocity prediction.
         let predicted = constant_velocity(&self.poses);
         // Scan-to-map registration.

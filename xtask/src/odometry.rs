@@ -53,6 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "sequence": reg.sequence,
         "simulated": reg.simulate,
         "variant": variant,
+        "deskew": !reg.no_deskew,
         "frames": frames.len(),
         "first_frame": frames[0],
         "scans_per_second": hz,

@@ -5,7 +5,7 @@ use crate::simulate::{load_trajectory, parse_range, set_phenomena};
 use anyhow::{Context, bail};
 use semgraph::ClassMap;
 use semgraph::dataset::SequenceDir;
-use semreg::{BeamLayout, ClassPolicy, DatasetScans, OdometryConfig, ScanSource, SemanticConfig};
+use semreg::{BeamLayout, ClassPolicy, Deskew, DatasetScans, OdometryConfig, ScanSource, SemanticConfig};
 use semsim::{LidarConfig, SequenceOptions, WorldConfig};
 use std::ops::Range;
 use std::path::PathBuf;
@@ -56,6 +56,10 @@ pub struct RegistrationArgs {
     /// The F-LOAM-like variant: no class removal, no same-label matching, no class weights.
     #[arg(long)]
     pub no_semantics: bool,
+    /// Register the scans as measured, without moving each point to the scan's timestamp
+    /// along the last frame's motion (deskewing is on by default).
+    #[arg(long)]
+    pub no_deskew: bool,
 }
 
 /// The scans to process and the ground truth to score them against.
@@ -76,6 +80,11 @@ impl RegistrationArgs {
         };
         Ok(OdometryConfig {
             beams,
+            deskew: if self.no_deskew {
+                Deskew::Off
+            } else {
+                Deskew::ConstantVelocity
+            },
             ..OdometryConfig::default()
         })
     }

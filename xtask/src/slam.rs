@@ -113,6 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "sequence": reg.sequence,
         "simulated": reg.simulate,
         "variant": if reg.no_semantics { "geometric" } else { "semantic" },
+        "deskew": !reg.no_deskew,
         "frames": frames.len(),
         "keyframes": result.keyframe_frames.len(),
         "loops": result.loops.len(),

@@ -4,6 +4,7 @@
 #[path = "../../benches/common.rs"]
 mod common;
 
+mod deskew;
 mod g2o;
 mod odometry;
 mod pose_graph;
