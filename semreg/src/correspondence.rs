@@ -63,10 +63,12 @@ impl LabelIndex {
     ) -> Option<[Vec3; K]> {
         let tree = self.trees.get(usize::from(label))?.as_ref()?;
         let k = NonZeroUsize::new(K)?;
+        // The radius bound prunes the search (and gives fewer than K beyond it).
         let found = tree
             .tree
             .query(q)
             .nearest_n::<SquaredEuclidean<f32>>(k)
+            .within(max_distance_sq)
             .execute();
         let mut out = [Vec3::zeros(); K];
         let mut count = 0;

@@ -80,7 +80,7 @@ mod tests {
         for world in [
             Vec3::new(0.3, 12.0, 1.0),
             Vec3::new(-5.0, -7.0, 0.0),
-            Vec3::new(20.0, -0.5, 2.0),
+            Vec3::new(2.0, -15.0, 2.0),
         ] {
             // The sweep fraction of the measured point depends on the pose it is measured
             // from, which depends on the fraction: a fixed point of u ↦ pose(u).

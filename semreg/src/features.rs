@@ -1,5 +1,5 @@
 //! F-LOAM feature extraction: per-ring smoothness, then per sector the sharpest points as
-//! edges and the rest (the flattest first) as surfaces, each with its label.
+//! edges and the rest as surfaces, each with its label.
 
 use crate::cloud::LabelledCloud;
 use crate::rings::Rings;
@@ -89,12 +89,13 @@ pub fn extract_features(rings: &Rings, config: &FeatureConfig) -> Features {
         for s in 0..sectors {
             let start = w + inner * s / sectors;
             let end = w + inner * (s + 1) / sectors;
+            // Edge candidates, the sharpest first (only these need sorting).
             order.clear();
-            order.extend(start..end);
-            order.sort_by(|&a, &b| smoothness[a].total_cmp(&smoothness[b]));
+            order.extend((start..end).filter(|&i| smoothness[i] > config.edge_threshold));
+            order.sort_unstable_by(|&a, &b| smoothness[b].total_cmp(&smoothness[a]));
             let mut edges = 0;
-            for &i in order.iter().rev() {
-                if edges >= config.edges_per_sector || smoothness[i] <= config.edge_threshold {
+            for &i in &order {
+                if edges >= config.edges_per_sector {
                     break;
                 }
                 if picked[i] {
@@ -104,7 +105,7 @@ pub fn extract_features(rings: &Rings, config: &FeatureConfig) -> Features {
                 raw.edges.push(points[i], labels[i]);
                 mark_neighbours(points, i, w, config.neighbour_gap_sq, &mut picked);
             }
-            for &i in &order {
+            for i in start..end {
                 if !picked[i] {
                     raw.surfaces.push(points[i], labels[i]);
                 }

@@ -50,14 +50,16 @@ pub struct RegistrationConfig {
 
 impl Default for RegistrationConfig {
     /// F-LOAM's association limits (1 m², eigenvalue ratio 3, 0.2 m plane offset, Huber
-    /// 0.1 m); up to 10 association rounds of 2 steps, ending early at convergence. Well
+    /// 0.1 m); 2 association rounds of up to 8 steps, ending early at convergence (on
+    /// simulated 00, frames 0..400: 10 rounds of 2 steps took 2.4 times as long for an ATE
+    /// of 0.054 m instead of 0.058 m; see BENCHMARKS.md). Well
     /// conditioned: the worst direction known to 5 cm and 0.5° (one standard deviation), with
     /// residuals of at least 1 cm; a scan of a real street is known to a few millimetres
     /// and a few thousandths of a degree, a corridor along one axis to kilometres.
     fn default() -> Self {
         RegistrationConfig {
-            associations: 10,
-            steps: 2,
+            associations: 2,
+            steps: 8,
             max_neighbour_distance_sq: 1.0,
             line_dominance: 3.0,
             plane_max_offset: 0.2,

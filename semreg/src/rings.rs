@@ -10,6 +10,9 @@ use semgraph::LabelledScan;
 #[derive(Clone, Debug, PartialEq)]
 pub struct BeamLayout {
     elevations_deg: Vec<f32>,
+    /// Per beam, the tangents of the lowest and highest elevation it takes: half the gap
+    /// to its nearer neighbour either side (the whole layout's only gap for a lone beam).
+    cells: Vec<(f32, f32)>,
 }
 
 impl BeamLayout {
@@ -25,7 +28,27 @@ impl BeamLayout {
             ));
         }
         elevations_deg.sort_by(|a, b| b.total_cmp(a));
-        Ok(BeamLayout { elevations_deg })
+        Ok(BeamLayout::from_descending(elevations_deg))
+    }
+
+    fn from_descending(elevations_deg: Vec<f32>) -> BeamLayout {
+        let e = &elevations_deg;
+        let cells = (0..e.len())
+            .map(|ring| {
+                let spacing = match (ring.checked_sub(1), e.get(ring + 1)) {
+                    (Some(up), Some(down)) => (e[up] - e[ring]).min(e[ring] - down),
+                    (Some(up), None) => e[up] - e[ring],
+                    (None, Some(down)) => e[ring] - down,
+                    (None, None) => 180.0,
+                };
+                let tan = |deg: f32| deg.clamp(-89.9, 89.9).to_radians().tan();
+                (tan(e[ring] - 0.5 * spacing), tan(e[ring] + 0.5 * spacing))
+            })
+            .collect();
+        BeamLayout {
+            elevations_deg,
+            cells,
+        }
     }
 
     /// The HDL-64E as F-LOAM models it: 32 beams from +2° down every 1/3°, then 32 from
@@ -33,9 +56,7 @@ impl BeamLayout {
     pub fn hdl64() -> BeamLayout {
         let upper = (0..32).map(|i| 2.0 - i as f32 / 3.0);
         let lower = (0..32).map(|i| -8.83 - i as f32 * 0.5);
-        BeamLayout {
-            elevations_deg: upper.chain(lower).collect(),
-        }
+        BeamLayout::from_descending(upper.chain(lower).collect())
     }
 
     /// Number of beams.
@@ -49,25 +70,17 @@ impl BeamLayout {
     }
 
     /// The ring of a point: the beam nearest its elevation, or `None` when it is more than
-    /// half a beam gap outside the layout.
+    /// half a beam gap from every beam.
     pub fn ring(&self, p: &[f32; 3]) -> Option<usize> {
-        let elevation = p[2].atan2(p[0].hypot(p[1])).to_degrees();
-        let e = &self.elevations_deg;
-        // First beam at or below the elevation (elevations descend).
-        let below = e.partition_point(|&beam| beam > elevation);
-        let candidates = [below.checked_sub(1), (below < e.len()).then_some(below)];
-        let (ring, gap) = candidates
-            .into_iter()
-            .flatten()
-            .map(|i| (i, (e[i] - elevation).abs()))
-            .min_by(|a, b| a.1.total_cmp(&b.1))?;
-        let spacing = match (ring.checked_sub(1), e.get(ring + 1)) {
-            (Some(up), Some(down)) => (e[up] - e[ring]).min(e[ring] - down),
-            (Some(up), None) => e[up] - e[ring],
-            (None, Some(down)) => e[ring] - down,
-            (None, None) => f32::INFINITY,
-        };
-        (gap <= 0.5 * spacing).then_some(ring)
+        // The tangent of the elevation, compared without a division or an arc tangent.
+        let horizontal = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        if horizontal <= 0.0 {
+            return None;
+        }
+        let (z, c) = (p[2], &self.cells);
+        // The first beam whose cell starts at or below the point (cells descend).
+        let ring = c.partition_point(|&(low, _)| low * horizontal > z);
+        (ring < c.len() && z <= c[ring].1 * horizontal).then_some(ring)
     }
 }
 

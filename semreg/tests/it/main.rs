@@ -1,7 +1,6 @@
-//! semreg's integration tests, one module per topic, on the synthetic street of
-//! `benches/common.rs`.
+//! semreg's integration tests, one module per topic, on the synthetic street of `common.rs`
+//! (and, for deskewing, the simulator's sweeps).
 
-#[path = "../../benches/common.rs"]
 mod common;
 
 mod deskew;

@@ -3,7 +3,16 @@
 use crate::common::{Street, empty_scan, street_pose};
 use semgraph::ClassMap;
 use semreg::math::{Iso3, pose_difference};
-use semreg::{ClassPolicy, Odometry, OdometryConfig, SemanticConfig};
+use semreg::{ClassPolicy, Deskew, Odometry, OdometryConfig, SemanticConfig};
+
+/// The street's scans are cast from one pose each, as from a sensor standing still: no
+/// motion distortion to compensate.
+fn standing_sensor() -> OdometryConfig {
+    OdometryConfig {
+        deskew: Deskew::Off,
+        ..OdometryConfig::default()
+    }
+}
 
 #[test]
 fn odometry_follows_a_curving_drive_within_5_cm() {
@@ -16,7 +25,7 @@ fn odometry_follows_a_curving_drive_within_5_cm() {
         .collect();
     let policy =
         ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default()).unwrap();
-    let mut odometry = Odometry::new(OdometryConfig::default(), policy);
+    let mut odometry = Odometry::new(standing_sensor(), policy);
     for (i, pose) in truth.iter().enumerate() {
         let step = odometry.step(&street.scan(pose, 900, 0.01, i as u64));
         assert!(
@@ -39,7 +48,7 @@ fn odometry_follows_a_curving_drive_within_5_cm() {
 #[test]
 fn an_empty_scan_keeps_the_prediction_and_says_so() {
     let street = Street::new(5, 100.0);
-    let mut odometry = Odometry::new(OdometryConfig::default(), ClassPolicy::geometric());
+    let mut odometry = Odometry::new(standing_sensor(), ClassPolicy::geometric());
     for i in 0..3 {
         odometry.step(&street.scan(&street_pose(i as f64, 0.0, 0.0), 600, 0.0, i));
     }

@@ -1,5 +1,5 @@
 //! A seeded synthetic street, ray-cast analytically with the HDL-64E's beams: the shared
-//! generator of semreg's tests and benches.
+//! generator of semreg's tests.
 #![allow(dead_code)]
 
 use nalgebra::{Point3, Vector3};
