@@ -29,13 +29,13 @@ pub struct OdometryConfig {
 }
 
 impl Default for OdometryConfig {
-    /// The HDL-64E and F-LOAM's settings, deskewed.
+    /// The HDL-64E and F-LOAM's settings, deskewed, [`RegistrationConfig::odometry`].
     fn default() -> Self {
         OdometryConfig {
             beams: BeamLayout::hdl64(),
             range: RangeLimits::default(),
             features: FeatureConfig::default(),
-            registration: RegistrationConfig::default(),
+            registration: RegistrationConfig::odometry(),
             map: LocalMapConfig::default(),
             deskew: Deskew::default(),
         }

@@ -35,6 +35,10 @@ pub struct RegistrationConfig {
     pub min_correspondences: usize,
     /// A step smaller than this (m and rad) ends the solve.
     pub convergence: f64,
+    /// A round of association whose steps moved the pose by less than this in all (m and
+    /// rad) ends the solve: re-associating would find nearly the same neighbours. 0: only
+    /// [`RegistrationConfig::convergence`] ends it early.
+    pub settled: f64,
     /// Residuals below this (m) count as inliers of the fitness.
     pub inlier_distance: f64,
     /// A registration whose translation is this uncertain (standard deviation along the
@@ -50,26 +54,39 @@ pub struct RegistrationConfig {
 
 impl Default for RegistrationConfig {
     /// F-LOAM's association limits (1 m², eigenvalue ratio 3, 0.2 m plane offset, Huber
-    /// 0.1 m); 2 association rounds of up to 8 steps, ending early at convergence (on
-    /// simulated 00, frames 0..400: 10 rounds of 2 steps took 2.4 times as long for an ATE
-    /// of 0.054 m instead of 0.058 m; see BENCHMARKS.md). Well
+    /// 0.1 m); up to 10 association rounds of 2 steps, ending early at convergence. Well
     /// conditioned: the worst direction known to 5 cm and 0.5° (one standard deviation), with
     /// residuals of at least 1 cm; a scan of a real street is known to a few millimetres
     /// and a few thousandths of a degree, a corridor along one axis to kilometres.
     fn default() -> Self {
         RegistrationConfig {
-            associations: 2,
-            steps: 8,
+            associations: 10,
+            steps: 2,
             max_neighbour_distance_sq: 1.0,
             line_dominance: 3.0,
             plane_max_offset: 0.2,
             huber: 0.1,
             min_correspondences: 20,
             convergence: 1e-4,
+            settled: 0.0,
             inlier_distance: 0.2,
             max_translation_std: 0.05,
             max_rotation_std: 0.5f64.to_radians(),
             min_residual_std: 0.01,
+        }
+    }
+}
+
+impl RegistrationConfig {
+    /// Scan-to-map odometry's settings: rounds of up to 8 steps, and no new round once a
+    /// round moved the pose by less than 5 mm (and rad) in all. The constant-velocity
+    /// prediction usually starts within centimetres of the answer, so two or three rounds
+    /// do; a poor prediction (the first frames, a jolt) gets up to 10.
+    pub fn odometry() -> RegistrationConfig {
+        RegistrationConfig {
+            steps: 8,
+            settled: 0.005,
+            ..RegistrationConfig::default()
         }
     }
 }
@@ -99,7 +116,8 @@ pub struct Registration {
     pub pose: Iso3,
     /// How well the source fits the target at `pose`.
     pub fitness: Fitness,
-    /// Whether the last step was below the convergence threshold.
+    /// Whether the solve ended by convergence (a step below `convergence` or a round
+    /// below `settled`) rather than by running out of rounds.
     pub converged: bool,
     /// The covariance of `pose` (left perturbation, `[translation; rotation]`).
     pub uncertainty: PoseUncertainty,
@@ -139,17 +157,20 @@ pub fn register(
             });
         }
         let mut first_step = None;
+        let mut moved = 0.0;
         for _ in 0..config.steps.max(1) {
             let (h, g) = normal_equations(&terms, &pose, config.huber);
             let delta = solve_step(&h, &g)?;
             pose = renormalized(exp(&delta) * pose);
             first_step.get_or_insert(delta.norm());
+            moved += delta.norm();
             if delta.norm() < config.convergence {
                 break;
             }
         }
-        // Re-associating would change nothing once the first step of a round is tiny.
-        if first_step.is_some_and(|d| d < config.convergence) {
+        // Re-associating would change nothing once the first step of a round is tiny, and
+        // little once the whole round moved the pose less than `settled`.
+        if first_step.is_some_and(|d| d < config.convergence) || moved < config.settled {
             converged = true;
             break;
         }
