@@ -144,7 +144,8 @@ impl LocalMap {
     /// [`LocalMapConfig::rebuild_fraction`] of the points are new, else a new one.
     pub fn target(&mut self) -> Arc<Target> {
         let (edges, surfaces) = self.len();
-        let stale = self.added_since_build as f32 > self.config.rebuild_fraction * (edges + surfaces) as f32;
+        let stale = self.added_since_build as f32
+            > self.config.rebuild_fraction * (edges + surfaces) as f32;
         match &self.target {
             Some(target) if !stale => Arc::clone(target),
             _ => {

@@ -5,7 +5,9 @@ use crate::simulate::{load_trajectory, parse_range, set_phenomena};
 use anyhow::{Context, bail};
 use semgraph::ClassMap;
 use semgraph::dataset::SequenceDir;
-use semreg::{BeamLayout, ClassPolicy, Deskew, DatasetScans, OdometryConfig, ScanSource, SemanticConfig};
+use semreg::{
+    BeamLayout, ClassPolicy, DatasetScans, Deskew, OdometryConfig, ScanSource, SemanticConfig,
+};
 use semsim::{LidarConfig, SequenceOptions, WorldConfig};
 use std::ops::Range;
 use std::path::PathBuf;
