@@ -7,33 +7,51 @@ use burn::prelude::*;
 /// Defines `$name`, which runs `$body` compiled for AVX-512 or AVX2 when the CPU has them
 /// (wider vectors only: Rust does not contract `a * b + c` into FMA nor reorder sums, so the
 /// results are the same bits on every path).
+///
+/// With `=> $body::<by_heads($heads)>` the body is a kernel generic over a constant head
+/// count `H`, called as `$body::<8>` or `$body::<16>` for those counts (so that the per-head
+/// loops compile to whole vectors: with a count known only at run time the compiler
+/// vectorises for long runs and leaves 8 or 16 heads to a 4-lane remainder loop) and as
+/// `$body::<0>` (the count read at run time) otherwise. The same arithmetic either way.
 macro_rules! dispatch_wide {
-    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:ident) => {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?
+        => $body:ident $(::<by_heads($heads:expr)>)?) => {
         $(#[$meta])*
         #[allow(clippy::too_many_arguments)]
-        $vis fn $name($($arg: $ty),*) -> $ret {
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn body($($arg: $ty),*) $(-> $ret)? {
+                $crate::host::dispatch_wide!(@call $body $(by_heads($heads))? ($($arg),*))
+            }
             #[cfg(target_arch = "x86_64")]
             {
-                #[target_feature(enable = "avx512f")]
-                #[allow(clippy::too_many_arguments)]
-                fn wide512($($arg: $ty),*) -> $ret {
-                    $body($($arg),*)
-                }
-                #[target_feature(enable = "avx2")]
-                #[allow(clippy::too_many_arguments)]
-                fn wide($($arg: $ty),*) -> $ret {
-                    $body($($arg),*)
-                }
-                if std::arch::is_x86_feature_detected!("avx512f") {
-                    // SAFETY: the CPU supports AVX-512F, checked just above.
-                    return unsafe { wide512($($arg),*) };
-                }
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the CPU supports AVX2, checked just above.
-                    return unsafe { wide($($arg),*) };
-                }
+                $crate::host::dispatch_wide!(@tier "avx512f", ($($arg: $ty),*) $(-> $ret)?);
+                $crate::host::dispatch_wide!(@tier "avx2", ($($arg: $ty),*) $(-> $ret)?);
             }
-            $body($($arg),*)
+            body($($arg),*)
+        }
+    };
+    // `body` compiled for `$feature`, run and returned when the CPU has it.
+    (@tier $feature:tt, ($($arg:ident: $ty:ty),*) $(-> $ret:ty)?) => {{
+        #[target_feature(enable = $feature)]
+        #[allow(clippy::too_many_arguments)]
+        fn wide($($arg: $ty),*) $(-> $ret)? {
+            body($($arg),*)
+        }
+        if std::arch::is_x86_feature_detected!($feature) {
+            // SAFETY: the CPU supports `$feature`, checked just above.
+            return unsafe { wide($($arg),*) };
+        }
+    }};
+    (@call $body:ident ($($arg:ident),*)) => {
+        $body($($arg),*)
+    };
+    (@call $body:ident by_heads($heads:expr) ($($arg:ident),*)) => {
+        match $heads {
+            8 => $body::<8>($($arg),*),
+            16 => $body::<16>($($arg),*),
+            _ => $body::<0>($($arg),*),
         }
     };
 }
@@ -68,14 +86,19 @@ pub(crate) fn exp_nonpositive(x: f32) -> f32 {
     // Adding and subtracting 1.5 * 2^23 rounds to the nearest integer without SSE4.1.
     const MAGIC: f32 = 12_582_912.0;
     let x = x.max(-87.0);
-    let n = (x * LOG2E + MAGIC) - MAGIC;
+    let shifted = x * LOG2E + MAGIC;
+    let n = shifted - MAGIC;
     let r = x - n * C1 - n * C2;
     let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
         + 1.666_666_5e-1)
         * r
         + 0.5;
     let e = 1.0 + r + r * r * p;
-    e * f32::from_bits(((n as i32 + 127) as u32) << 23)
+    // `shifted` is `MAGIC + n` with the integer `n` in its low mantissa bits, so the
+    // difference of the bit patterns is `n` (a float-to-int cast would saturate, one element
+    // at a time).
+    let n_int = shifted.to_bits().wrapping_sub(MAGIC.to_bits()) as i32;
+    e * f32::from_bits(((n_int + 127) as u32) << 23)
 }
 
 /// In-place softmax of `k` rows of `width` values over the rows (per column).

@@ -89,7 +89,7 @@ fn order_key(d: f32, j: usize) -> u64 {
 crate::host::dispatch_wide! {
     /// Selects the `k` nearest neighbours of every node of one graph from its Gram matrix
     /// (`[nodes, nodes]`) into `out` (`[nodes, k]`).
-    fn select(gram: &[f32], nodes: usize, k: usize, out: &mut [u32]) -> () => select_body
+    fn select(gram: &[f32], nodes: usize, k: usize, out: &mut [u32]) => select_body
 }
 
 #[inline(always)]

@@ -90,7 +90,7 @@ pub(crate) fn forward(
 struct Scratch {
     /// The softmax weights `A^T`.
     weights_t: Vec<f32>,
-    /// The weights after dropout.
+    /// The weights after dropout (filled only when there is a mask).
     dropped_t: Vec<f32>,
     /// A gradient at the weights.
     grad_t: Vec<f32>,
@@ -99,6 +99,15 @@ struct Scratch {
 }
 
 impl Scratch {
+    /// The weights after dropout: [`Scratch::dropped_t`], or the weights without a mask.
+    fn dropped(&self, mask: Option<(&Mask, usize)>) -> &[f32] {
+        if mask.is_some() {
+            &self.dropped_t
+        } else {
+            &self.weights_t
+        }
+    }
+
     fn new(n: usize) -> Self {
         Scratch {
             weights_t: vec![0f32; n * n],
@@ -153,8 +162,8 @@ fn weights(
         false,
     );
     softmax_columns(&mut s.weights_t, n, n, &mut s.max, &mut s.sum);
-    s.dropped_t.copy_from_slice(&s.weights_t);
     if let Some((mask, first)) = mask {
+        s.dropped_t.copy_from_slice(&s.weights_t);
         apply_mask_t(&mut s.dropped_t, n, mask, first);
     }
 }
@@ -185,7 +194,7 @@ fn head_forward(
     matmul_strided(
         &mut ctx[h * dh..],
         e,
-        Operand::transposed(&s.dropped_t, n, n),
+        Operand::transposed(s.dropped(mask), n, n),
         part(qkv, e, dh, h, 2, false),
         1.0,
         false,
@@ -194,7 +203,7 @@ fn head_forward(
 
 dispatch_wide! {
     /// [`weights`], vectorised for the CPU.
-    fn head_weights(qkv: &[f32], e: usize, heads: usize, h: usize, mask: Option<(&Mask, usize)>, s: &mut Scratch) -> () => weights
+    fn head_weights(qkv: &[f32], e: usize, heads: usize, h: usize, mask: Option<(&Mask, usize)>, s: &mut Scratch) => weights
 }
 
 /// The gradients of a self-attention's parameters (added to) and input.
@@ -306,7 +315,7 @@ fn head_backward(
     matmul_strided(
         &mut g_qkv[2 * e + h * dh..],
         3 * e,
-        Operand::new(&s.dropped_t, n, n),
+        Operand::new(s.dropped(mask), n, n),
         g_ctx_h(false),
         1.0,
         false,
@@ -337,7 +346,7 @@ fn head_backward(
 dispatch_wide! {
     /// The softmax's backward pass over the keys of each query, on `[j][i]` matrices:
     /// `g <- A (g - sum_j A g)` per query `i`.
-    fn softmax_backward_t(weights_t: &[f32], n: usize, dot: &mut [f32], grad_t: &mut [f32]) -> () => softmax_backward_t_body
+    fn softmax_backward_t(weights_t: &[f32], n: usize, dot: &mut [f32], grad_t: &mut [f32]) => softmax_backward_t_body
 }
 
 #[inline(always)]

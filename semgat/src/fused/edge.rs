@@ -57,7 +57,7 @@ dispatch_wide! {
         mask: Option<(&Mask, usize)>,
         out: &mut [f32],
         argmax: &mut [u16],
-    ) -> () => max_out_body
+    ) => max_out_body
 }
 
 #[inline(always)]
@@ -196,7 +196,7 @@ dispatch_wide! {
         slope: f32,
         mask: Option<(&Mask, usize)>,
         g_y: &mut [f32],
-    ) -> () => edge_input_grads_body
+    ) => edge_input_grads_body
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -30,26 +30,28 @@ impl GatShape {
 
     /// `[W_c | W_n]` (`[F, 2F']`, layer order) with both halves' columns in head-minor order.
     pub(crate) fn head_minor(&self, w_cat: &[f32]) -> Vec<f32> {
-        let (h, c, d) = (self.heads, self.channels, self.d_out());
-        let mut out = vec![0f32; w_cat.len()];
-        for (src, dst) in w_cat.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
-            for z in 0..h {
-                for t in 0..c {
-                    dst[t * h + z] = src[z * c + t];
-                }
-            }
-        }
-        out
+        self.reorder(w_cat, true)
     }
 
     /// The inverse of [`GatShape::head_minor`].
     pub(crate) fn layer_order(&self, w: &[f32]) -> Vec<f32> {
+        self.reorder(w, false)
+    }
+
+    /// Moves the columns of every `F'`-wide block of `w` between layer order (channel `t` of
+    /// head `z` at `z c + t`) and head-minor order (at `t H + z`).
+    fn reorder(&self, w: &[f32], to_head_minor: bool) -> Vec<f32> {
         let (h, c, d) = (self.heads, self.channels, self.d_out());
         let mut out = vec![0f32; w.len()];
         for (src, dst) in w.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
             for z in 0..h {
                 for t in 0..c {
-                    dst[z * c + t] = src[t * h + z];
+                    let (layer, minor) = (z * c + t, t * h + z);
+                    if to_head_minor {
+                        dst[minor] = src[layer];
+                    } else {
+                        dst[layer] = src[minor];
+                    }
                 }
             }
         }
@@ -57,21 +59,8 @@ impl GatShape {
     }
 }
 
-/// Calls `$f::<H>` with the head count `H` as a constant for the common counts, so that the
-/// per-head loops compile to whole vectors (with a count known only at run time the compiler
-/// vectorises them for long runs and leaves 8 or 16 heads to a 4-lane remainder loop), and
-/// `$f::<0>` (the count read from the shape) otherwise. The same arithmetic either way.
-macro_rules! by_heads {
-    ($heads:expr, $f:ident($($arg:expr),* $(,)?)) => {
-        match $heads {
-            8 => $f::<8>($($arg),*),
-            16 => $f::<16>($($arg),*),
-            _ => $f::<0>($($arg),*),
-        }
-    };
-}
-
-/// The head count of a kernel specialised by [`by_heads`]: `H`, or the shape's when `H` is 0.
+/// The head count of a kernel specialised by head count (`dispatch_wide!`'s `by_heads`):
+/// `H`, or the shape's when `H` is 0.
 #[inline(always)]
 fn heads_of<const H: usize>(shape: GatShape) -> usize {
     if H == 0 { shape.heads } else { H }
@@ -158,12 +147,7 @@ pub(crate) fn forward(
 
 dispatch_wide! {
     /// `scores[r] = [P_r a | Q_r a]` per head.
-    fn project_scores(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) -> () => project_scores_body
-}
-
-#[inline(always)]
-fn project_scores_body(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) {
-    by_heads!(shape.heads, project_scores_rows(y, shape, a, scores))
+    fn project_scores(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) => project_scores_rows::<by_heads(shape.heads)>
 }
 
 #[inline(always)]
@@ -177,20 +161,25 @@ fn project_scores_rows<const H: usize>(y: &[f32], shape: GatShape, a: &[f32], sc
         for (v, s) in yr.chunks_exact(d_out).zip(sr.chunks_exact_mut(heads)) {
             s.fill(0.0);
             for (vt, at) in v.chunks_exact(heads).zip(a.chunks_exact(heads)) {
-                for ((o, &x), &w) in s.iter_mut().zip(vt).zip(at) {
-                    *o += x * w;
-                }
+                add_product(s, vt, at);
             }
         }
     }
 }
 
 /// One row's attention: its neighbours' rows, the scores before the LeakyReLU and the
-/// weights (both `[k, H]`).
+/// weights (both `[k, H]`), and the weights repeated over the channels (`[k, F']`,
+/// head-minor like `P` and `Q`).
+///
+/// The kernels run every per-head product over whole rows (the weights repeated, or the
+/// centre score repeated over the neighbours): on `H`-long pieces of a row, the compiler
+/// vectorises across the pieces with gathers instead of along them.
 struct Attention {
     rows: Vec<usize>,
     pre: Vec<f32>,
     alpha: Vec<f32>,
+    repeated: Vec<f32>,
+    centre: Vec<f32>,
     max: Vec<f32>,
     sum: Vec<f32>,
 }
@@ -201,6 +190,8 @@ impl Attention {
             rows: vec![0; k],
             pre: vec![0f32; k * shape.heads],
             alpha: vec![0f32; k * shape.heads],
+            repeated: vec![0f32; k * shape.d_out()],
+            centre: vec![0f32; k * shape.heads],
             max: vec![0f32; shape.heads],
             sum: vec![0f32; shape.heads],
         }
@@ -210,18 +201,16 @@ impl Attention {
     #[inline(always)]
     fn of_row(&mut self, scores: &[f32], heads: usize, chunk: Chunk<'_>, r: usize, slope: f32) {
         chunk.neighbour_rows(r, &mut self.rows);
-        let sp = &scores[r * 2 * heads..r * 2 * heads + heads];
-        for ((&j, pre), alpha) in self
-            .rows
-            .iter()
-            .zip(self.pre.chunks_exact_mut(heads))
-            .zip(self.alpha.chunks_exact_mut(heads))
-        {
-            let sq = &scores[j * 2 * heads + heads..(j + 1) * 2 * heads];
-            for (((p, a), &x), &y) in pre.iter_mut().zip(alpha.iter_mut()).zip(sp).zip(sq) {
-                *p = x + y;
-                *a = lrelu(x + y, slope);
-            }
+        for (&j, pre) in self.rows.iter().zip(self.pre.chunks_exact_mut(heads)) {
+            pre.copy_from_slice(&scores[j * 2 * heads + heads..(j + 1) * 2 * heads]);
+        }
+        repeat(
+            &mut self.centre,
+            &scores[r * 2 * heads..r * 2 * heads + heads],
+        );
+        add(&mut self.pre, &self.centre);
+        for (a, &p) in self.alpha.iter_mut().zip(&self.pre) {
+            *a = lrelu(p, slope);
         }
         // (Sliced to `heads`, so that a constant head count bounds the loops.)
         softmax_columns(
@@ -231,6 +220,14 @@ impl Attention {
             &mut self.max[..heads],
             &mut self.sum[..heads],
         );
+        let d_out = self.repeated.len() / chunk.k;
+        for (rep, alpha) in self
+            .repeated
+            .chunks_exact_mut(d_out)
+            .zip(self.alpha.chunks_exact(heads))
+        {
+            repeat(rep, alpha);
+        }
     }
 }
 
@@ -243,22 +240,7 @@ dispatch_wide! {
         chunk: Chunk<'_>,
         slope: f32,
         z: &mut [f32],
-    ) -> () => aggregate_body
-}
-
-#[inline(always)]
-fn aggregate_body(
-    y: &[f32],
-    scores: &[f32],
-    shape: GatShape,
-    chunk: Chunk<'_>,
-    slope: f32,
-    z: &mut [f32],
-) {
-    by_heads!(
-        shape.heads,
-        aggregate_rows(y, scores, shape, chunk, slope, z)
-    )
+    ) => aggregate_rows::<by_heads(shape.heads)>
 }
 
 #[inline(always)]
@@ -278,13 +260,12 @@ fn aggregate_rows<const H: usize>(
         att.of_row(scores, heads, chunk, r, slope);
         // The weights sum to one, so the centre term passes through unchanged.
         acc.copy_from_slice(&y[r * 2 * d_out..r * 2 * d_out + d_out]);
-        for (&j, alpha) in att.rows.iter().zip(att.alpha.chunks_exact(heads)) {
-            let q = &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-            for (acc_t, q_t) in acc.chunks_exact_mut(heads).zip(q.chunks_exact(heads)) {
-                for ((o, &w), &v) in acc_t.iter_mut().zip(alpha).zip(q_t) {
-                    *o += w * v;
-                }
-            }
+        for (&j, alpha) in att.rows.iter().zip(att.repeated.chunks_exact(d_out)) {
+            add_product(
+                &mut acc,
+                alpha,
+                &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
+            );
         }
         for (t, acc_t) in acc.chunks_exact(heads).enumerate() {
             for (zi, &v) in acc_t.iter().enumerate() {
@@ -349,23 +330,7 @@ dispatch_wide! {
         slope: f32,
         g_y: &mut [f32],
         g_scores: &mut [f32],
-    ) -> () => scatter_grads_body
-}
-
-#[inline(always)]
-fn scatter_grads_body(
-    saved: Saved<'_>,
-    g_z: &[f32],
-    shape: GatShape,
-    chunk: Chunk<'_>,
-    slope: f32,
-    g_y: &mut [f32],
-    g_scores: &mut [f32],
-) {
-    by_heads!(
-        shape.heads,
-        scatter_grads_rows(saved, g_z, shape, chunk, slope, g_y, g_scores)
-    )
+    ) => scatter_grads_rows::<by_heads(shape.heads)>
 }
 
 #[inline(always)]
@@ -385,6 +350,7 @@ fn scatter_grads_rows<const H: usize>(
     let dot = &mut dot_buffer[..heads];
     let mut g_acc = vec![0f32; d_out];
     let mut g_alpha = vec![0f32; k * heads];
+    let mut dots = vec![0f32; k * heads];
     for (r, (gz, zr)) in g_z
         .chunks_exact(d_out)
         .zip(saved.z.chunks_exact(d_out))
@@ -398,31 +364,23 @@ fn scatter_grads_rows<const H: usize>(
                 g_acc[t * heads + zi] = if v >= 0.0 { g } else { g * slope };
             }
         }
-        for (o, &g) in g_y[r * 2 * d_out..r * 2 * d_out + d_out]
-            .iter_mut()
-            .zip(&g_acc)
-        {
-            *o += g;
-        }
+        add(&mut g_y[r * 2 * d_out..r * 2 * d_out + d_out], &g_acc);
         for ((&j, alpha), ga) in att
             .rows
             .iter()
-            .zip(att.alpha.chunks_exact(heads))
+            .zip(att.repeated.chunks_exact(d_out))
             .zip(g_alpha.chunks_exact_mut(heads))
         {
             let q = &saved.y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
             ga.fill(0.0);
             for (g_t, q_t) in g_acc.chunks_exact(heads).zip(q.chunks_exact(heads)) {
-                for ((o, &g), &v) in ga.iter_mut().zip(g_t).zip(q_t) {
-                    *o += g * v;
-                }
+                add_product(ga, g_t, q_t);
             }
-            let g_q = &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-            for (o_t, g_t) in g_q.chunks_exact_mut(heads).zip(g_acc.chunks_exact(heads)) {
-                for ((o, &w), &g) in o_t.iter_mut().zip(alpha).zip(g_t) {
-                    *o += w * g;
-                }
-            }
+            add_product(
+                &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
+                alpha,
+                &g_acc,
+            );
         }
         // Softmax over the neighbours, then the score's LeakyReLU.
         dot.fill(0.0);
@@ -431,29 +389,19 @@ fn scatter_grads_rows<const H: usize>(
             .chunks_exact(heads)
             .zip(g_alpha.chunks_exact(heads))
         {
-            for ((d, &w), &g) in dot.iter_mut().zip(alpha).zip(ga) {
-                *d += w * g;
-            }
+            add_product(dot, alpha, ga);
         }
-        for (((&j, alpha), ga), pre) in att
-            .rows
-            .iter()
-            .zip(att.alpha.chunks_exact(heads))
-            .zip(g_alpha.chunks_exact_mut(heads))
-            .zip(att.pre.chunks_exact(heads))
-        {
-            for (((g, &w), &d), &p) in ga.iter_mut().zip(alpha).zip(dot.iter()).zip(pre) {
-                let v = w * (*g - d);
-                *g = if p >= 0.0 { v } else { v * slope };
-            }
-            let g_sq = &mut g_scores[j * 2 * heads + heads..(j + 1) * 2 * heads];
-            for (o, &g) in g_sq.iter_mut().zip(ga.iter()) {
-                *o += g;
-            }
-            let g_sp = &mut g_scores[r * 2 * heads..r * 2 * heads + heads];
-            for (o, &g) in g_sp.iter_mut().zip(ga.iter()) {
-                *o += g;
-            }
+        repeat(&mut dots, dot);
+        for (((g, &w), &d), &p) in g_alpha.iter_mut().zip(&att.alpha).zip(&dots).zip(&att.pre) {
+            let v = w * (*g - d);
+            *g = if p >= 0.0 { v } else { v * slope };
+        }
+        for (&j, ga) in att.rows.iter().zip(g_alpha.chunks_exact(heads)) {
+            add(
+                &mut g_scores[j * 2 * heads + heads..(j + 1) * 2 * heads],
+                ga,
+            );
+            add(&mut g_scores[r * 2 * heads..r * 2 * heads + heads], ga);
         }
     }
 }
@@ -467,22 +415,7 @@ dispatch_wide! {
         a: &[f32],
         g_y: &mut [f32],
         g_a: &mut [f32],
-    ) -> () => fold_score_grads_body
-}
-
-#[inline(always)]
-fn fold_score_grads_body(
-    y: &[f32],
-    g_scores: &[f32],
-    shape: GatShape,
-    a: &[f32],
-    g_y: &mut [f32],
-    g_a: &mut [f32],
-) {
-    by_heads!(
-        shape.heads,
-        fold_score_grads_rows(y, g_scores, shape, a, g_y, g_a)
-    )
+    ) => fold_score_grads_rows::<by_heads(shape.heads)>
 }
 
 #[inline(always)]
@@ -496,6 +429,7 @@ fn fold_score_grads_rows<const H: usize>(
 ) {
     let heads = heads_of::<H>(shape);
     let d_out = heads * shape.channels;
+    let mut repeated = vec![0f32; d_out];
     for ((yr, gs), gy) in y
         .chunks_exact(2 * d_out)
         .zip(g_scores.chunks_exact(2 * heads))
@@ -506,23 +440,34 @@ fn fold_score_grads_rows<const H: usize>(
             .zip(gs.chunks_exact(heads))
             .zip(gy.chunks_exact_mut(d_out))
         {
-            for (((gv_t, v_t), a_t), ga_t) in gv
-                .chunks_exact_mut(heads)
-                .zip(v.chunks_exact(heads))
-                .zip(a.chunks_exact(heads))
-                .zip(g_a.chunks_exact_mut(heads))
-            {
-                for ((((o, &x), &w), ga), &gz) in gv_t
-                    .iter_mut()
-                    .zip(v_t)
-                    .zip(a_t)
-                    .zip(ga_t.iter_mut())
-                    .zip(g)
-                {
-                    *o += gz * w;
-                    *ga += gz * x;
-                }
-            }
+            repeat(&mut repeated, g);
+            add_product(gv, &repeated, a);
+            add_product(g_a, &repeated, v);
         }
+    }
+}
+
+/// `out += a * b`, element by element. (A function of its own, so that the compiler knows
+/// that `out` overlaps neither input and keeps the loop on whole vectors.)
+#[inline(always)]
+fn add_product(out: &mut [f32], a: &[f32], b: &[f32]) {
+    for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+        *o += x * y;
+    }
+}
+
+/// `out += a`, element by element (see [`add_product`]).
+#[inline(always)]
+fn add(out: &mut [f32], a: &[f32]) {
+    for (o, &x) in out.iter_mut().zip(a) {
+        *o += x;
+    }
+}
+
+/// `out` filled with copies of `piece`.
+#[inline(always)]
+fn repeat(out: &mut [f32], piece: &[f32]) {
+    for o in out.chunks_exact_mut(piece.len()) {
+        o.copy_from_slice(piece);
     }
 }

@@ -261,7 +261,7 @@ dispatch_wide! {
         slope: f32,
         mask: Option<(&Mask, usize)>,
         g_x: &mut [f32],
-    ) -> () => row_input_grad_body
+    ) => row_input_grad_body
 }
 
 #[inline(always)]
