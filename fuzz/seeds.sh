@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 shared="${SEMLOOP_SHARED:-../../shared}"
 corpus=corpus
-mkdir -p "$corpus"/{scan_bin,labels,poses,calib,graph_json,pair_list,class_map,pytorch_checkpoint,own_checkpoint}
+mkdir -p "$corpus"/{scan_bin,labels,poses,calib,graph_json,pair_list,class_map,pytorch_checkpoint,own_checkpoint,g2o}
 cp ../semgraph/classmaps/*.json "$corpus/class_map/"
 if [ -d "$shared/kitti" ]; then
     for s in 00 05; do
@@ -37,6 +37,18 @@ for i in range(400):
     labels.append(struct.pack("<I", sem | (inst << 16)))
 open(f"{corpus}/scan_bin/cars.bin", "wb").write(b"".join(points))
 open(f"{corpus}/labels/cars.label", "wb").write(b"".join(labels))
+# A g2o square of four poses, 2 m a side: three odometry edges, a loop, the first pose fixed.
+info = " ".join(f"{100.0 if r == c else 0.0:.1f}" for r in range(6) for c in range(r, 6))
+poses = [(0, 0, 0.0), (2, 0, 0.5), (2, 2, 1.0), (0, 2, 1.5)]
+lines = []
+for i, (x, y, yaw) in enumerate(poses):
+    lines.append(f"VERTEX_SE3:QUAT {i} {x} {y} 0 0 0 {math.sin(yaw / 2):.6f} {math.cos(yaw / 2):.6f}")
+for i, j in [(0, 1), (1, 2), (2, 3), (3, 0)]:
+    if j == 0:
+        lines.append("# loop")
+    lines.append(f"EDGE_SE3:QUAT {i} {j} 2 0 0 0 0 0.247404 0.968912 {info}")
+lines.append("FIX 0")
+open(f"{corpus}/g2o/square.g2o", "w").write("\n".join(lines) + "\n")
 PY
 seed="$PWD/$corpus/own_checkpoint/sgpr.seed"
 # The target writes the seed and exits (libFuzzer then reports "fuzz target exited").

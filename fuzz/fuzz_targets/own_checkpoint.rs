@@ -4,7 +4,13 @@
 //! Run once with `SEMLOOP_FUZZ_WRITE_SEED=<file>` to write a valid input (a freshly
 //! initialised SGPR model saved by `checkpoint::save`) to `<file>` and exit; `fuzz/seeds.sh`
 //! does this for the seed corpus.
+//!
+//! The reader turns a panic of burn's record reader (a damaged parameter id) into
+//! `Error::Record` (`catch_unwind`): see `caught_panics`.
 #![no_main]
+
+#[path = "../common/caught_panics.rs"]
+mod caught_panics;
 
 use libfuzzer_sys::fuzz_target;
 use semgat::inference::{CpuBackend, load_checkpoint};
@@ -14,6 +20,7 @@ use std::sync::OnceLock;
 fn scratch() -> &'static tempfile::TempDir {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
+        caught_panics::install();
         let dir = tempfile::tempdir().expect("a scratch directory for the fuzz target");
         if let Some(seed) = std::env::var_os("SEMLOOP_FUZZ_WRITE_SEED") {
             write_seed(dir.path(), seed.as_ref());

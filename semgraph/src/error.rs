@@ -33,6 +33,16 @@ pub enum Error {
         /// The record size it must be a multiple of.
         record: usize,
     },
+    /// A `.bin` scan holds more points than a scan may (`scan::MAX_SCAN_POINTS`).
+    #[error("{path}: {points} points, more than the {max} a scan may hold")]
+    ScanTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Points in the file (its size over 16 bytes).
+        points: u64,
+        /// The most a scan may hold.
+        max: usize,
+    },
     /// A label file does not have one label per point.
     #[error("{path}: {labels} labels for {points} points")]
     LabelCount {

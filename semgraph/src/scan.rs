@@ -1,12 +1,46 @@
 //! LiDAR scans in the KITTI `.bin` format: little-endian `f32` records of x, y, z, remission.
 
-use crate::io::{le_words, read, write_atomic};
+use crate::io::write_atomic;
 use crate::labels::{Label, read_labels};
 use crate::{Error, Result};
+use std::io::Read;
 use std::path::Path;
 
 /// Bytes per point record in a `.bin` file.
 pub const POINT_RECORD_BYTES: usize = 16;
+
+/// The most points a scan may hold: 2^24 = 16,777,216, a 256 MiB `.bin` file, 140 times a
+/// KITTI HDL-64 scan (about 120,000 points). A larger file is refused by its size, before it
+/// is read, so that a scan in memory takes at most 256 MiB (16 bytes a point).
+pub const MAX_SCAN_POINTS: usize = 1 << 24;
+
+/// Points read from a `.bin` file at a time.
+const CHUNK_POINTS: usize = 1 << 14;
+
+/// The number of points of a `.bin` file of `len` bytes.
+///
+/// # Errors
+/// [`Error::BinarySize`] when `len` is not a multiple of 16, [`Error::ScanTooLarge`] when the
+/// file holds more than [`MAX_SCAN_POINTS`].
+fn point_count(path: &Path, len: u64) -> Result<usize> {
+    let record = POINT_RECORD_BYTES as u64;
+    if !len.is_multiple_of(record) {
+        return Err(Error::BinarySize {
+            path: path.into(),
+            len,
+            record: POINT_RECORD_BYTES,
+        });
+    }
+    let points = len / record;
+    usize::try_from(points)
+        .ok()
+        .filter(|&n| n <= MAX_SCAN_POINTS)
+        .ok_or_else(|| Error::ScanTooLarge {
+            path: path.into(),
+            points,
+            max: MAX_SCAN_POINTS,
+        })
+}
 
 /// A LiDAR scan in the sensor frame, stored as parallel arrays.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -39,34 +73,62 @@ impl Scan {
         self.xyz.is_empty()
     }
 
+    /// An empty scan with room for `points`.
+    fn with_capacity(points: usize) -> Scan {
+        Scan {
+            xyz: Vec::with_capacity(points),
+            remission: Vec::with_capacity(points),
+        }
+    }
+
+    /// Appends the points of whole 16-byte records.
+    fn push_records(&mut self, bytes: &[u8]) {
+        for record in bytes.chunks_exact(POINT_RECORD_BYTES) {
+            let field = |k: usize| {
+                f32::from_le_bytes([
+                    record[4 * k],
+                    record[4 * k + 1],
+                    record[4 * k + 2],
+                    record[4 * k + 3],
+                ])
+            };
+            self.xyz.push([field(0), field(1), field(2)]);
+            self.remission.push(field(3));
+        }
+    }
+
     /// Parses the bytes of a `.bin` file; `path` only names the source in errors.
     ///
     /// Points are kept as they are, non-finite ones included (see [`LabelledScan::read`]).
     ///
     /// # Errors
-    /// [`Error::BinarySize`] when the size is not a multiple of 16 bytes.
+    /// [`Error::BinarySize`] when the size is not a multiple of 16 bytes,
+    /// [`Error::ScanTooLarge`] beyond [`MAX_SCAN_POINTS`].
     pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Scan> {
-        let mut words = le_words(path, bytes, POINT_RECORD_BYTES)?.map(f32::from_le_bytes);
-        let n = bytes.len() / POINT_RECORD_BYTES;
-        let mut scan = Scan {
-            xyz: Vec::with_capacity(n),
-            remission: Vec::with_capacity(n),
-        };
-        while let (Some(x), Some(y), Some(z), Some(r)) =
-            (words.next(), words.next(), words.next(), words.next())
-        {
-            scan.xyz.push([x, y, z]);
-            scan.remission.push(r);
-        }
+        let mut scan = Scan::with_capacity(point_count(path, bytes.len() as u64)?);
+        scan.push_records(bytes);
         Ok(scan)
     }
 
-    /// Reads a `.bin` file, keeping every point.
+    /// Reads a `.bin` file, keeping every point. The file's size is checked first (a file of
+    /// more than [`MAX_SCAN_POINTS`] is not read), then it is read in chunks straight into
+    /// the scan's arrays: 16 bytes of memory a point.
     ///
     /// # Errors
-    /// [`Error::Io`] or [`Error::BinarySize`], naming the file.
+    /// [`Error::Io`], [`Error::BinarySize`] or [`Error::ScanTooLarge`], naming the file.
     pub fn read(path: &Path) -> Result<Scan> {
-        Scan::from_bytes(path, &read(path)?)
+        let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+        let points = point_count(path, len)?;
+        let mut scan = Scan::with_capacity(points);
+        let mut chunk = vec![0u8; CHUNK_POINTS.min(points) * POINT_RECORD_BYTES];
+        while scan.len() < points {
+            let n = CHUNK_POINTS.min(points - scan.len()) * POINT_RECORD_BYTES;
+            file.read_exact(&mut chunk[..n])
+                .map_err(|e| Error::io(path, e))?;
+            scan.push_records(&chunk[..n]);
+        }
+        Ok(scan)
     }
 
     /// Serialises the scan in the `.bin` format.

@@ -12,6 +12,7 @@ use crate::math::{Iso3, Mat6};
 use crate::pose_graph::{EdgeKind, PoseEdge, PoseGraph};
 use crate::{Error, Result};
 use nalgebra::{Quaternion, Translation3, UnitQuaternion};
+use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
@@ -85,7 +86,9 @@ pub fn write_g2o(path: &Path, graph: &PoseGraph) -> Result<()> {
 /// non-finite number, a non-unit quaternion, a duplicate or missing vertex id, or an edge to
 /// an unknown vertex.
 pub fn graph_from_g2o(path: &Path, text: &str) -> Result<PoseGraph> {
-    let mut vertices: Vec<Option<Iso3>> = Vec::new();
+    // By id, not in a Vec indexed by id: a file naming vertex 999999999 alone must not
+    // allocate a billion slots (fuzzing note in FUZZING.md).
+    let mut vertices: BTreeMap<usize, Iso3> = BTreeMap::new();
     let mut edges = Vec::new();
     let mut loop_next = false;
     for (i, raw) in text.lines().enumerate() {
@@ -139,10 +142,7 @@ pub fn graph_from_g2o(path: &Path, text: &str) -> Result<PoseGraph> {
             "VERTEX_SE3:QUAT" => {
                 let v = numbers(8)?;
                 let index = id(v[0])?;
-                if vertices.len() <= index {
-                    vertices.resize(index + 1, None);
-                }
-                if vertices[index].replace(pose(&v[1..])?).is_some() {
+                if vertices.insert(index, pose(&v[1..])?).is_some() {
                     return Err(Error::parse(
                         path,
                         line_no,
@@ -190,11 +190,19 @@ pub fn graph_from_g2o(path: &Path, text: &str) -> Result<PoseGraph> {
         }
         loop_next = false;
     }
-    let poses = vertices
-        .iter()
+    // Ids in order: vertex i must be the i-th, else the first id without a vertex is named.
+    if let Some(missing) = vertices
+        .keys()
         .enumerate()
-        .map(|(i, v)| v.ok_or_else(|| Error::parse(path, 0, format!("vertex {i} is missing"))))
-        .collect::<Result<Vec<_>>>()?;
+        .find_map(|(i, &id)| (id != i).then_some(i))
+    {
+        return Err(Error::parse(
+            path,
+            0,
+            format!("vertex {missing} is missing"),
+        ));
+    }
+    let poses: Vec<Iso3> = vertices.into_values().collect();
     let mut graph = PoseGraph {
         poses,
         edges: Vec::with_capacity(edges.len()),

@@ -19,6 +19,49 @@ fn truncated_bin_is_a_size_error_naming_the_file() {
 }
 
 #[test]
+fn a_bin_beyond_the_point_bound_is_refused_by_its_size() {
+    use semgraph::scan::MAX_SCAN_POINTS;
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("000008.bin");
+    // Sparse: one point more than the bound, no disk blocks.
+    let file = std::fs::File::create(&bin).unwrap();
+    file.set_len((MAX_SCAN_POINTS as u64 + 1) * 16).unwrap();
+    let err = Scan::read(&bin).unwrap_err();
+    assert!(
+        matches!(err, Error::ScanTooLarge { points, max, .. }
+            if points == MAX_SCAN_POINTS as u64 + 1 && max == MAX_SCAN_POINTS),
+        "{err}"
+    );
+    assert!(err.to_string().contains("000008.bin"), "{err}");
+    // At the bound the file is read (its points are zeros here), in chunks.
+    file.set_len(MAX_SCAN_POINTS as u64 * 16).unwrap();
+    let scan = Scan::read(&bin).unwrap();
+    assert_eq!(scan.len(), MAX_SCAN_POINTS);
+    assert_eq!(scan.xyz[MAX_SCAN_POINTS - 1], [0.0; 3]);
+}
+
+#[test]
+fn a_bin_is_read_in_chunks_to_the_same_points_as_its_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    // Three and a bit reading chunks of points, all different.
+    let n = 3 * (1 << 14) + 5;
+    let scan = Scan {
+        xyz: (0..n)
+            .map(|i| [i as f32, -(i as f32), 0.5 * i as f32])
+            .collect(),
+        remission: (0..n).map(|i| (i % 7) as f32).collect(),
+    };
+    let bin = dir.path().join("000009.bin");
+    scan.write(&bin).unwrap();
+    let read = Scan::read(&bin).unwrap();
+    assert_eq!(read, scan);
+    assert_eq!(
+        Scan::from_bytes(&bin, &std::fs::read(&bin).unwrap()).unwrap(),
+        scan
+    );
+}
+
+#[test]
 fn label_count_mismatch_names_the_label_file() {
     let dir = tempfile::tempdir().unwrap();
     let scan = Scan {

@@ -118,3 +118,23 @@ fn malformed_files_name_the_file_and_line() {
             .contains("/nonexistent/graph.g2o")
     );
 }
+
+#[test]
+fn a_huge_vertex_id_is_a_missing_vertex_not_an_allocation() {
+    // Found in review of the fuzz target's input space: a vertex id of 999999999 made the
+    // reader allocate 64 GB (one slot per id up to it) and abort the process.
+    let path = Path::new("huge.g2o");
+    let text = "VERTEX_SE3:QUAT 999999999 0 0 0 0 0 0 1\n";
+    let err = graph_from_g2o(path, text).unwrap_err().to_string();
+    assert!(
+        err.starts_with("huge.g2o:") && err.contains("vertex 0 is missing"),
+        "{err}"
+    );
+    let gap = "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\nVERTEX_SE3:QUAT 2 0 0 0 0 0 0 1\n";
+    let err = graph_from_g2o(path, gap).unwrap_err().to_string();
+    assert!(err.contains("vertex 1 is missing"), "{err}");
+    let shuffled = "VERTEX_SE3:QUAT 1 5 0 0 0 0 0 1\nVERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n";
+    let graph = graph_from_g2o(path, shuffled).unwrap();
+    assert_eq!(graph.poses.len(), 2);
+    assert_eq!(graph.poses[1].translation.vector.x, 5.0);
+}

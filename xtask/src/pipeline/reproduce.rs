@@ -74,6 +74,9 @@ pub fn reproduce<B: AutodiffBackend>(
     progress: Progress,
 ) -> anyhow::Result<Reproduction> {
     validate(config)?;
+    // The input is checked: claim the output folder (a second run into it is refused) and
+    // remove the temporary files a killed run left there.
+    let _lock = semgraph::lock_output(&config.out)?;
     let paper = PaperTables::embedded()?;
     let ablation_rows = paper.module_ablation.rows();
     let log = RunLog::new(config.out.join("log.jsonl"));

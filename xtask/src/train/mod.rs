@@ -119,6 +119,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.validation_sequence
         );
     }
+    // The input is checked: claim the run folder (a second training into it is refused) and
+    // remove the temporary files a killed run left there.
+    let _lock = semgraph::lock_output(&args.out)?;
     let run = Run::new(&model, &training, &train_set)
         .with_validation(ValidationSet {
             pairs: &validation_set,

@@ -330,3 +330,45 @@ fn train_and_reproduce_on_broken_models_and_folders() {
     let reproduce = args(&["reproduce", "--quick", "--out", &format!("{blocker}/work")]);
     fails(&reproduce, &["blocker"], &sc.at("blocker/work"), nothing);
 }
+
+#[test]
+fn odometry_and_slam_on_broken_scans_sensors_and_checkpoints() {
+    let sc = Scratch::new();
+    let out = sc.at("trajectory");
+    let run = |command: &str, extra: &[&str]| {
+        let target = if command == "odometry" {
+            out.join("poses.txt")
+        } else {
+            out.clone()
+        };
+        let mut a = args(&[command, "--dataset", &s(&sc.at("data")), "--sequence", "00"]);
+        a.extend(args(&["--out", &s(&target), "--lidar", "vlp16"]));
+        a.extend(args(extra));
+        a
+    };
+    let lidar = sc.file("lidar.json", "{\"beams\": 64,");
+    let odometry = run("odometry", &[]);
+    let mut bad_lidar = odometry.clone();
+    let at = bad_lidar.iter().position(|a| a == "vlp16").unwrap();
+    bad_lidar[at] = lidar;
+    fails(&bad_lidar, &["lidar.json"], &out, nothing);
+
+    let seq = sc.sequence();
+    let bin = std::fs::read(seq.velodyne(1)).unwrap();
+    std::fs::write(seq.velodyne(1), &bin[..bin.len() - 3]).unwrap();
+    fails(
+        &odometry,
+        &["000001.bin", "not a multiple of 16"],
+        &out,
+        nothing,
+    );
+    std::fs::write(seq.velodyne(1), &bin).unwrap();
+
+    let pth = sc.file("model.pth", b"PK\x03\x04 not really a zip");
+    fails(
+        &run("slam", &["--checkpoint", &pth]),
+        &["model.pth"],
+        &out,
+        nothing,
+    );
+}

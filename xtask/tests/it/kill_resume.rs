@@ -1,53 +1,12 @@
-//! Interrupted work and shared folders: `graphs`, `simulate` and `train` killed (SIGKILL) at
-//! seeded random moments and restarted end with files identical to an uninterrupted run and
-//! redo at most the frame or epoch that was in flight; two runs into one folder never
-//! interleave. Also the determinism of every seeded command.
+//! Interrupted work and shared folders: `graphs`, `simulate`, `train` and `reproduce` killed
+//! (SIGKILL) at seeded random moments and restarted end with files identical to an
+//! uninterrupted run and redo at most the frame or epoch that was in flight (`killed`); two
+//! runs into one folder never interleave. Also the determinism of every seeded command.
 
-use crate::common::{files_under, write_dataset, xtask};
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use crate::common::write_dataset;
+use crate::killed::{Folder, killed_and_restarted, s, snapshot, timed};
+use std::path::Path;
 use std::process::{Command, Output};
-use std::time::{Duration, Instant};
-
-/// A deterministic pseudo-random number in [0, 1) for `k` (splitmix64).
-fn unit(k: u64) -> f64 {
-    let mut z = k.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    (z ^ (z >> 31)) as f64 / 2f64.powi(64)
-}
-
-/// Every file under `dir` (but the lock) with its bytes, by path relative to `dir`.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    files_under(dir)
-        .into_iter()
-        .filter(|f| !f.ends_with(semgraph::LOCK_FILE))
-        .map(|f| {
-            let bytes = std::fs::read(&f).unwrap();
-            (f.strip_prefix(dir).unwrap().to_path_buf(), bytes)
-        })
-        .collect()
-}
-
-fn s(p: &Path) -> String {
-    p.to_str().expect("temp paths are UTF-8").to_string()
-}
-
-/// Runs xtask with `args` on one thread (`RAYON_NUM_THREADS=1`); returns how long it took.
-fn timed(args: &[String]) -> Duration {
-    let start = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .env("RAYON_NUM_THREADS", "1")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    start.elapsed()
-}
 
 /// Runs xtask with `a` and with `b` at the same time; returns both outputs.
 fn run_together(a: &[String], b: &[String]) -> (Output, Output) {
@@ -61,53 +20,6 @@ fn run_together(a: &[String], b: &[String]) -> (Output, Output) {
     };
     let (a, b) = (spawn(a), spawn(b));
     (a.wait_with_output().unwrap(), b.wait_with_output().unwrap())
-}
-
-/// Starts xtask with `args` and kills it after `delay`; true when it was still running.
-fn kill_after(args: &[String], delay: Duration) -> bool {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .env("RAYON_NUM_THREADS", "1")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(delay);
-    let running = child.try_wait().unwrap().is_none();
-    child.kill().unwrap();
-    child.wait().unwrap();
-    running
-}
-
-/// Kills `args` writing into `out` at three seeded moments within `whole` (the time of an
-/// uninterrupted run) and restarts it each time; then runs it to the end. After every kill
-/// each complete file is byte-identical to `expected` (the uninterrupted run's), and at most
-/// `in_flight` expected files are missing beyond the ones the next restart still has to do.
-/// Returns how many of the kills landed while the command was running.
-fn kill_and_finish(
-    args: &[String],
-    out: &Path,
-    whole: Duration,
-    expected: &BTreeMap<PathBuf, Vec<u8>>,
-    seed: u64,
-) -> usize {
-    let mut landed = 0;
-    for k in 0..3 {
-        let fraction = 0.1 + 0.8 * unit(seed * 16 + k);
-        landed += usize::from(kill_after(args, whole.mul_f64(fraction)));
-        for (name, bytes) in snapshot(out) {
-            let stale = name.to_string_lossy().ends_with(".tmp");
-            assert!(
-                stale || expected.get(&name) == Some(&bytes),
-                "after a kill at {fraction:.2}: {} differs from the uninterrupted run",
-                name.display()
-            );
-        }
-    }
-    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-    xtask(&refs);
-    assert_eq!(&snapshot(out), expected, "the restarted run differs");
-    landed
 }
 
 /// `graphs` of a 30-frame sequence on one thread.
@@ -124,9 +36,10 @@ fn graphs_killed_and_restarted_match_an_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
     write_dataset(&data, "00", 30);
-    let whole_out = dir.path().join("whole");
-    let whole = timed(&graphs_args(&data, &whole_out));
-    let expected = snapshot(&whole_out);
+    let (out, whole) = (dir.path().join("run"), dir.path().join("whole"));
+    let args = graphs_args(&data, &out);
+    killed_and_restarted(&args, &out, &whole, Folder::default(), 1);
+    let expected = snapshot(&whole);
     assert_eq!(expected.len(), 30);
 
     // Determinism: all cores give the very same files as one thread.
@@ -135,11 +48,6 @@ fn graphs_killed_and_restarted_match_an_uninterrupted_run() {
     args.truncate(args.len() - 2);
     timed(&args);
     assert_eq!(snapshot(&parallel), expected);
-
-    let out = dir.path().join("killed");
-    let landed = kill_and_finish(&graphs_args(&data, &out), &out, whole, &expected, 1);
-    eprintln!("graphs: {landed} of 3 kills landed while it ran");
-    assert!(landed > 0, "no kill landed while graphs ran");
 }
 
 #[test]
@@ -187,9 +95,9 @@ fn simulate_args(out: &Path, seed: u64) -> Vec<String> {
 #[test]
 fn simulate_killed_and_restarted_matches_an_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
-    let whole_out = dir.path().join("whole");
-    let whole = timed(&simulate_args(&whole_out, 5));
-    let expected = snapshot(&whole_out);
+    let (out, whole) = (dir.path().join("run"), dir.path().join("whole"));
+    killed_and_restarted(&simulate_args(&out, 5), &out, &whole, SIMULATED, 2);
+    let expected = snapshot(&whole);
     assert!(expected.len() >= 12 + 3, "{:?}", expected.keys());
 
     // Determinism: the same seed gives the same bytes, another seed other scans.
@@ -200,11 +108,6 @@ fn simulate_killed_and_restarted_matches_an_uninterrupted_run() {
     timed(&simulate_args(&other, 6));
     let scan = Path::new("sequences/00/velodyne/000003.bin");
     assert_ne!(snapshot(&other).get(scan), expected.get(scan));
-
-    let out = dir.path().join("killed");
-    let landed = kill_and_finish(&simulate_args(&out, 5), &out, whole, &expected, 2);
-    eprintln!("simulate: {landed} of 3 kills landed while it ran");
-    assert!(landed > 0, "no kill landed while simulate ran");
 }
 
 #[test]
@@ -222,49 +125,33 @@ fn two_simulate_runs_with_other_seeds_into_one_folder_do_not_mix() {
     assert_eq!(snapshot(&out), snapshot(&alone));
 }
 
+/// A training run's files rewritten every epoch (or every better one).
+const TRAINING_RUN: Folder = Folder {
+    timed: &[],
+    nondeterministic: &["checkpoint/optimizer-"],
+    rewritten: &[
+        "checkpoint/state.json",
+        "log.jsonl",
+        "best/model.mpk",
+        "best/model.json",
+    ],
+};
+
+/// A simulated sequence's files written again by every start.
+const SIMULATED: Folder = Folder {
+    timed: &[],
+    nondeterministic: &[],
+    rewritten: &["semsim.json", "poses.txt", "calib.txt"],
+};
+
 #[test]
 fn train_killed_and_resumed_matches_an_uninterrupted_run() {
     use crate::train::{Fixture, best_weights};
     let f = Fixture::new();
-    let epochs = ["--epochs", "4", "--resume"];
-    let whole = timed(&f.args("whole", &epochs));
-    let log = |run: &str| -> Vec<String> {
-        let text = std::fs::read_to_string(f.root.join(run).join("log.jsonl")).unwrap();
-        text.lines()
-            .map(|l| {
-                let v: serde_json::Value = serde_json::from_str(l).unwrap();
-                format!("{} {}", v["mean_loss"], v["validation"])
-            })
-            .collect()
-    };
-    let args = f.args("killed", &epochs);
-    let mut landed = 0;
-    for k in 0..3 {
-        let fraction = 0.1 + 0.8 * unit(48 + k);
-        landed += usize::from(kill_after(&args, whole.mul_f64(fraction)));
-        let state = f.root.join("killed/checkpoint/state.json");
-        if let Ok(text) = std::fs::read_to_string(&state) {
-            let state: serde_json::Value = serde_json::from_str(&text).unwrap();
-            let done = state["history"].as_array().unwrap().len();
-            assert!(
-                log("killed").len() <= done,
-                "the log is ahead of the checkpoint"
-            );
-            assert_eq!(log("killed")[..], log("whole")[..log("killed").len()]);
-        }
-    }
-    timed(&args);
-    assert_eq!(log("killed"), log("whole"));
-    assert_eq!(
-        best_weights(&f.root.join("killed")),
-        best_weights(&f.root.join("whole"))
-    );
-    let stale: Vec<_> = files_under(&f.root.join("killed"))
-        .into_iter()
-        .filter(|p| p.to_string_lossy().ends_with(".tmp"))
-        .collect();
-    eprintln!("train: {landed} of 3 kills landed while it ran; stale temporaries {stale:?}");
-    assert!(landed > 0, "no kill landed while train ran");
+    let args = f.args("run", &["--epochs", "4", "--resume"]);
+    let (out, whole) = (f.root.join("run"), f.root.join("whole"));
+    killed_and_restarted(&args, &out, &whole, TRAINING_RUN, 3);
+    assert_eq!(best_weights(&out), best_weights(&whole));
 
     // Determinism: a second fresh run with the seed gives the same weights, another seed not.
     timed(&f.args("again", &["--epochs", "1"]));
@@ -273,6 +160,73 @@ fn train_killed_and_resumed_matches_an_uninterrupted_run() {
     let (again, seeded) = (f.root.join("again"), f.root.join("seeded"));
     assert_eq!(best_weights(&again), best_weights(&f.root.join("once")));
     assert_ne!(best_weights(&again), best_weights(&seeded));
+}
+
+/// `reproduce`'s miniature run (the one of `reproduce_quick`): two generated worlds and the
+/// validation one, every 20th frame, the paper's model and SGPR for two epochs, no sweeps,
+/// no released checkpoints; one job.
+fn reproduce_args(out: &Path) -> Vec<String> {
+    let words = [
+        "reproduce",
+        "--quick",
+        "--train-sequences",
+        "01",
+        "--validation-sequence",
+        "11",
+        "--test-sequences",
+        "08",
+        "--stride",
+        "20",
+        "--epochs",
+        "2",
+        "--node-counts",
+        "none",
+        "--no-sweeps",
+        "--no-released",
+        "--jobs",
+        "1",
+        "--out",
+    ];
+    words
+        .into_iter()
+        .map(String::from)
+        .chain([s(out)])
+        .collect()
+}
+
+#[test]
+#[ignore = "about 4 minutes (the uninterrupted run alone takes 110 s); run with --ignored"]
+fn reproduce_killed_and_restarted_matches_an_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, whole) = (dir.path().join("run"), dir.path().join("whole"));
+    let folder = Folder {
+        timed: &["log.jsonl", "tables.md"],
+        nondeterministic: &[
+            "models/",
+            "scores/ours",
+            "scores/sgpr",
+            "results.json",
+            "plots/",
+        ],
+        rewritten: &[
+            "checkpoint/state.json",
+            "log.jsonl",
+            "best/model.mpk",
+            "best/model.json",
+            "semsim.json",
+            "poses.txt",
+            "calib.txt",
+        ],
+    };
+    killed_and_restarted(&reproduce_args(&out), &out, &whole, folder, 4);
+    for file in [
+        "results.json",
+        "scores/ours/08.csv",
+        "models/sgpr/model.mpk",
+        "scores/sc/08.csv",
+    ] {
+        assert!(whole.join(file).is_file(), "{file}");
+    }
 }
 
 #[test]

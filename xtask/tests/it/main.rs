@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod evaluate;
 mod kill_resume;
+mod killed;
 mod odometry;
 mod reproduce_errors;
 mod reproduce_quick;

@@ -95,3 +95,25 @@ fn a_released_checkpoint_of_another_model_is_refused() {
     let err = refused(&config);
     assert!(err.contains(&sgpr.display().to_string()), "{err}");
 }
+
+#[test]
+fn a_run_into_a_folder_another_run_holds_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let held = semgraph::lock_output(&out).unwrap();
+    let err = reproduce::<Autodiff<CpuBackend>>(
+        &ReproduceConfig::quick(&out),
+        &Default::default(),
+        &|_, _, _| {},
+    )
+    .expect_err("a second run into a held folder");
+    let err = format!("{err:#}");
+    assert!(
+        err.contains("another run is writing into this folder")
+            && err.contains(&out.display().to_string()),
+        "{err}"
+    );
+    let left: Vec<_> = crate::common::files_under(&out);
+    assert_eq!(left, vec![out.join(semgraph::LOCK_FILE)], "{err}");
+    drop(held);
+}

@@ -1,6 +1,7 @@
-//! Resource bounds: a 2 GB label file is refused without being read; a scan of 10 million
-//! points in 10,000 instances becomes a 10,000-node graph, and that graph is scored, within
-//! stated peak RSS (measured with `/usr/bin/time`, figures in FUZZING.md).
+//! Resource bounds: a 2 GB label file and a scan beyond `MAX_SCAN_POINTS` (or of 2 GB) are
+//! refused without being read; a scan of 10,000 instances becomes a 10,000-node graph, and
+//! that graph is scored, within stated peak RSS (measured with `/usr/bin/time`, figures in
+//! FUZZING.md); the same with 10 million points.
 //!
 //! The 10-million-point test writes 200 MB to the temporary folder (about 10 s):
 //! `cargo test -p xtask --test it resource_bounds -- --ignored --nocapture`.
@@ -49,48 +50,58 @@ fn s(p: &Path) -> &str {
     p.to_str().expect("temp paths are UTF-8")
 }
 
-#[test]
-fn a_two_gigabyte_label_file_is_refused_without_being_read() {
+/// Sequence 00 of one frame under `data` whose file `file` (of the frame's scan or labels)
+/// is made sparse and `len` bytes long; `graphs` on it must fail naming the file with
+/// `expected`, without reading it (peak RSS under 64 MiB).
+fn sparse_file_is_refused(file: fn(&SequenceDir) -> std::path::PathBuf, len: u64, expected: &str) {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
     write_dataset(&data, "00", 1);
-    let label = SequenceDir::new(&data, "00").labels(0);
-    // Sparse: 2 GiB long, no disk blocks.
-    let file = std::fs::OpenOptions::new()
-        .write(true)
-        .open(&label)
-        .unwrap();
-    file.set_len(2 << 30).unwrap();
-    drop(file);
+    let path = file(&SequenceDir::new(&data, "00"));
+    // Sparse: `len` bytes long, no disk blocks.
+    let f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+    f.set_len(len).unwrap();
+    drop(f);
     let out = dir.path().join("graphs");
     let Some((ok, err, mib)) = graphs_with_peak_rss(&data, &out) else {
         return;
     };
-    assert!(!ok, "a 2 GiB label file for 600 points was accepted");
-    assert!(
-        err.contains("000000.label") && err.contains("536870912 labels for 600 points"),
-        "{err}"
-    );
-    eprintln!("2 GiB label file: refused, peak RSS {mib:.1} MiB");
-    assert!(mib < 64.0, "peak RSS {mib:.1} MiB: the label file was read");
+    let name = path.file_name().unwrap().to_str().unwrap();
+    assert!(!ok, "a {len}-byte {name} was accepted");
+    assert!(err.contains(name) && err.contains(expected), "{err}");
+    eprintln!("{len}-byte {name}: refused, peak RSS {mib:.1} MiB");
+    assert!(mib < 64.0, "peak RSS {mib:.1} MiB: {name} was read");
 }
 
 #[test]
-#[ignore = "writes 200 MB to the temporary folder; run with --ignored"]
-fn ten_million_points_in_ten_thousand_instances() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("data");
-    let seq = SequenceDir::new(&data, "00");
-    write_dataset(&data, "00", 1);
-    // A 100 x 100 grid of cars 4 m apart, 1000 points each (a 10 x 10 x 10 lattice).
-    let (mut xyz, mut labels) = (Vec::with_capacity(10_000_000), Vec::new());
+fn a_two_gigabyte_label_file_is_refused_without_being_read() {
+    sparse_file_is_refused(|s| s.labels(0), 2 << 30, "536870912 labels for 600 points");
+}
+
+#[test]
+fn a_scan_beyond_the_point_bound_is_refused_without_being_read() {
+    let max = semgraph::scan::MAX_SCAN_POINTS;
+    let expected = format!("{} points, more than the {max} a scan may hold", max + 1);
+    sparse_file_is_refused(|s| s.velodyne(0), (max as u64 + 1) * 16, &expected);
+    // A 2 GiB scan (134 million points) is refused the same way.
+    sparse_file_is_refused(|s| s.velodyne(0), 2 << 30, "134217728 points");
+}
+
+/// Frame 0 of sequence 00 under `data`: a 100 x 100 grid of cars 4 m apart, each a
+/// `side` x `side` x `side` lattice of points 0.15 m apart, each its own instance (10,000
+/// instances, `side`³ points each; at least 21 make a node).
+fn write_car_grid(data: &Path, side: u32) {
+    let seq = SequenceDir::new(data, "00");
+    write_dataset(data, "00", 1);
+    let per_car = side.pow(3);
+    let (mut xyz, mut labels) = (Vec::with_capacity(10_000 * per_car as usize), Vec::new());
     for car in 0..10_000u32 {
         let (cx, cy) = (
             (car % 100) as f32 * 4.0 - 200.0,
             (car / 100) as f32 * 4.0 - 200.0,
         );
-        for p in 0..1000u32 {
-            let (i, j, k) = (p % 10, (p / 10) % 10, p / 100);
+        for p in 0..per_car {
+            let (i, j, k) = (p % side, (p / side) % side, p / (side * side));
             xyz.push([
                 cx + i as f32 * 0.15,
                 cy + j as f32 * 0.15,
@@ -98,7 +109,10 @@ fn ten_million_points_in_ten_thousand_instances() {
             ]);
         }
         let instance = u16::try_from(car + 1).unwrap();
-        labels.extend(std::iter::repeat_n(Label::new(10, instance), 1000));
+        labels.extend(std::iter::repeat_n(
+            Label::new(10, instance),
+            per_car as usize,
+        ));
     }
     let scan = Scan {
         remission: vec![0.3; xyz.len()],
@@ -106,8 +120,15 @@ fn ten_million_points_in_ten_thousand_instances() {
     };
     scan.write(&seq.velodyne(0)).unwrap();
     write_labels(&seq.labels(0), &labels).unwrap();
-    drop((scan, labels));
+}
 
+/// `graphs` on [`write_car_grid`]'s frame: a 10,000-node graph within `max_mib` of peak RSS;
+/// then that graph, twice, as a pair scored with the released SGPR checkpoint (sampled to
+/// its 100 nodes) within 1 GiB.
+fn ten_thousand_nodes(side: u32, max_mib: f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    write_car_grid(&data, side);
     let out = dir.path().join("graphs");
     let Some((ok, err, mib)) = graphs_with_peak_rss(&data, &out) else {
         return;
@@ -116,13 +137,13 @@ fn ten_million_points_in_ten_thousand_instances() {
     let path = out.join("00/000000.json");
     let graph = semgraph::graph_file::read_graph(&path).unwrap();
     eprintln!(
-        "10M points: {} nodes, {} edges, peak RSS {mib:.0} MiB",
+        "{} points: {} nodes, {} edges, peak RSS {mib:.0} MiB",
+        10_000 * side.pow(3),
         graph.nodes.len(),
         graph.edges.len()
     );
     assert_eq!(graph.nodes.len(), 10_000);
-    // The scan is 160 MB on disk; reading it holds the bytes and the arrays (32 B a point).
-    assert!(mib < 2048.0, "peak RSS {mib:.0} MiB");
+    assert!(mib < max_mib, "peak RSS {mib:.0} MiB");
 
     let sgpr = semgraph::shared::shared_dir().join("reference/checkpoints/sgpr_model.pth");
     if !sgpr.is_file() {
@@ -146,6 +167,23 @@ fn ten_million_points_in_ten_thousand_instances() {
     let args: Vec<&str> = args.into_iter().chain(["--out", s(&scores)]).collect();
     let (ok, err, mib) = with_peak_rss(&args).unwrap();
     assert!(ok, "{err}");
-    eprintln!("a pair of 10,000-node graphs scored, peak RSS {mib:.0} MiB");
+    let scored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&scores).unwrap()).unwrap();
+    let score = &scored["scores"][0];
+    eprintln!("a pair of 10,000-node graphs scored ({score}), peak RSS {mib:.0} MiB");
+    assert!(score.as_f64().is_some_and(f64::is_finite), "{scored}");
     assert!(mib < 1024.0, "peak RSS {mib:.0} MiB");
+}
+
+#[test]
+fn a_ten_thousand_node_graph_is_built_and_scored() {
+    // 27 points a car: 270,000 points, a 4 MB scan.
+    ten_thousand_nodes(3, 256.0);
+}
+
+#[test]
+#[ignore = "writes 200 MB to the temporary folder; run with --ignored"]
+fn ten_million_points_in_ten_thousand_instances() {
+    // 1,000 points a car. The scan is 160 MB on disk.
+    ten_thousand_nodes(10, 1024.0);
 }

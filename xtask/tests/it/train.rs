@@ -207,3 +207,40 @@ fn bad_input_names_the_file_or_flag_and_writes_nothing() {
     assert!(err.contains("already there"), "{err}");
     assert_eq!(std::fs::read(&state).unwrap(), before);
 }
+
+#[test]
+fn train_claims_its_folder_after_the_input_checks() {
+    let f = Fixture::new();
+    f.train("run", &["--epochs", "1"]);
+    let run = f.root.join("run");
+    // While another run holds the folder, a training into it is refused and changes nothing.
+    let held = semgraph::lock_output(&run).unwrap();
+    // What a run killed while writing leaves behind (`write_atomic`'s `NAME.PID.tmp`), or
+    // what the run that holds the folder is writing.
+    let stale = [
+        run.join("best/model.json.4242.tmp"),
+        run.join("checkpoint/state.json.4242.tmp"),
+    ];
+    for file in &stale {
+        std::fs::write(file, "half").unwrap();
+    }
+    let state = run.join("checkpoint/state.json");
+    let before = std::fs::read(&state).unwrap();
+    let err = f.fails("run", &["--epochs", "2", "--resume"]);
+    assert!(
+        err.contains("another run is writing into this folder") && err.contains(path(&run)),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&state).unwrap(), before);
+    assert!(
+        stale.iter().all(|f| f.exists()),
+        "removed under another run"
+    );
+    drop(held);
+
+    // The restart removes the killed run's temporaries and continues.
+    f.train("run", &["--epochs", "2", "--resume"]);
+    assert!(stale.iter().all(|f| !f.exists()), "stale temporaries kept");
+    let epochs = std::fs::read_to_string(run.join("log.jsonl")).unwrap();
+    assert_eq!(epochs.lines().count(), 2);
+}
