@@ -216,6 +216,12 @@ fn reproduce_killed_and_restarted_matches_an_uninterrupted_run() {
             "semsim.json",
             "poses.txt",
             "calib.txt",
+            // The tables stage, measured again from the scores by every start (about 1 s).
+            "results.json",
+            "plots/08.png",
+            "plots/08.svg",
+            "plots/08-revisits.png",
+            "plots/08-revisits.svg",
         ],
     };
     killed_and_restarted(&reproduce_args(&out), &out, &whole, folder, 4);

@@ -86,7 +86,8 @@ pub struct Folder<'a> {
     /// Path endings (whole components) of files written again as the work goes on or by every
     /// start: a training run's `checkpoint/state.json` and `log.jsonl` (every epoch) and
     /// `best/model.*` (every better epoch), a simulated sequence's `semsim.json`, `poses.txt`
-    /// and `calib.txt` (by every start, with the same bytes: no work). Compared
+    /// and `calib.txt` (by every start, with the same bytes: no work), `reproduce`'s
+    /// `results.json` and plots (its last stage, measured again by every start). Compared
     /// at the end only; a `.jsonl` one's lines after a kill must begin the uninterrupted
     /// run's, and each of its lines is a piece of finished work (an epoch).
     pub rewritten: &'a [&'a str],
