@@ -95,6 +95,7 @@ impl<B: AutodiffBackend> Session<B> {
                 )?;
                 (session.model, session.optimizer) =
                     folder.load(&state, session.model, session.optimizer, device)?;
+                folder.settle(&state)?;
                 if state.best.is_some() {
                     session.best_model = Some(folder.load_best::<B>(device)?);
                 }

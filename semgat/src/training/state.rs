@@ -112,6 +112,17 @@ impl RunFolder {
             reason: e.to_string(),
         })?;
         semgraph::write_atomic(&self.state_path(), json.as_bytes())?;
+        self.settle(state)
+    }
+
+    /// What follows `state.json` in [`RunFolder::save`]: the older records removed, the log
+    /// written from the state's history. Also called when a run is resumed, so that a run
+    /// killed between `state.json` and the log (even after its last epoch, when the resumed
+    /// run has nothing left to train) ends with its log and records complete.
+    ///
+    /// # Errors
+    /// I/O errors naming the file.
+    pub(crate) fn settle(&self, state: &RunState) -> Result<()> {
         self.remove_stale_records(state)?;
         let mut log = String::new();
         for report in &state.history {

@@ -4,7 +4,7 @@
 //! runs into one folder never interleave. Also the determinism of every seeded command.
 
 use crate::common::write_dataset;
-use crate::killed::{Folder, killed_and_restarted, s, snapshot, timed};
+use crate::killed::{Folder, killed_and_restarted, s, scan_of_labels, snapshot, timed};
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -125,16 +125,12 @@ fn two_simulate_runs_with_other_seeds_into_one_folder_do_not_mix() {
     assert_eq!(snapshot(&out), snapshot(&alone));
 }
 
-/// A training run's files rewritten every epoch (or every better one).
+/// A training run's files written again as it goes (see `Folder::rewritten`).
 const TRAINING_RUN: Folder = Folder {
     timed: &[],
     nondeterministic: &["checkpoint/optimizer-"],
-    rewritten: &[
-        "checkpoint/state.json",
-        "log.jsonl",
-        "best/model.mpk",
-        "best/model.json",
-    ],
+    rewritten: &["checkpoint/", "log.jsonl", "best/model.", "summary.json"],
+    done_when: None,
 };
 
 /// A simulated sequence's files written again by every start.
@@ -142,6 +138,7 @@ const SIMULATED: Folder = Folder {
     timed: &[],
     nondeterministic: &[],
     rewritten: &["semsim.json", "poses.txt", "calib.txt"],
+    done_when: Some(scan_of_labels),
 };
 
 #[test]
@@ -209,20 +206,17 @@ fn reproduce_killed_and_restarted_matches_an_uninterrupted_run() {
             "plots/",
         ],
         rewritten: &[
-            "checkpoint/state.json",
+            "checkpoint/",
             "log.jsonl",
-            "best/model.mpk",
-            "best/model.json",
+            "best/model.",
             "semsim.json",
             "poses.txt",
             "calib.txt",
             // The tables stage, measured again from the scores by every start (about 1 s).
             "results.json",
-            "plots/08.png",
-            "plots/08.svg",
-            "plots/08-revisits.png",
-            "plots/08-revisits.svg",
+            "plots/",
         ],
+        done_when: Some(scan_of_labels),
     };
     killed_and_restarted(&reproduce_args(&out), &out, &whole, folder, 4);
     for file in [

@@ -83,14 +83,34 @@ pub struct Folder<'a> {
     /// with them (the paper's model does not train bit-identically twice yet, see
     /// FUZZING.md). They are still checked for being done again.
     pub nondeterministic: &'a [&'a str],
-    /// Path endings (whole components) of files written again as the work goes on or by every
-    /// start: a training run's `checkpoint/state.json` and `log.jsonl` (every epoch) and
-    /// `best/model.*` (every better epoch), a simulated sequence's `semsim.json`, `poses.txt`
-    /// and `calib.txt` (by every start, with the same bytes: no work), `reproduce`'s
-    /// `results.json` and plots (its last stage, measured again by every start). Compared
-    /// at the end only; a `.jsonl` one's lines after a kill must begin the uninterrupted
-    /// run's, and each of its lines is a piece of finished work (an epoch).
+    /// Pieces of the paths (relative to the folder) of files written again as the work
+    /// goes on or by every start: a training run's checkpoint (`checkpoint/`: the records of
+    /// an epoch are in flight until `state.json` names them) and `log.jsonl` (every epoch),
+    /// `best/model.` (every better epoch) and `summary.json` (every start); a simulated
+    /// sequence's `semsim.json`, `poses.txt` and `calib.txt` (by every start, with the same
+    /// bytes: no work); `reproduce`'s `results.json` and `plots/` (its last stage, measured
+    /// again by every start). Compared at the end only; a `.jsonl` one's lines after a kill
+    /// must begin the uninterrupted run's, and each of its lines is a piece of finished work
+    /// (an epoch).
     pub rewritten: &'a [&'a str],
+    /// For a file written before the one that marks its piece of work done, that marker
+    /// (a simulated frame's `.label` files are written before its `.bin`,
+    /// [`scan_of_labels`]); while the marker is missing the file is work in flight.
+    pub done_when: Option<fn(&Path) -> Option<PathBuf>>,
+}
+
+/// The `.bin` of a simulated frame's `labels/` or `predictions/` `.label` file: the frame is
+/// done once its scan is written, last.
+pub fn scan_of_labels(name: &Path) -> Option<PathBuf> {
+    let parent = name.parent()?;
+    let dir = parent.file_name()?;
+    let is_labels = dir == "labels" || dir == semsim::PREDICTIONS_DIR;
+    (is_labels && name.extension()? == "label").then(|| {
+        parent
+            .with_file_name("velodyne")
+            .join(name.file_name().unwrap_or_default())
+            .with_extension("bin")
+    })
 }
 
 /// Whether a JSON key holds a wall-clock measurement (differs between any two runs).
@@ -108,6 +128,26 @@ fn without_timing(value: &mut serde_json::Value) {
         serde_json::Value::Array(items) => items.iter_mut().for_each(without_timing),
         _ => {}
     }
+}
+
+/// What identifies an epoch of a training log: its line's wall-clock figures (an epoch
+/// trained again has other ones), to 9 significant digits: a resumed run writes the log again
+/// from `state.json`, and serde_json reads a float back to within an ulp only.
+fn epoch_identity(line: &str) -> String {
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
+        return line.to_string();
+    };
+    let figure = |key: &str| {
+        v[key]
+            .as_f64()
+            .map(|x| format!("{x:.8e}"))
+            .unwrap_or_default()
+    };
+    format!(
+        "seconds {} pairs/s {}",
+        figure("seconds"),
+        figure("pairs_per_second")
+    )
 }
 
 /// A burn record (`.mpk`, named MessagePack) without its parameter ids: burn gives every
@@ -185,7 +225,8 @@ impl Folder<'_> {
     }
 
     fn is_rewritten(&self, name: &Path) -> bool {
-        self.rewritten.iter().any(|r| name.ends_with(r))
+        let name = name.to_string_lossy();
+        self.rewritten.iter().any(|r| name.contains(r))
     }
 
     /// The finished work in `dir`, each piece with what identifies that very piece: a file
@@ -202,6 +243,10 @@ impl Folder<'_> {
             if skipped {
                 continue;
             }
+            let marker = self.done_when.and_then(|marker_of| marker_of(&name));
+            if marker.is_some_and(|m| !dir.join(m).exists()) {
+                continue;
+            }
             if !self.is_rewritten(&name) {
                 let meta = std::fs::metadata(&file).unwrap();
                 let identity = format!(
@@ -216,7 +261,7 @@ impl Folder<'_> {
                 for (k, line) in text.lines().enumerate() {
                     work.insert(
                         format!("{} line {}", name.display(), k + 1),
-                        line.to_string(),
+                        epoch_identity(line),
                     );
                 }
             }
@@ -272,7 +317,8 @@ fn keep(finished: &mut BTreeMap<String, String>, now: BTreeMap<String, String>) 
 
 /// Runs `args` (which write into `out`) uninterrupted, moves that folder to `baseline` (so
 /// that both runs write the very same paths), then runs `args` again, killed with SIGKILL at
-/// three moments drawn from `seed` (10 % to 90 % of the uninterrupted run's time) and
+/// three moments drawn from `seed` (10 % to 90 % of the uninterrupted run's time, the first
+/// before 50 %) and
 /// restarted after each kill, and lets the last start finish. Checks:
 ///
 /// - after every kill, the files of the uninterrupted run that are there agree with it
@@ -296,7 +342,10 @@ pub fn killed_and_restarted(
     let mut landed = 0;
     let mut finished = BTreeMap::new();
     for k in 0..3 {
-        let fraction = 0.1 + 0.8 * unit(seed * 16 + k);
+        // The first kill within 10-50 % of the time, so that it lands even when the
+        // uninterrupted run was slowed by the machine's load; the others within 10-90 %.
+        let span = if k == 0 { 0.4 } else { 0.8 };
+        let fraction = 0.1 + span * unit(seed * 16 + k);
         landed += usize::from(kill_after(args, whole.mul_f64(fraction)));
         folder.check_after_kill(out, &expected, fraction);
         keep(&mut finished, folder.finished_work(out));

@@ -243,4 +243,16 @@ fn train_claims_its_folder_after_the_input_checks() {
     assert!(stale.iter().all(|f| !f.exists()), "stale temporaries kept");
     let epochs = std::fs::read_to_string(run.join("log.jsonl")).unwrap();
     assert_eq!(epochs.lines().count(), 2);
+
+    // Killed after its last epoch's `state.json` but before the log and the removal of the
+    // older records (found by the kill test): resuming, with nothing left to train, completes
+    // both.
+    let first = epochs.lines().next().unwrap();
+    std::fs::write(run.join("log.jsonl"), format!("{first}\n")).unwrap();
+    let stale = run.join("checkpoint/model-0001.mpk");
+    std::fs::copy(run.join("checkpoint/model-0002.mpk"), &stale).unwrap();
+    f.train("run", &["--epochs", "2", "--resume"]);
+    let log = std::fs::read_to_string(run.join("log.jsonl")).unwrap();
+    assert_eq!(log.lines().count(), 2, "{log}");
+    assert!(!stale.exists(), "the older record was kept");
 }
