@@ -95,6 +95,9 @@ pub struct Odometry {
     policy: ClassPolicy,
     map: LocalMap,
     poses: Vec<Iso3>,
+    /// The first two frames' features as measured: they enter the map before any motion
+    /// is known to deskew them, and are deskewed once it is (see [`Odometry::step`]).
+    first_frames: Vec<Features>,
 }
 
 impl Odometry {
@@ -106,6 +109,7 @@ impl Odometry {
             config,
             policy,
             poses: Vec::new(),
+            first_frames: Vec::new(),
         }
     }
 
@@ -125,10 +129,10 @@ impl Odometry {
     pub fn step(&mut self, scan: &LabelledScan) -> OdometryStep {
         // Features of the scan (dynamic classes removed, rings, curvature, voxel grids),
         // moved to the scan's timestamp along the last frame's motion.
-        let features = scan_features(scan, &self.config, &self.policy);
+        let measured = scan_features(scan, &self.config, &self.policy);
         let features = match self.config.deskew {
-            Deskew::Off => features,
-            Deskew::ConstantVelocity => deskewed(&features, &last_motion(&self.poses)),
+            Deskew::Off => measured.clone(),
+            Deskew::ConstantVelocity => deskewed(&measured, &last_motion(&self.poses)),
         };
         // Constant-velocity prediction.
         let predicted = constant_velocity(&self.poses);
@@ -157,11 +161,41 @@ impl Odometry {
         self.map
             .update(&features.transformed(&pose), [t.x, t.y, t.z]);
         self.poses.push(pose);
+        if self.config.deskew == Deskew::ConstantVelocity {
+            self.deskew_first_frames(measured);
+        }
         OdometryStep {
             pose,
             features,
             fitness,
             low_confidence,
+        }
+    }
+
+    /// Frames 0 and 1 are registered as measured (no motion is known yet) and frame 1's
+    /// pose against frame 0 is unbiased, both being smeared alike; from frame 2 on the scans
+    /// are deskewed, and a deskewed scan against a smeared map is biased by about half the
+    /// smear (0.19 m at frame 2 of a simulated drive). So once frame 1 is in, the map is
+    /// rebuilt from both frames deskewed along the motion between them.
+    fn deskew_first_frames(&mut self, measured: Features) {
+        if self.poses.len() > 2 {
+            return;
+        }
+        self.first_frames.push(measured);
+        if self.poses.len() < 2 {
+            return;
+        }
+        let motion = last_motion(&self.poses);
+        self.map = LocalMap::new(self.config.map);
+        for (features, pose) in std::mem::take(&mut self.first_frames)
+            .iter()
+            .zip(&self.poses)
+        {
+            let t = pose.translation.vector.cast::<f32>();
+            self.map.update(
+                &deskewed(features, &motion).transformed(pose),
+                [t.x, t.y, t.z],
+            );
         }
     }
 }

@@ -4,20 +4,26 @@
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
 use anyhow::Context;
+use clap::ValueEnum;
+use semeval::ScanContextConfig;
 use semgat::ModelKind;
 use semreg::math::Iso3;
-use semreg::{SlamConfig, run_slam};
+use semreg::{LoopScorer, SlamConfig, run_slam};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use xtask::pipeline::{GraphScorer, write_trajectory};
+use xtask::pipeline::{DescriptorScorer, GraphScorer, write_trajectory};
 
-/// The published models.
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum Model {
+/// What scores loop candidates.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Scorer {
     /// The paper's model (SemanticLoopClosure).
     Slc,
     /// The SGPR baseline.
     Sgpr,
+    /// Intensity Scan Context (the paper's ISC-based comparison), no network.
+    Isc,
+    /// Scan Context, no network.
+    Sc,
 }
 
 /// Flags of `cargo xtask slam`.
@@ -29,19 +35,21 @@ pub struct Args {
     /// `metrics.json`.
     #[arg(long)]
     out: PathBuf,
-    /// Checkpoint of the loop scorer: a released `.pth` or the project's own record
-    /// (default: the released model of `--model` in the shared folder).
+    /// Checkpoint of a network scorer: a released `.pth` or the project's own record
+    /// (default: the released model of `--scorer` in the shared folder).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// Which model the checkpoint holds.
+    /// What scores the candidates: a network (whose checkpoint `--checkpoint` holds) or a
+    /// scan descriptor.
     #[arg(long, value_enum, default_value = "slc")]
-    model: Model,
+    scorer: Scorer,
     /// Every n-th frame is a keyframe (graph node, encoded, queried).
     #[arg(long, default_value_t = 1)]
     keyframe_every: usize,
-    /// Each of the top candidates must score at least this.
-    #[arg(long, default_value_t = 0.999)]
-    score_threshold: f32,
+    /// Each of the top candidates must score at least this (default: 0.999 for a
+    /// network's probability, 0.5 for a descriptor's similarity).
+    #[arg(long)]
+    score_threshold: Option<f32>,
     /// Seed of candidate and node sampling.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -54,30 +62,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let input = reg.input(true)?;
     let frames = input.scans.frames().to_vec();
     let truth = &input.truth;
-    let (kind, released) = match args.model {
-        Model::Slc => (ModelKind::Slc, "slc_fusion_best.pth"),
-        Model::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
-    };
-    let checkpoint = args.checkpoint.clone().unwrap_or_else(|| {
-        semgraph::shared::shared_dir()
-            .join("reference/checkpoints")
-            .join(released)
-    });
-    let mut scorer = GraphScorer::<semgat::CpuBackend>::load(kind, &checkpoint, args.seed)
-        .with_context(|| format!("loading {}", checkpoint.display()))?;
+    let mut scorer = loop_scorer(args.scorer, args.checkpoint.as_deref(), args.seed)?;
     let mut config = SlamConfig {
         odometry: reg.odometry_config()?,
         keyframe_every: args.keyframe_every.max(1),
         ..SlamConfig::default()
     };
-    config.loops.score_threshold = args.score_threshold;
+    config.loops.score_threshold = args.score_threshold.unwrap_or(match args.scorer {
+        Scorer::Slc | Scorer::Sgpr => 0.999,
+        Scorer::Isc | Scorer::Sc => 0.5,
+    });
     config.loops.seed = args.seed;
     let progress = bar(frames.len(), &format!("slam {}", reg.sequence));
     let run = run_slam(
         input.scans.as_ref(),
         config,
         reg.policy()?,
-        &mut scorer,
+        scorer.as_mut(),
         &mut |done| progress.set_position(done as u64),
     )?;
     progress.finish_and_clear();
@@ -112,6 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let metrics = json!({
         "sequence": reg.sequence,
         "simulated": reg.simulate,
+        "scorer": args.scorer.to_possible_value().map(|v| v.get_name().to_owned()),
         "variant": if reg.no_semantics { "geometric" } else { "semantic" },
         "deskew": !reg.no_deskew,
         "frames": frames.len(),
@@ -139,6 +141,39 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// The loop scorer of `choice`; a network loads `checkpoint` (default: its released one).
+fn loop_scorer(
+    choice: Scorer,
+    checkpoint: Option<&Path>,
+    seed: u64,
+) -> anyhow::Result<Box<dyn LoopScorer>> {
+    let (kind, released) = match choice {
+        Scorer::Isc => {
+            return Ok(Box::new(DescriptorScorer::new(
+                ScanContextConfig::intensity(),
+            )));
+        }
+        Scorer::Sc => {
+            return Ok(Box::new(DescriptorScorer::new(
+                ScanContextConfig::scan_context(),
+            )));
+        }
+        Scorer::Slc => (ModelKind::Slc, "slc_fusion_best.pth"),
+        Scorer::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
+    };
+    let checkpoint = checkpoint.map_or_else(
+        || {
+            semgraph::shared::shared_dir()
+                .join("reference/checkpoints")
+                .join(released)
+        },
+        Path::to_path_buf,
+    );
+    let scorer = GraphScorer::<semgat::CpuBackend>::load(kind, &checkpoint, seed)
+        .with_context(|| format!("loading {}", checkpoint.display()))?;
+    Ok(Box::new(scorer))
 }
 
 /// A pose as `{"translation": [x, y, z], "quaternion": [x, y, z, w]}`.

@@ -221,3 +221,41 @@ fn fused_training_is_the_same_on_any_thread_count() {
         "weights after 6 steps differ between 1 and 3 threads"
     );
 }
+
+/// Pairs of a batch with the same score and label get the same loss gradient, bit for bit,
+/// at any position, and it is the exact one. With burn-ndarray's `simd` feature the vector
+/// body of a division or reciprocal took the hardware estimate (relative error about 4e-6
+/// here) and the scalar remainder the exact quotient, so which pairs got which depended on
+/// the buffer's alignment, and the paper's model trained differently in every process.
+#[test]
+fn the_loss_gradient_is_exact_at_every_position_of_the_batch() {
+    let _autodiff = crate::common::autodiff_lock();
+    let device = Default::default();
+    let p = 0.3_f32;
+    for n in [1_usize, 7, 32, 33, 128] {
+        for label in [0.0_f32, 1.0] {
+            let scores = Tensor::<Train, 1>::full([n], p, &device).require_grad();
+            let targets = Tensor::<Train, 1>::full([n], label, &device);
+            let grads = binary_cross_entropy(scores.clone(), targets).backward();
+            let g: Vec<f32> = scores.grad(&grads).unwrap().into_data().to_vec().unwrap();
+            // d/dp of -(t ln p + (1 - t) ln(1 - p)) / n.
+            let exact = if label == 1.0 {
+                -1.0 / (n as f64 * f64::from(p))
+            } else {
+                1.0 / (n as f64 * (1.0 - f64::from(p)))
+            };
+            for (i, v) in g.iter().enumerate() {
+                let error = ((f64::from(*v) - exact) / exact).abs();
+                assert!(
+                    error < 1e-6,
+                    "batch {n}, label {label}, pair {i}: {v} against {exact} (relative {error:.1e})"
+                );
+                assert_eq!(
+                    v.to_bits(),
+                    g[0].to_bits(),
+                    "batch {n}, label {label}, pair {i}"
+                );
+            }
+        }
+    }
+}

@@ -7,6 +7,7 @@
 
 pub mod budget;
 pub mod config;
+pub mod descriptor_scorer;
 pub mod descriptors;
 pub mod evaluate;
 pub mod graph_scorer;
@@ -29,6 +30,7 @@ pub mod validate;
 
 pub use budget::Budget;
 pub use config::{DataSource, ReleasedCheckpoint, ReproduceConfig, Split};
+pub use descriptor_scorer::DescriptorScorer;
 pub use evaluate::{Detector, Evaluated, EvaluationJob, Metrics, evaluate_pairs, write_evaluation};
 pub use graph_scorer::GraphScorer;
 pub use ground_truth::{GroundTruth, write_trajectory};

@@ -198,13 +198,9 @@ fn reproduce_killed_and_restarted_matches_an_uninterrupted_run() {
     let (out, whole) = (dir.path().join("run"), dir.path().join("whole"));
     let folder = Folder {
         timed: &["log.jsonl", "tables.md"],
-        nondeterministic: &[
-            "models/",
-            "scores/ours",
-            "scores/sgpr",
-            "results.json",
-            "plots/",
-        ],
+        // A model's record holds burn's parameter ids (random per process); results.json
+        // holds the measured encoding speed. The trained scores are compared byte for byte.
+        nondeterministic: &["models/", "results.json"],
         rewritten: &[
             "checkpoint/",
             "log.jsonl",
