@@ -130,9 +130,13 @@ impl Odometry {
         // Features of the scan (dynamic classes removed, rings, curvature, voxel grids),
         // moved to the scan's timestamp along the last frame's motion.
         let measured = scan_features(scan, &self.config, &self.policy);
-        let features = match self.config.deskew {
-            Deskew::Off => measured.clone(),
-            Deskew::ConstantVelocity => deskewed(&measured, &last_motion(&self.poses)),
+        // With deskewing, the features as measured are kept for `deskew_first_frames`.
+        let (features, measured) = match self.config.deskew {
+            Deskew::Off => (measured, None),
+            Deskew::ConstantVelocity => (
+                deskewed(&measured, &last_motion(&self.poses)),
+                Some(measured),
+            ),
         };
         // Constant-velocity prediction.
         let predicted = constant_velocity(&self.poses);
@@ -161,7 +165,7 @@ impl Odometry {
         self.map
             .update(&features.transformed(&pose), [t.x, t.y, t.z]);
         self.poses.push(pose);
-        if self.config.deskew == Deskew::ConstantVelocity {
+        if let Some(measured) = measured {
             self.deskew_first_frames(measured);
         }
         OdometryStep {

@@ -2,14 +2,15 @@
 //! descriptor built once from its scan, candidates scored by the column-shift similarity
 //! (the ISC-based detection the paper compares its loop closure with).
 
+use super::keyframes::{Keyframes, scorer_error};
 use semeval::{ScanContext, ScanContextConfig};
 use semgraph::LabelledScan;
-use semreg::{Error, LoopScorer};
+use semreg::LoopScorer;
 
 /// A [`LoopScorer`] on a scan descriptor: the similarity `1 - d` of the best column shift.
 pub struct DescriptorScorer {
     config: ScanContextConfig,
-    descriptors: Vec<ScanContext>,
+    descriptors: Keyframes<ScanContext>,
 }
 
 impl DescriptorScorer {
@@ -17,40 +18,27 @@ impl DescriptorScorer {
     pub fn new(config: ScanContextConfig) -> DescriptorScorer {
         DescriptorScorer {
             config,
-            descriptors: Vec::new(),
+            descriptors: Keyframes::new(),
         }
     }
-}
-
-fn scorer_error(e: impl std::fmt::Display) -> Error {
-    Error::Scorer(e.to_string())
 }
 
 impl LoopScorer for DescriptorScorer {
     fn add_keyframe(&mut self, keyframe: usize, scan: &LabelledScan) -> semreg::Result<()> {
-        if keyframe != self.descriptors.len() {
-            return Err(scorer_error(format!(
-                "keyframe {keyframe} after {}",
-                self.descriptors.len()
-            )));
-        }
-        let descriptor = ScanContext::new(&scan.scan.xyz, &scan.scan.remission, &self.config)
-            .map_err(scorer_error)?;
-        self.descriptors.push(descriptor);
-        Ok(())
+        self.descriptors.add(keyframe, || {
+            ScanContext::new(&scan.scan.xyz, &scan.scan.remission, &self.config)
+                .map_err(scorer_error)
+        })
     }
 
     fn score(&mut self, query: usize, candidates: &[usize]) -> semreg::Result<Vec<f32>> {
-        let lookup = |k: usize| {
-            self.descriptors
-                .get(k)
-                .ok_or_else(|| scorer_error(format!("keyframe {k} was never added")))
-        };
-        let q = lookup(query)?;
+        let q = self.descriptors.get(query)?;
         candidates
             .iter()
             .map(|&c| {
-                let similarity = q.similarity(lookup(c)?).map_err(scorer_error)?;
+                let similarity = q
+                    .similarity(self.descriptors.get(c)?)
+                    .map_err(scorer_error)?;
                 #[allow(clippy::cast_possible_truncation)] // a similarity in [0, 1]
                 Ok(similarity as f32)
             })

@@ -1,11 +1,12 @@
 //! The paper's loop scorer for the SLAM run: each keyframe's semantic graph encoded once by
 //! the graph-attention encoder, candidates compared by the comparison head.
 
+use super::keyframes::{Keyframes, scorer_error};
 use super::network::frame_input;
 use burn::prelude::Backend;
 use semgat::{Model, ModelConfig, ModelKind};
 use semgraph::{GraphConfig, LabelledScan, build_graph};
-use semreg::{Error, LoopScorer};
+use semreg::LoopScorer;
 use std::path::Path;
 
 /// A [`LoopScorer`] on a released checkpoint (or the project's own record).
@@ -14,7 +15,7 @@ pub struct GraphScorer<B: Backend> {
     config: ModelConfig,
     graphs: GraphConfig,
     device: B::Device,
-    vectors: Vec<Vec<f32>>,
+    vectors: Keyframes<Vec<f32>>,
     seed: u64,
 }
 
@@ -29,51 +30,34 @@ impl<B: Backend> GraphScorer<B> {
             config,
             graphs: GraphConfig::default(),
             device,
-            vectors: Vec::new(),
+            vectors: Keyframes::new(),
             seed,
         })
     }
 }
 
-fn scorer_error(e: impl std::fmt::Display) -> Error {
-    Error::Scorer(e.to_string())
-}
-
 impl<B: Backend> LoopScorer for GraphScorer<B> {
     fn add_keyframe(&mut self, keyframe: usize, scan: &LabelledScan) -> semreg::Result<()> {
-        if keyframe != self.vectors.len() {
-            return Err(scorer_error(format!(
-                "keyframe {keyframe} after {}",
-                self.vectors.len()
-            )));
-        }
-        let graph = build_graph(scan, &self.graphs, None);
-        let input = frame_input(&graph, &self.config.encoder, keyframe, self.seed);
-        let mut vectors = self
-            .model
-            .encoder
-            .encode(&[input], &self.config.encoder, 1, &self.device)
-            .map_err(scorer_error)?;
-        self.vectors.push(
+        self.vectors.add(keyframe, || {
+            let graph = build_graph(scan, &self.graphs, None);
+            let input = frame_input(&graph, &self.config.encoder, keyframe, self.seed);
+            let mut vectors = self
+                .model
+                .encoder
+                .encode(&[input], &self.config.encoder, 1, &self.device)
+                .map_err(scorer_error)?;
             vectors
                 .pop()
-                .ok_or_else(|| scorer_error("the encoder returned no vector"))?,
-        );
-        Ok(())
+                .ok_or_else(|| scorer_error("the encoder returned no vector"))
+        })
     }
 
     fn score(&mut self, query: usize, candidates: &[usize]) -> semreg::Result<Vec<f32>> {
-        let lookup = |k: usize| {
-            self.vectors
-                .get(k)
-                .cloned()
-                .ok_or_else(|| scorer_error(format!("keyframe {k} was never added")))
-        };
-        let q = lookup(query)?;
-        let e1 = vec![q; candidates.len()];
+        let q = self.vectors.get(query)?;
+        let e1 = vec![q.clone(); candidates.len()];
         let e2 = candidates
             .iter()
-            .map(|&c| lookup(c))
+            .map(|&c| self.vectors.get(c).cloned())
             .collect::<semreg::Result<Vec<_>>>()?;
         self.model
             .comparator

@@ -13,6 +13,7 @@ pub mod evaluate;
 pub mod graph_scorer;
 pub mod graph_sets;
 pub mod ground_truth;
+mod keyframes;
 pub mod log;
 pub mod measured;
 pub mod models;
