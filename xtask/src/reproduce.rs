@@ -51,6 +51,13 @@ pub struct Args {
     /// Node counts of the node-count table (default: the budget's; `none` for no such models).
     #[arg(long, value_delimiter = ',')]
     node_counts: Option<Vec<String>>,
+    /// Sequences of the odometry and loop-closure ATE tables (default: the budget's; `none`
+    /// for no such tables).
+    #[arg(long, value_delimiter = ',')]
+    trajectory_sequences: Option<Vec<String>>,
+    /// Frames driven of each of those sequences from the first (default: the budget's).
+    #[arg(long)]
+    trajectory_frames: Option<usize>,
     /// Leave out the module-ablation and geometry-feature models.
     #[arg(long)]
     no_sweeps: bool,
@@ -121,6 +128,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     .with_context(|| format!("--node-counts: `{c}` is not a number"))
             })
             .collect::<anyhow::Result<_>>()?;
+    }
+    if let Some(sequences) = &args.trajectory_sequences {
+        config.budget.trajectories.sequences = sequences
+            .iter()
+            .filter(|s| !s.is_empty() && s.as_str() != "none")
+            .cloned()
+            .collect();
+    }
+    if let Some(frames) = args.trajectory_frames {
+        config.budget.trajectories.frames = Some(frames);
     }
     config.budget.sweeps &= !args.no_sweeps;
     if !args.no_released {

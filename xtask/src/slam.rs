@@ -7,11 +7,11 @@ use anyhow::Context;
 use clap::ValueEnum;
 use semeval::ScanContextConfig;
 use semgat::ModelKind;
-use semreg::math::Iso3;
 use semreg::{LoopScorer, SlamConfig, run_slam};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use xtask::pipeline::{DescriptorScorer, GraphScorer, write_trajectory};
+use xtask::pipeline::slam_output::{write_json, write_slam_result};
+use xtask::pipeline::{DescriptorScorer, GraphScorer};
 
 /// What scores loop candidates.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -68,10 +68,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         keyframe_every: args.keyframe_every.max(1),
         ..SlamConfig::default()
     };
-    config.loops.score_threshold = args.score_threshold.unwrap_or(match args.scorer {
-        Scorer::Slc | Scorer::Sgpr => 0.999,
-        Scorer::Isc | Scorer::Sc => 0.5,
-    });
+    if let Some(threshold) = args.score_threshold {
+        config.loops.score_threshold = threshold;
+    } else if matches!(args.scorer, Scorer::Isc | Scorer::Sc) {
+        config.loops.score_threshold = DescriptorScorer::SCORE_THRESHOLD;
+    }
     config.loops.seed = args.seed;
     let progress = bar(frames.len(), &format!("slam {}", reg.sequence));
     let run = run_slam(
@@ -85,31 +86,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let hz = run.scans_per_second();
     let result = run.result;
 
-    let odometry = truth.to_camera_frame(&result.odometry);
-    let optimized = truth.to_camera_frame(&result.optimized);
-    write_trajectory(&args.out.join("odometry.txt"), &odometry)?;
-    write_trajectory(&args.out.join("optimized.txt"), &optimized)?;
-    semreg::g2o::write_g2o(&args.out.join("graph.g2o"), &result.graph)?;
-    let loops_json: Vec<_> = result
-        .loops
-        .iter()
-        .enumerate()
-        .map(|(k, l)| {
-            json!({
-                "query": l.query_frame,
-                "match": l.match_frame,
-                "score": l.score,
-                "fitness": l.fitness,
-                "relative_pose": pose_json(&l.relative),
-                "final_weight": result.loop_weights.get(k),
-            })
-        })
-        .collect();
-    write_json(
-        &args.out.join("loops.json"),
-        &json!({ "loops": loops_json }),
-    )?;
-    let (ate_odometry, ate_optimized) = (truth.ate(&odometry)?, truth.ate(&optimized)?);
+    let ate = write_slam_result(&args.out, &result, truth)?;
+    let (ate_odometry, ate_optimized) = (ate.odometry, ate.optimized);
     let metrics = json!({
         "sequence": reg.sequence,
         "simulated": reg.simulate,
@@ -174,16 +152,4 @@ fn loop_scorer(
     let scorer = GraphScorer::<semgat::CpuBackend>::load(kind, &checkpoint, seed)
         .with_context(|| format!("loading {}", checkpoint.display()))?;
     Ok(Box::new(scorer))
-}
-
-/// A pose as `{"translation": [x, y, z], "quaternion": [x, y, z, w]}`.
-fn pose_json(pose: &Iso3) -> serde_json::Value {
-    let t = pose.translation.vector;
-    let q = pose.rotation.quaternion();
-    json!({ "translation": [t.x, t.y, t.z], "quaternion": [q.i, q.j, q.k, q.w] })
-}
-
-fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
-    semgraph::write_atomic(path, serde_json::to_string_pretty(value)?.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))
 }

@@ -3,6 +3,10 @@
 
 use semgat::training::TrainingConfig;
 
+/// Frames of 08 the quick run drives for the ATE tables: on its generated world the drive
+/// comes back to its start from frame 960 on, so this holds the first revisits.
+pub const QUICK_TRAJECTORY_FRAMES: usize = 1100;
+
 /// The sizes of a run: frames simulated, the training schedule, the node-count sweep.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Budget {
@@ -19,6 +23,37 @@ pub struct Budget {
     /// Whether the module-ablation and geometry-feature models are trained (and the FPFH
     /// graphs built); without, those tables are left empty.
     pub sweeps: bool,
+    /// The odometry and loop-closure runs of the ATE tables.
+    pub trajectories: TrajectoryBudget,
+}
+
+/// The odometry and loop-closure runs of the ATE tables: which sequences are driven (each
+/// through both systems, see [`super::trajectories`]) and how far.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryBudget {
+    /// Sequences driven from their first frame (empty: no ATE tables).
+    pub sequences: Vec<String>,
+    /// Frames driven of each, every frame (`None`: the whole sequence).
+    pub frames: Option<usize>,
+}
+
+impl TrajectoryBudget {
+    /// The paper's: every frame of 00, 02, 05, 08 and 09 (its odometry table; its
+    /// loop-closure table has all but 09).
+    pub fn paper() -> TrajectoryBudget {
+        TrajectoryBudget {
+            sequences: ["00", "02", "05", "08", "09"].map(String::from).to_vec(),
+            frames: None,
+        }
+    }
+
+    /// No ATE tables.
+    pub fn none() -> TrajectoryBudget {
+        TrajectoryBudget {
+            sequences: Vec::new(),
+            frames: None,
+        }
+    }
 }
 
 impl Budget {
@@ -33,11 +68,13 @@ impl Budget {
             pairs_per_sequence: None,
             node_counts: (1..=9).map(|k| 10 * k).collect(),
             sweeps: true,
+            trajectories: TrajectoryBudget::paper(),
         }
     }
 
     /// The quick run (`--quick`): every 10th frame, a short schedule at learning rate 1e-3,
-    /// a few hundred pairs per training sequence, node counts 10, 30, 50, 70, 90.
+    /// a few hundred pairs per training sequence, node counts 10, 30, 50, 70, 90, the ATE
+    /// tables on the start of 08 only (through its first revisits).
     pub fn quick() -> Budget {
         Budget {
             stride: 10,
@@ -48,6 +85,10 @@ impl Budget {
             pairs_per_sequence: Some(600),
             node_counts: vec![10, 30, 50, 70, 90],
             sweeps: true,
+            trajectories: TrajectoryBudget {
+                sequences: vec!["08".into()],
+                frames: Some(QUICK_TRAJECTORY_FRAMES),
+            },
         }
     }
 }

@@ -14,6 +14,10 @@ pub struct DescriptorScorer {
 }
 
 impl DescriptorScorer {
+    /// The similarity each of the top candidates must reach by default (chosen here:
+    /// ISC-LOAM's own test is on another similarity).
+    pub const SCORE_THRESHOLD: f32 = 0.5;
+
     /// A scorer on descriptors of `config` (e.g. [`ScanContextConfig::intensity`]).
     pub fn new(config: ScanContextConfig) -> DescriptorScorer {
         DescriptorScorer {

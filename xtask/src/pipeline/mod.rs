@@ -1,7 +1,8 @@
 //! The paper's pipeline, one module per stage or table: check the input ([`validate`]),
 //! prepare each sequence ([`prepare`]: simulate, pairs, [`graph_sets`], [`descriptors`]),
 //! train every model ([`models`], [`train`]), score the networks ([`network_scores`]),
-//! measure ([`measured`]) and write the tables ([`tables`]), `results.json` ([`results`]),
+//! drive the odometry and loop-closure runs ([`trajectories`]), measure ([`measured`]) and
+//! write the tables ([`tables`]), `results.json` ([`results`]),
 //! the plots ([`plots`]) and the log ([`log`]); [`reproduce`] runs them in order. The
 //! single-list evaluation of `cargo xtask evaluate` is [`evaluate`].
 
@@ -25,11 +26,13 @@ pub mod reproduce;
 pub mod results;
 pub mod scores;
 pub mod simulated_scans;
+pub mod slam_output;
 pub mod tables;
 pub mod train;
+pub mod trajectories;
 pub mod validate;
 
-pub use budget::Budget;
+pub use budget::{Budget, TrajectoryBudget};
 pub use config::{DataSource, ReleasedCheckpoint, ReproduceConfig, Split};
 pub use descriptor_scorer::DescriptorScorer;
 pub use evaluate::{Detector, Evaluated, EvaluationJob, Metrics, evaluate_pairs, write_evaluation};

@@ -148,7 +148,7 @@ pub fn prepare_sequence(
 }
 
 /// The simulator's trajectory source of a simulated run.
-fn trajectory_source(source: &DataSource) -> TrajectorySource {
+pub(super) fn trajectory_source(source: &DataSource) -> TrajectorySource {
     match source {
         DataSource::Kitti(dir) => TrajectorySource::Kitti(dir.clone()),
         _ => TrajectorySource::Generated,

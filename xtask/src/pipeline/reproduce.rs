@@ -1,7 +1,8 @@
 //! A reproduction run, the stages in order: check the input, prepare every sequence
 //! (simulate, pairs, graph sets, Scan Context / ISC), train every model, score every
-//! network method, then measure and write the tables, `results.json` and the plots. Every
-//! stage reuses what an earlier run left in the output folder.
+//! network method, drive the odometry and loop-closure runs, then measure and write the
+//! tables, `results.json` and the plots. Every stage reuses what an earlier run left in the
+//! output folder.
 
 use super::Progress;
 use super::config::ReproduceConfig;
@@ -9,17 +10,22 @@ use super::graph_sets::{GraphSet, read_graphs};
 use super::log::RunLog;
 use super::measured::{Measured, REVISIT_GAP_FRAMES};
 use super::models::{OURS, SGPR, model_specs};
-use super::network_scores::{NetworkSource, load_network, network_methods, score_networks};
+use super::network_scores::{
+    NetworkMethod, NetworkSource, load_network, network_methods, score_networks,
+};
 use super::plots::write_plots;
 use super::prepare::{PreparedSequence, Role, prepare_sequence};
 use super::results::{ResultInputs, Results, results};
+use super::scores::scores_or;
 use super::tables::ablation::ablation_table;
+use super::tables::ate::{loop_closure_table, odometry_table};
 use super::tables::geometry::geometry_table;
 use super::tables::max_f1::{per_sequence_table, rows};
 use super::tables::node_count::node_count_table;
 use super::tables::robustness::robustness_table;
 use super::tables::size_speed::{SizeSpeed, size_speed_table};
 use super::train::{model_stem, train_models};
+use super::trajectories::{TrajectoryMeasurement, detection_threshold, measure_trajectories};
 use super::validate::validate;
 use anyhow::Context;
 use burn::tensor::backend::AutodiffBackend;
@@ -58,6 +64,8 @@ pub struct Reproduction {
     pub results: Results,
     /// The measurements.
     pub measured: Measured,
+    /// The odometry and loop-closure runs.
+    pub trajectories: Vec<TrajectoryMeasurement>,
     /// Wall-clock seconds per stage.
     pub seconds: BTreeMap<String, f64>,
 }
@@ -111,6 +119,20 @@ pub fn reproduce<B: AutodiffBackend>(
     let methods = network_methods(&specs, &config.released);
     score_networks(config, &methods, &tests, &log, progress)?;
     lap("score")?;
+
+    let trajectories = if config.budget.trajectories.sequences.is_empty() {
+        Vec::new()
+    } else {
+        // The run's model detects loops at a threshold set on the validation sequence.
+        let validation = &sequences[&config.split.validation];
+        let ours: Vec<NetworkMethod> = methods.iter().filter(|m| m.id == OURS).cloned().collect();
+        score_networks(config, &ours, &[validation], &log, progress)?;
+        let (scored, _) = scores_or(&config.out, OURS, &validation.name, || {
+            anyhow::bail!("the validation scores of {OURS} were not written")
+        })?;
+        measure_trajectories(config, detection_threshold(&scored), &log, progress)?
+    };
+    lap("trajectories")?;
 
     let mut ids: Vec<String> = methods.iter().map(|m| m.id.clone()).collect();
     for base in ["sc", "isc"] {
@@ -172,6 +194,10 @@ pub fn reproduce<B: AutodiffBackend>(
         &paper.model_size,
         &paper.inference_speed,
     ));
+    if !trajectories.is_empty() {
+        tables.push(odometry_table(&trajectories, &paper.odometry_ate_m));
+        tables.push(loop_closure_table(&trajectories, &paper.loop_closure_ate_m));
+    }
 
     let table_1_ids: Vec<String> = table_1_rows.iter().map(|(_, id)| id.clone()).collect();
     let robustness_bases: Vec<&str> = ROBUSTNESS.iter().map(|(_, b)| *b).collect();
@@ -182,6 +208,7 @@ pub fn reproduce<B: AutodiffBackend>(
         ablation: &ablation_rows,
         node_counts: &config.budget.node_counts,
         ours: &sizes[0],
+        trajectories: &trajectories,
     });
     write_plots(&config.out, &measured, &table_1_rows)?;
     let json = serde_json::to_string_pretty(&results).context("serialising the results")?;
@@ -193,6 +220,7 @@ pub fn reproduce<B: AutodiffBackend>(
         tables,
         results,
         measured,
+        trajectories,
         seconds,
     })
 }
@@ -275,10 +303,11 @@ fn tables_markdown(
         md.push_str(&t.to_markdown());
         md.push('\n');
     }
-    md.push_str(
-        "Odometry and loop-closure trajectory errors (ATE): not measured by this run yet \
-         (`semreg`).\n",
-    );
+    if config.budget.trajectories.sequences.is_empty() {
+        md.push_str(
+            "Odometry and loop-closure trajectory errors (ATE): not measured by this run.\n",
+        );
+    }
     md
 }
 

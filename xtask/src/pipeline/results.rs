@@ -3,13 +3,17 @@
 //! Keys: `max_f1.<method>.<sequence|mean>` (table 1), `max_f1_revisits.<method>.<sequence|
 //! mean>` (every scored method, and `chance`, revisits only), `robustness.<rotation|
 //! occlusion>.<method>.<sequence|mean|CMP>`, `ablation.<row>`, `node_count.<n>`,
-//! `geometry.<bbox|fpfh>`, `model_size_bytes`, `graphs_per_second`, `chance.<sequence>`.
+//! `geometry.<bbox|fpfh>`, `model_size_bytes`, `graphs_per_second`, `chance.<sequence>`;
+//! of the trajectory runs `odometry_ate.<system>.<sequence>`,
+//! `loop_closure_ate.<system>.<sequence>`, `loops.<system>.<sequence>` and
+//! `scans_per_second.<system>.<sequence>` (systems `isc-loam`, `ours`).
 //! Methods are named by their score folders (`ours`, `ours-rn`, `sgpr`, `sc`, `isc`, ...).
 
 use super::measured::{Measured, Protocol};
 use super::models::{ablation_model, node_count_model};
 use super::tables::geometry;
 use super::tables::size_speed::SizeSpeed;
+use super::trajectories::TrajectoryMeasurement;
 use semeval::paper::AblationRow;
 use std::collections::BTreeMap;
 
@@ -48,6 +52,8 @@ pub struct ResultInputs<'a> {
     pub node_counts: &'a [usize],
     /// Size and speed of the paper's model.
     pub ours: &'a SizeSpeed,
+    /// The odometry and loop-closure runs.
+    pub trajectories: &'a [TrajectoryMeasurement],
 }
 
 /// Builds the results (see the module documentation).
@@ -106,5 +112,12 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
     }
     r.insert("model_size_bytes".into(), inputs.ours.bytes as f64);
     r.insert("graphs_per_second".into(), inputs.ours.graphs_per_second);
+    for t in inputs.trajectories {
+        let key = |what: &str| format!("{what}.{}.{}", t.system, t.sequence);
+        r.insert(key("odometry_ate"), t.ate_odometry);
+        r.insert(key("loop_closure_ate"), t.ate_loop_closure);
+        r.insert(key("loops"), t.loops as f64);
+        r.insert(key("scans_per_second"), t.scans_per_second);
+    }
     r
 }

@@ -13,7 +13,7 @@ use semgraph::pairs::read_pair_list;
 ///
 /// # Errors
 /// Training settings out of range (`--epochs 0`); no test sequence; a dataset sequence
-/// without `labels/` or `velodyne/`; a published pair list that is empty or names a frame
+/// (of the split or the trajectory runs) without `labels/`, `velodyne/` or poses; a published pair list that is empty or names a frame
 /// without a scan; a released checkpoint that does not hold its model.
 pub fn validate(config: &ReproduceConfig) -> anyhow::Result<()> {
     config
@@ -28,7 +28,13 @@ pub fn validate(config: &ReproduceConfig) -> anyhow::Result<()> {
         bail!("the training set is empty: give at least one training sequence");
     }
     if let DataSource::Dataset { .. } = config.source {
-        for name in config.split.all() {
+        let mut sequences = config.split.all();
+        for name in &config.budget.trajectories.sequences {
+            if !sequences.contains(name) {
+                sequences.push(name.clone());
+            }
+        }
+        for name in sequences {
             let dir = sequence_dir(config, &name);
             for folder in [dir.labels_dir.as_str(), "velodyne"] {
                 let path = dir.root.join(folder);

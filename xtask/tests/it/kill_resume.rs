@@ -161,7 +161,7 @@ fn train_killed_and_resumed_matches_an_uninterrupted_run() {
 
 /// `reproduce`'s miniature run (the one of `reproduce_quick`): two generated worlds and the
 /// validation one, every 20th frame, the paper's model and SGPR for two epochs, no sweeps,
-/// no released checkpoints; one job.
+/// no released checkpoints, the first 20 frames of 08 driven for the ATE tables; one job.
 fn reproduce_args(out: &Path) -> Vec<String> {
     let words = [
         "reproduce",
@@ -180,6 +180,10 @@ fn reproduce_args(out: &Path) -> Vec<String> {
         "none",
         "--no-sweeps",
         "--no-released",
+        "--trajectory-sequences",
+        "08",
+        "--trajectory-frames",
+        "20",
         "--jobs",
         "1",
         "--out",
@@ -199,8 +203,9 @@ fn reproduce_killed_and_restarted_matches_an_uninterrupted_run() {
     let folder = Folder {
         timed: &["log.jsonl", "tables.md"],
         // A model's record holds burn's parameter ids (random per process); results.json
-        // holds the measured encoding speed. The trained scores are compared byte for byte.
-        nondeterministic: &["models/", "results.json"],
+        // holds the measured encoding speed, a trajectory run's metrics.json its speed. The
+        // trained scores and the trajectories are compared byte for byte.
+        nondeterministic: &["models/", "results.json", "metrics.json"],
         rewritten: &[
             "checkpoint/",
             "log.jsonl",

@@ -8,7 +8,7 @@ use semgraph::dataset::SequenceDir;
 use semgraph::pairs::{PairGeneration, generate_frame_pairs};
 use semsim::{Trajectory, TrajectorySource, simulate_sequence};
 use xtask::pipeline::prepare::{Role, simulation_options};
-use xtask::pipeline::{Budget, DataSource, ReproduceConfig, Split, reproduce};
+use xtask::pipeline::{Budget, DataSource, ReproduceConfig, Split, TrajectoryBudget, reproduce};
 
 #[test]
 fn a_dataset_run_scores_the_published_list_and_keeps_the_scans() {
@@ -56,6 +56,8 @@ fn a_dataset_run_scores_the_published_list_and_keeps_the_scans() {
     config.budget = Budget {
         node_counts: Vec::new(),
         sweeps: false,
+        // Every 40th frame on disk: nothing to drive odometry on.
+        trajectories: TrajectoryBudget::none(),
         ..Budget::quick()
     };
     config.budget.training.epochs = 2;

@@ -117,3 +117,23 @@ fn a_run_into_a_folder_another_run_holds_is_refused() {
     assert_eq!(left, vec![out.join(semgraph::LOCK_FILE)], "{err}");
     drop(held);
 }
+
+#[test]
+fn a_dataset_without_a_sequence_of_the_trajectory_tables_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, lists, out) = (
+        dir.path().join("kitti"),
+        dir.path().join("lists"),
+        dir.path().join("out"),
+    );
+    for s in ["00", "01", "02"] {
+        crate::common::write_dataset(&root, s, 3);
+    }
+    std::fs::create_dir_all(&lists).unwrap();
+    // The split is all there; the odometry table's 05 is not.
+    let config = dataset_run(&out, &root, &lists);
+    assert!(config.budget.trajectories.sequences.contains(&"05".into()));
+    let err = refused(&config);
+    let missing = root.join("sequences/05");
+    assert!(err.contains(&missing.display().to_string()), "{err}");
+}

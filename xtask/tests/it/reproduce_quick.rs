@@ -7,10 +7,11 @@ use semgraph::batch::graph_path;
 use semgraph::graph_file::read_graph;
 use std::path::Path;
 use xtask::pipeline::measured::Protocol;
-use xtask::pipeline::{Budget, ReproduceConfig, Split, reproduce};
+use xtask::pipeline::{Budget, ReproduceConfig, Split, TrajectoryBudget, reproduce};
 
 /// Two sequences (training 01, test 08) and the validation sequence, every 20th frame, the
-/// paper's model and SGPR, a short schedule; no ablation or node-count models.
+/// paper's model and SGPR, a short schedule; no ablation or node-count models; the first 40
+/// frames of 08 driven for the ATE tables.
 fn miniature(out: &Path) -> ReproduceConfig {
     let mut config = ReproduceConfig::quick(out);
     config.split = Split {
@@ -22,6 +23,10 @@ fn miniature(out: &Path) -> ReproduceConfig {
         stride: 20,
         node_counts: Vec::new(),
         sweeps: false,
+        trajectories: TrajectoryBudget {
+            sequences: vec!["08".into()],
+            frames: Some(40),
+        },
         ..Budget::quick()
     };
     config
@@ -72,6 +77,10 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         "chance.08",
         "model_size_bytes",
         "graphs_per_second",
+        "odometry_ate.ours.08",
+        "odometry_ate.isc-loam.08",
+        "loop_closure_ate.ours.08",
+        "scans_per_second.isc-loam.08",
     ] {
         let v = r.get(key).unwrap_or_else(|| panic!("no {key} in {r:?}"));
         assert!(v.is_finite(), "{key}: {v}");
@@ -92,6 +101,8 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         "scores/sgpr-rn/08.csv",
         "scores/isc-occlusion/08.csv",
         "models/ours/model.mpk",
+        "trajectories/08/ours/optimized.txt",
+        "trajectories/08/isc-loam/graph.g2o",
     ] {
         assert!(dir.path().join(file).is_file(), "{file}");
     }
@@ -99,7 +110,14 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
             .unwrap();
     assert_eq!(written["chance.08"], r["chance.08"]);
+    // Both systems tracked the 40 frames (about 30 m): a lost odometry drifts metres off.
+    assert_eq!(run.trajectories.len(), 2);
+    for t in &run.trajectories {
+        assert_eq!(t.frames, 40, "{t:?}");
+        assert!(t.ate_odometry < 0.2, "{t:?}");
+    }
     let tables = std::fs::read_to_string(dir.path().join("tables.md")).unwrap();
+    assert!(tables.contains("Odometry ATE (m)"), "{tables}");
     assert!(tables.contains("This is the quick run"), "{tables}");
     assert!(tables.contains("| chance |"), "{tables}");
     // The scans were deleted once their graphs and descriptors were made.
@@ -110,4 +128,17 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     let same = |k: &str| again.results[k] == r[k];
     assert!(same("max_f1.ours.08") && same("max_f1.sc.08") && same("chance.08"));
     assert!(again.seconds["train"] < 1.0, "{:?}", again.seconds);
+    assert!(again.seconds["trajectories"] < 1.0, "{:?}", again.seconds);
+    // Read back from metrics.json (serde_json's float parsing may move the last bit).
+    assert_eq!(again.trajectories.len(), run.trajectories.len());
+    for (a, b) in again.trajectories.iter().zip(&run.trajectories) {
+        assert_eq!(
+            (a.frames, a.loops, a.score_threshold),
+            (b.frames, b.loops, b.score_threshold)
+        );
+        assert!(
+            (a.ate_loop_closure - b.ate_loop_closure).abs() < 1e-12,
+            "{a:?} {b:?}"
+        );
+    }
 }

@@ -1,10 +1,10 @@
 //! The paper's place-recognition tables, each from the measurements beside the paper's
 //! numbers, one module per table: max F1 per sequence (both protocols), robustness, the
-//! module ablation, the geometry feature, the node count, model size and speed. The
-//! odometry and loop-closure ATE tables (`semreg`) belong here too, as one more module
-//! whose table is pushed in [`super::reproduce`] and whose values go to `results.json`.
+//! module ablation, the geometry feature, the node count, model size and speed; and the
+//! odometry and loop-closure ATE tables ([`ate`]).
 
 pub mod ablation;
+pub mod ate;
 pub mod geometry;
 pub mod max_f1;
 pub mod node_count;

@@ -1,0 +1,150 @@
+//! The odometry and loop-closure tables: ATE (RMSE of positions after an SE(3) alignment,
+//! metres) per driven sequence and the speed of each system, beside the paper's (real
+//! KITTI, whole sequences, an i7-7700HQ).
+
+use super::super::trajectories::{System, TrajectoryMeasurement};
+use semeval::paper::PaperTable;
+use semeval::table::{Column, Table};
+
+/// The speed column.
+const SPEED: &str = "scans/s";
+
+/// A row of an ATE table: our name, the paper's row it is compared with, the system.
+type Row = (&'static str, &'static str, System);
+
+/// The odometry table (the systems' odometry before loop closure).
+pub fn odometry_table(measured: &[TrajectoryMeasurement], paper: &PaperTable) -> Table {
+    let mut t = ate_table(
+        "Odometry ATE (m)",
+        measured,
+        paper,
+        &[
+            ("F-LOAM-like (semantics off)", "F-LOAM", System::IscLoam),
+            ("Ours", "Ours-odometry", System::Ours),
+        ],
+        |m| m.ate_odometry,
+    );
+    t.push_note(
+        "F-LOAM-like: the same edge and plane registration without class removal, \
+         same-label matching or class weights.",
+    );
+    t
+}
+
+/// The loop-closure table (the systems' loop-closed trajectories).
+pub fn loop_closure_table(measured: &[TrajectoryMeasurement], paper: &PaperTable) -> Table {
+    let mut t = ate_table(
+        "Loop-closure ATE (m)",
+        measured,
+        paper,
+        &[
+            (
+                "ISC-LOAM-like (semantics off, ISC)",
+                "ISC-LOAM",
+                System::IscLoam,
+            ),
+            ("Ours", "Ours", System::Ours),
+        ],
+        |m| m.ate_loop_closure,
+    );
+    let loops: Vec<String> = sequences(measured)
+        .iter()
+        .map(|s| {
+            let count = |system: System| {
+                measured
+                    .iter()
+                    .find(|m| &m.sequence == s && m.system == system.id())
+                    .map_or("-".to_string(), |m| m.loops.to_string())
+            };
+            format!("{s} {} / {}", count(System::IscLoam), count(System::Ours))
+        })
+        .collect();
+    t.push_note(format!(
+        "Loops accepted (ISC-LOAM-like / ours): {}. Ours detects with the paper's model \
+         trained by this run (its top 3 candidates at {} or more: the threshold of its max F1 \
+         on the validation sequence, at most the published 0.999); ISC with \
+         Intensity Scan Context (similarity {} or more); both verify a candidate by the same \
+         registration and fitness test.",
+        loops.join(", "),
+        threshold(measured, System::Ours),
+        threshold(measured, System::IscLoam),
+    ));
+    t
+}
+
+/// The detection threshold `system` ran with (the same on every sequence).
+fn threshold(measured: &[TrajectoryMeasurement], system: System) -> String {
+    measured
+        .iter()
+        .find(|m| m.system == system.id())
+        .map_or("-".into(), |m| format!("{:.4}", m.score_threshold))
+}
+
+/// The driven sequences, in the order measured.
+fn sequences(measured: &[TrajectoryMeasurement]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for m in measured {
+        if !names.contains(&m.sequence) {
+            names.push(m.sequence.clone());
+        }
+    }
+    names
+}
+
+/// A table of `ate` per sequence and the speed over all of them, one row per system.
+fn ate_table(
+    title: &str,
+    measured: &[TrajectoryMeasurement],
+    paper: &PaperTable,
+    rows: &[Row],
+    ate: fn(&TrajectoryMeasurement) -> f64,
+) -> Table {
+    let mut t = Table::new(title, "system");
+    let names = sequences(measured);
+    for s in &names {
+        t.push_column(Column::compared(s));
+    }
+    t.push_column(Column::plain(SPEED).with_decimals(1));
+    for &(row, paper_row, system) in rows {
+        t.row_mut(row);
+        let mine: Vec<&TrajectoryMeasurement> = measured
+            .iter()
+            .filter(|m| m.system == system.id())
+            .collect();
+        for m in &mine {
+            t.set_ours(row, &m.sequence, ate(m));
+        }
+        for s in &names {
+            if let Some(v) = paper.value(paper_row, s) {
+                t.set_paper(row, s, v);
+            }
+        }
+        let frames: usize = mine.iter().map(|m| m.frames).sum();
+        let seconds: f64 = mine
+            .iter()
+            .map(|m| m.frames as f64 / m.scans_per_second)
+            .sum();
+        if frames > 0 {
+            t.set_ours(row, SPEED, frames as f64 / seconds);
+        }
+    }
+    let driven: Vec<String> = names
+        .iter()
+        .filter_map(|s| {
+            let m = measured.iter().find(|m| &m.sequence == s)?;
+            Some(format!("{s} ({} frames)", m.frames))
+        })
+        .collect();
+    t.push_note(format!(
+        "Driven: {}, every frame from the first. Speed: frames per second of each system's \
+         own work (producing the scans excluded), wall clock, each system on a thread of its \
+         own while the scans are produced on a third. The paper's: real KITTI, whole \
+         sequences{}.",
+        driven.join(", "),
+        paper
+            .speed
+            .as_deref()
+            .map_or(String::new(), |s| format!("; {s}"))
+    ));
+    t
+}

@@ -1,0 +1,366 @@
+//! The trajectory stage of a reproduction run, for the paper's odometry and loop-closure ATE
+//! tables. Each sequence of the budget is driven from its first frame through the two
+//! systems the paper compares, fed the same scans: the F-LOAM-like registration (semantics
+//! off) with Intensity Scan Context as loop detector ("ISC-LOAM"), and the semantic
+//! registration with the run's trained model as detector ("ours", at the threshold of
+//! [`detection_threshold`]). The odometry table
+//! compares their odometry, the loop-closure table their loop-closed trajectories. The
+//! scans are simulated (or read) once and handed to each system's own thread. A sequence's
+//! trajectories, loops, graphs and `metrics.json` stay in `OUT/trajectories/NN/` and are
+//! reused by a run with the same frame limit.
+
+use super::Progress;
+use super::config::{DataSource, ReproduceConfig};
+use super::descriptor_scorer::DescriptorScorer;
+use super::graph_scorer::GraphScorer;
+use super::ground_truth::GroundTruth;
+use super::log::RunLog;
+use super::models::OURS;
+use super::prepare::{Role, simulation_options, trajectory_source};
+use super::simulated_scans::SimulatedScans;
+use super::slam_output::{write_json, write_slam_result};
+use super::train::model_stem;
+use anyhow::Context;
+use semeval::{Evaluation, ScanContextConfig, ScoredPair};
+use semgat::{CpuBackend, ModelKind};
+use semgraph::ClassMap;
+use semgraph::LabelledScan;
+use semgraph::dataset::SequenceDir;
+use semreg::{
+    BeamLayout, ClassPolicy, DatasetScans, Deskew, LoopClosureConfig, LoopScorer, OdometryConfig,
+    ScanSource, SemanticConfig, Slam, SlamConfig, SlamResult,
+};
+use semsim::Trajectory;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::mpsc::Receiver;
+use std::time::{Duration, Instant};
+
+/// Scans the producer may run ahead of a system.
+const PREFETCH: usize = 2;
+
+/// The two systems of the ATE tables.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum System {
+    /// The registration without semantics, Intensity Scan Context detection.
+    IscLoam,
+    /// The semantic registration, the paper's model (trained by the run) as detector.
+    Ours,
+}
+
+impl System {
+    /// Both, in table order.
+    pub const ALL: [System; 2] = [System::IscLoam, System::Ours];
+
+    /// The id in file names and `results.json`.
+    pub fn id(self) -> &'static str {
+        match self {
+            System::IscLoam => "isc-loam",
+            System::Ours => "ours",
+        }
+    }
+}
+
+/// What one system measured on one sequence.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrajectoryMeasurement {
+    /// The sequence.
+    pub sequence: String,
+    /// [`System::id`].
+    pub system: String,
+    /// Frames driven.
+    pub frames: usize,
+    /// Loops accepted.
+    pub loops: usize,
+    /// ATE (RMSE, metres, SE(3)-aligned) of the odometry.
+    pub ate_odometry: f64,
+    /// ATE of the loop-closed trajectory.
+    pub ate_loop_closure: f64,
+    /// The score each of the top candidates had to reach to be verified.
+    pub score_threshold: f32,
+    /// Frames per second of the system's own work (odometry, detection, verification,
+    /// optimisation; producing the scans excluded), wall clock on its thread while the
+    /// other system and the scan producer run beside it.
+    pub scans_per_second: f64,
+}
+
+/// Drives every sequence of the budget (see the module documentation), reusing the
+/// sequences an earlier run finished.
+///
+/// # Errors
+/// Scan, model, registration and writer errors naming their file or frame; a sequence
+/// without ground truth.
+pub fn measure_trajectories(
+    config: &ReproduceConfig,
+    ours_threshold: f32,
+    log: &RunLog,
+    progress: Progress,
+) -> anyhow::Result<Vec<TrajectoryMeasurement>> {
+    let mut all = Vec::new();
+    let frame_limit = config.budget.trajectories.frames;
+    for name in &config.budget.trajectories.sequences {
+        let started = Instant::now();
+        let path = sequence_out(config, name).join("metrics.json");
+        let (measured, reused) = match read_metrics(&path)? {
+            Some(done) if done.frame_limit == frame_limit => (done.systems, true),
+            _ => {
+                let systems = drive_sequence(config, name, ours_threshold, progress)
+                    .with_context(|| format!("driving sequence {name}"))?;
+                let done = SequenceMetrics {
+                    frame_limit,
+                    systems,
+                };
+                write_json(&path, &serde_json::to_value(&done)?)?;
+                (done.systems, false)
+            }
+        };
+        let seconds = started.elapsed().as_secs_f64();
+        log.record(
+            "trajectories",
+            name,
+            seconds,
+            reused,
+            serde_json::to_value(&measured)?,
+        )?;
+        all.extend(measured);
+    }
+    Ok(all)
+}
+
+fn sequence_out(config: &ReproduceConfig, name: &str) -> PathBuf {
+    config.out.join("trajectories").join(name)
+}
+
+/// `OUT/trajectories/NN/metrics.json`: both systems' measurements and the frame limit they
+/// were driven with (a run with another limit drives the sequence again).
+#[derive(Serialize, Deserialize)]
+struct SequenceMetrics {
+    frame_limit: Option<usize>,
+    systems: Vec<TrajectoryMeasurement>,
+}
+
+fn read_metrics(path: &Path) -> anyhow::Result<Option<SequenceMetrics>> {
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let measured =
+        serde_json::from_str(&text).with_context(|| format!("{}: not metrics", path.display()))?;
+    Ok(Some(measured))
+}
+
+/// The scans of sequence `name` (read, or simulated as the run's prepare stage simulates
+/// it, at every frame) through both systems.
+fn drive_sequence(
+    config: &ReproduceConfig,
+    name: &str,
+    ours_threshold: f32,
+    progress: Progress,
+) -> anyhow::Result<Vec<TrajectoryMeasurement>> {
+    let frames = config.budget.trajectories.frames.map(|n| 0..n);
+    match &config.source {
+        DataSource::Dataset { root, .. } => {
+            let dir = SequenceDir::new(root, name);
+            let scans = DatasetScans::new(dir.clone(), frames, true)?;
+            let truth = GroundTruth::of_dataset(&dir, scans.frames())?;
+            drive(config, name, &scans, &truth, ours_threshold, progress)
+        }
+        source => {
+            let trajectory = Trajectory::load(&trajectory_source(source), name)?;
+            let mut options = simulation_options(config, name, Role::Train);
+            options.stride = 1;
+            options.frames = frames;
+            let scans = SimulatedScans::new(&trajectory, &options)?;
+            let truth = scans.ground_truth();
+            drive(config, name, &scans, truth, ours_threshold, progress)
+        }
+    }
+}
+
+/// Scans sent to a system's thread: the frame number and the scan.
+type ScanMessage = (usize, Arc<LabelledScan>);
+
+/// What a system's thread finished with.
+struct Finished {
+    system: System,
+    result: SlamResult,
+    threshold: f32,
+    busy: Duration,
+}
+
+/// Produces the scans on this thread and drives each system on a thread of its own.
+fn drive<S: ScanSource + Sync>(
+    config: &ReproduceConfig,
+    name: &str,
+    scans: &S,
+    truth: &GroundTruth,
+    ours_threshold: f32,
+    progress: Progress,
+) -> anyhow::Result<Vec<TrajectoryMeasurement>> {
+    let frames = scans.frames();
+    let stage = format!("trajectories {name}");
+    let finished = std::thread::scope(|scope| -> anyhow::Result<Vec<Finished>> {
+        let mut senders = Vec::new();
+        let mut workers = Vec::new();
+        for system in System::ALL {
+            let (sender, receiver) = std::sync::mpsc::sync_channel::<ScanMessage>(PREFETCH);
+            senders.push(sender);
+            workers.push(scope.spawn(move || {
+                run_system(config, system, ours_threshold, receiver)
+                    .with_context(|| format!("{} at sequence {name}", system.id()))
+            }));
+        }
+        'frames: for (done, &frame) in frames.iter().enumerate() {
+            let scan = Arc::new(
+                scans
+                    .scan(frame)
+                    .with_context(|| format!("frame {frame}"))?,
+            );
+            for sender in &senders {
+                if sender.send((frame, Arc::clone(&scan))).is_err() {
+                    // That system stopped with an error, which its join below returns.
+                    break 'frames;
+                }
+            }
+            progress(&stage, done + 1, frames.len());
+        }
+        drop(senders);
+        workers
+            .into_iter()
+            .map(|w| {
+                w.join()
+                    .map_err(|_| anyhow::anyhow!("a system of sequence {name} panicked"))?
+            })
+            .collect()
+    })?;
+    finished
+        .into_iter()
+        .map(|f| {
+            let dir = sequence_out(config, name).join(f.system.id());
+            let ate = write_slam_result(&dir, &f.result, truth)?;
+            let rmse = |a: Option<semeval::ate::AteReport>| {
+                a.map(|a| a.rmse)
+                    .with_context(|| format!("sequence {name} has no ground-truth poses"))
+            };
+            let frames = f.result.frames.len();
+            Ok(TrajectoryMeasurement {
+                sequence: name.to_string(),
+                system: f.system.id().to_string(),
+                frames,
+                loops: f.result.loops.len(),
+                score_threshold: f.threshold,
+                ate_odometry: rmse(ate.odometry)?,
+                ate_loop_closure: rmse(ate.optimized)?,
+                scans_per_second: frames as f64 / f.busy.as_secs_f64().max(1e-9),
+            })
+        })
+        .collect()
+}
+
+/// Drives `system` over the scans `received`, in order, until the sender is done.
+fn run_system(
+    config: &ReproduceConfig,
+    system: System,
+    ours_threshold: f32,
+    received: Receiver<ScanMessage>,
+) -> anyhow::Result<Finished> {
+    let (mut scorer, policy, threshold): (Box<dyn LoopScorer>, ClassPolicy, f32) = match system {
+        System::IscLoam => (
+            Box::new(DescriptorScorer::new(ScanContextConfig::intensity())),
+            ClassPolicy::geometric(),
+            DescriptorScorer::SCORE_THRESHOLD,
+        ),
+        System::Ours => {
+            let stem = model_stem(config, OURS);
+            let scorer = GraphScorer::<CpuBackend>::load(ModelKind::Slc, &stem, config.seed)
+                .with_context(|| format!("loading {}", stem.display()))?;
+            let semantic =
+                ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default())?;
+            (Box::new(scorer), semantic, ours_threshold)
+        }
+    };
+    let mut slam = Slam::new(slam_config(config, threshold)?, policy, scorer.as_mut());
+    let mut busy = Duration::ZERO;
+    for (frame, scan) in received {
+        let started = Instant::now();
+        slam.add_scan(frame, &scan)
+            .with_context(|| format!("frame {frame}"))?;
+        busy += started.elapsed();
+    }
+    let started = Instant::now();
+    let result = slam.finish()?;
+    busy += started.elapsed();
+    Ok(Finished {
+        system,
+        result,
+        threshold,
+        busy,
+    })
+}
+
+/// The score the run's model must give each of the top candidates of a query for them to be
+/// verified: the threshold of its max F1 on the validation sequence's pairs (its operating
+/// point on held-out places; registration then verifies every candidate), never above the
+/// published node's 0.999, which is the released model's calibration (a briefly trained
+/// model may never reach it). The published value when the pairs give no curve.
+pub fn detection_threshold(validation: &[ScoredPair]) -> f32 {
+    let published = LoopClosureConfig::default().score_threshold;
+    Evaluation::curve(validation)
+        .best_point()
+        .map_or(published, |best| {
+            #[allow(clippy::cast_possible_truncation)] // a probability in [0, 1]
+            let threshold = best.threshold as f32;
+            threshold.min(published)
+        })
+}
+
+/// The SLAM settings of both systems: deskewed odometry with the run's sensor rings, loop
+/// candidates verified when the top ones score `threshold` or more.
+fn slam_config(config: &ReproduceConfig, threshold: f32) -> anyhow::Result<SlamConfig> {
+    let mut slam = SlamConfig {
+        odometry: OdometryConfig {
+            beams: BeamLayout::new(config.lidar.elevations_deg.clone())?,
+            deskew: Deskew::ConstantVelocity,
+            ..OdometryConfig::default()
+        },
+        ..SlamConfig::default()
+    };
+    slam.loops.score_threshold = threshold;
+    slam.loops.seed = config.seed;
+    Ok(slam)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(positive: bool, score: f64) -> ScoredPair {
+        ScoredPair {
+            i: 0,
+            j: 1,
+            positive,
+            score,
+        }
+    }
+
+    #[test]
+    fn the_detection_threshold_is_the_validation_max_f1_point_at_most_the_published() {
+        // At 0.9: P = 1, R = 2/3, F1 0.8; at 0.8: P = 3/4, R = 1, F1 0.857, the best.
+        let scored = [
+            pair(true, 0.99),
+            pair(true, 0.9),
+            pair(false, 0.85),
+            pair(true, 0.8),
+            pair(false, 0.2),
+        ];
+        assert_eq!(detection_threshold(&scored), 0.8);
+        // Capped at the published node's threshold, which it also is without pairs.
+        assert_eq!(
+            detection_threshold(&[pair(true, 0.9999), pair(false, 0.1)]),
+            0.999
+        );
+        assert_eq!(detection_threshold(&[]), 0.999);
+    }
+}
