@@ -58,6 +58,10 @@ pub struct RegistrationArgs {
     /// The F-LOAM-like variant: no class removal, no same-label matching, no class weights.
     #[arg(long)]
     pub no_semantics: bool,
+    /// Classes the semantic variant keeps although the paper removes them (e.g. `car`), to
+    /// measure what removing them costs; moving classes are always removed.
+    #[arg(long, value_delimiter = ',', conflicts_with = "no_semantics")]
+    pub keep_classes: Vec<String>,
     /// Register the scans as measured, without moving each point to the scan's timestamp
     /// along the last frame's motion (deskewing is on by default).
     #[arg(long)]
@@ -100,13 +104,28 @@ impl RegistrationArgs {
         LidarConfig::from_name_or_file(name).with_context(|| format!("--lidar {}", self.lidar))
     }
 
-    /// The class policy: the paper's semantics, or none with `--no-semantics`.
+    /// The class policy: the paper's semantics (less the `--keep-classes`), or none with
+    /// `--no-semantics`.
     pub fn policy(&self) -> anyhow::Result<ClassPolicy> {
-        Ok(if self.no_semantics {
-            ClassPolicy::geometric()
-        } else {
-            ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default())?
-        })
+        if self.no_semantics {
+            return Ok(ClassPolicy::geometric());
+        }
+        let mut semantics = SemanticConfig::default();
+        if let Some(name) = self
+            .keep_classes
+            .iter()
+            .find(|c| !semantics.removed.contains(c))
+        {
+            bail!(
+                "--keep-classes {name}: not a removed class (the removed ones: {})",
+                semantics.removed.join(", ")
+            );
+        }
+        semantics.removed.retain(|c| !self.keep_classes.contains(c));
+        Ok(ClassPolicy::semantic(
+            &ClassMap::semantic_kitti(),
+            &semantics,
+        )?)
     }
 
     /// The scans (from the dataset, or simulated) and their ground truth. `need_labels`:
