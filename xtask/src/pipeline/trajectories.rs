@@ -3,11 +3,10 @@
 //! systems the paper compares, fed the same scans: the F-LOAM-like registration (semantics
 //! off) with Intensity Scan Context as loop detector ("ISC-LOAM"), and the semantic
 //! registration with the run's trained model as detector ("ours", at the threshold of
-//! [`detection_threshold`]). The odometry table
-//! compares their odometry, the loop-closure table their loop-closed trajectories. The
-//! scans are simulated (or read) once and handed to each system's own thread. A sequence's
-//! trajectories, loops, graphs and `metrics.json` stay in `OUT/trajectories/NN/` and are
-//! reused by a run with the same frame limit.
+//! [`detection_threshold`]). The odometry table compares their odometry, the loop-closure
+//! table their loop-closed trajectories. The scans are simulated (or read) once and handed
+//! to each system's own thread. A sequence's trajectories, loops, graphs and `metrics.json`
+//! stay in `OUT/trajectories/NN/` and are reused by a run with the same frame limit.
 
 use super::Progress;
 use super::config::{DataSource, ReproduceConfig};
@@ -23,9 +22,8 @@ use super::train::model_stem;
 use anyhow::Context;
 use semeval::{Evaluation, ScanContextConfig, ScoredPair};
 use semgat::{CpuBackend, ModelKind};
-use semgraph::ClassMap;
-use semgraph::LabelledScan;
 use semgraph::dataset::SequenceDir;
+use semgraph::{ClassMap, LabelledScan};
 use semreg::{
     BeamLayout, ClassPolicy, DatasetScans, Deskew, LoopClosureConfig, LoopScorer, OdometryConfig,
     ScanSource, SemanticConfig, Slam, SlamConfig, SlamResult,
