@@ -3,10 +3,10 @@
 
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
-use anyhow::Context;
 use semreg::run_odometry;
 use serde_json::json;
 use std::path::PathBuf;
+use xtask::pipeline::slam_output::write_json;
 use xtask::pipeline::write_trajectory;
 
 /// Flags of `cargo xtask odometry`.
@@ -61,7 +61,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "ate": ate,
     });
     let path = PathBuf::from(format!("{}.json", args.out.display()));
-    semgraph::write_atomic(&path, serde_json::to_string_pretty(&metrics)?.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    write_json(&path, &metrics)
 }

@@ -1,12 +1,13 @@
 //! What a SLAM run leaves in its folder: both trajectories in the dataset's camera frame
 //! (KITTI format), the pose graph as g2o, the accepted loops as JSON, and the ATE of both
-//! trajectories against the ground truth.
+//! trajectories against the ground truth; and the JSON writer of both commands' metrics.
 
 use super::ground_truth::{GroundTruth, write_trajectory};
 use anyhow::Context;
 use semeval::ate::AteReport;
 use semreg::SlamResult;
 use semreg::math::Iso3;
+use serde::Serialize;
 use serde_json::json;
 use std::path::Path;
 
@@ -66,8 +67,8 @@ fn pose_json(pose: &Iso3) -> serde_json::Value {
 /// Writes `value` as pretty JSON to `path` (atomically).
 ///
 /// # Errors
-/// The file cannot be written.
-pub fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
+/// The value cannot be serialised; the file cannot be written.
+pub fn write_json(path: &Path, value: &impl Serialize) -> anyhow::Result<()> {
     semgraph::write_atomic(path, serde_json::to_string_pretty(value)?.as_bytes())
         .with_context(|| format!("writing {}", path.display()))
 }

@@ -109,7 +109,7 @@ pub fn measure_trajectories(
                     frame_limit,
                     systems,
                 };
-                write_json(&path, &serde_json::to_value(&done)?)?;
+                write_json(&path, &done)?;
                 (done.systems, false)
             }
         };

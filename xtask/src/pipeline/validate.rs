@@ -13,8 +13,9 @@ use semgraph::pairs::read_pair_list;
 ///
 /// # Errors
 /// Training settings out of range (`--epochs 0`); no test sequence; a dataset sequence
-/// (of the split or the trajectory runs) without `labels/`, `velodyne/` or poses; a published pair list that is empty or names a frame
-/// without a scan; a released checkpoint that does not hold its model.
+/// (of the split or the trajectory runs) without `labels/`, `velodyne/` or poses; a
+/// published pair list that is empty or names a frame without a scan; a released checkpoint
+/// that does not hold its model.
 pub fn validate(config: &ReproduceConfig) -> anyhow::Result<()> {
     config
         .budget

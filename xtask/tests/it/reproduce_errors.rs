@@ -3,7 +3,7 @@
 
 use burn::backend::Autodiff;
 use semgat::{CpuBackend, ModelKind};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use xtask::pipeline::{DataSource, ReleasedCheckpoint, ReproduceConfig, Split, reproduce};
 
 /// The error of a reproduction into `out` with `config`, checking that `out` stays empty.
@@ -35,6 +35,22 @@ fn dataset_run(out: &Path, root: &Path, lists: &Path) -> ReproduceConfig {
     config
 }
 
+/// A temporary folder holding a dataset of sequences 00, 01 and 02 (three scans each), an
+/// empty pair-list folder and the output path: `(folder, root, lists, out)`.
+fn dataset_of_the_split() -> (tempfile::TempDir, PathBuf, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, lists, out) = (
+        dir.path().join("kitti"),
+        dir.path().join("lists"),
+        dir.path().join("out"),
+    );
+    for s in ["00", "01", "02"] {
+        crate::common::write_dataset(&root, s, 3);
+    }
+    std::fs::create_dir_all(&lists).unwrap();
+    (dir, root, lists, out)
+}
+
 #[test]
 fn settings_and_an_empty_test_set_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
@@ -51,16 +67,7 @@ fn settings_and_an_empty_test_set_are_refused_before_any_work() {
 
 #[test]
 fn a_dataset_without_labels_or_with_a_list_naming_a_missing_frame_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let (root, lists, out) = (
-        dir.path().join("kitti"),
-        dir.path().join("lists"),
-        dir.path().join("out"),
-    );
-    for s in ["00", "01", "02"] {
-        crate::common::write_dataset(&root, s, 3);
-    }
-    std::fs::create_dir_all(&lists).unwrap();
+    let (_dir, root, lists, out) = dataset_of_the_split();
     let list = lists.join("02.txt");
     std::fs::write(&list, "0 1\n1 7\n").unwrap();
     let err = refused(&dataset_run(&out, &root, &lists));
@@ -120,16 +127,7 @@ fn a_run_into_a_folder_another_run_holds_is_refused() {
 
 #[test]
 fn a_dataset_without_a_sequence_of_the_trajectory_tables_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let (root, lists, out) = (
-        dir.path().join("kitti"),
-        dir.path().join("lists"),
-        dir.path().join("out"),
-    );
-    for s in ["00", "01", "02"] {
-        crate::common::write_dataset(&root, s, 3);
-    }
-    std::fs::create_dir_all(&lists).unwrap();
+    let (_dir, root, lists, out) = dataset_of_the_split();
     // The split is all there; the odometry table's 05 is not.
     let config = dataset_run(&out, &root, &lists);
     assert!(config.budget.trajectories.sequences.contains(&"05".into()));
