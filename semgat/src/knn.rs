@@ -92,37 +92,67 @@ crate::host::dispatch_wide! {
     fn select(gram: &[f32], nodes: usize, k: usize, out: &mut [u32]) => select_body
 }
 
+/// The most neighbours (besides the node itself) the branch-free selection keeps; a larger
+/// `k` takes the insertion loop.
+const KEPT: usize = 16;
+
 #[inline(always)]
 fn select_body(gram: &[f32], n: usize, k: usize, out: &mut [u32]) {
     let diag: Vec<f32> = (0..n).map(|i| gram[i * n + i]).collect();
-    let mut dist = vec![0f32; n];
-    // The k - 1 best keys so far, ascending.
-    let mut best = vec![u64::MAX; k - 1];
+    let mut keys = vec![0u64; n];
     for (i, out) in out.chunks_exact_mut(k).enumerate() {
         let row = &gram[i * n..(i + 1) * n];
         let gii = diag[i];
-        for ((d, &gij), &gjj) in dist.iter_mut().zip(row).zip(&diag) {
-            *d = (gii + gjj) - 2.0 * gij;
+        for (j, (key, (&gij, &gjj))) in keys.iter_mut().zip(row.iter().zip(&diag)).enumerate() {
+            *key = order_key((gii + gjj) - 2.0 * gij, j);
         }
-        best.fill(u64::MAX);
-        for (j, &d) in dist.iter().enumerate() {
-            let key = order_key(d, j);
-            if j == i || best.last().is_none_or(|&w| key >= w) {
-                continue;
-            }
-            // Insertion into the sorted list, dropping the worst.
-            let mut at = best.len() - 1;
-            while at > 0 && best[at - 1] > key {
-                best[at] = best[at - 1];
-                at -= 1;
-            }
-            best[at] = key;
-        }
+        // The node itself is listed first, not selected.
+        keys[i] = u64::MAX;
         out[0] = i as u32;
-        for (o, &key) in out[1..].iter_mut().zip(&best) {
-            *o = (key & 0xffff_ffff) as u32;
+        if k - 1 <= KEPT {
+            let best = smallest_sorted(&keys);
+            for (o, &key) in out[1..].iter_mut().zip(&best) {
+                *o = (key & 0xffff_ffff) as u32;
+            }
+        } else {
+            let mut best = vec![u64::MAX; k - 1];
+            for &key in &keys {
+                insert(&mut best, key);
+            }
+            for (o, &key) in out[1..].iter_mut().zip(&best) {
+                *o = (key & 0xffff_ffff) as u32;
+            }
         }
     }
+}
+
+/// The [`KEPT`] smallest of `keys`, ascending (padded with `u64::MAX`), without a branch on
+/// the data: each key goes into the sorted list as `best[m] = max(best[m - 1], min(best[m],
+/// key))`, which keeps the list sorted and drops the largest.
+#[inline(always)]
+fn smallest_sorted(keys: &[u64]) -> [u64; KEPT] {
+    let mut best = [u64::MAX; KEPT];
+    for &key in keys {
+        let mut below = [0u64; KEPT];
+        below[1..].copy_from_slice(&best[..KEPT - 1]);
+        for (b, &p) in best.iter_mut().zip(&below) {
+            *b = p.max((*b).min(key));
+        }
+    }
+    best
+}
+
+/// Inserts `key` into the ascending list `best`, dropping its largest.
+fn insert(best: &mut [u64], key: u64) {
+    if best.last().is_none_or(|&w| key >= w) {
+        return;
+    }
+    let mut at = best.len() - 1;
+    while at > 0 && best[at - 1] > key {
+        best[at] = best[at - 1];
+        at -= 1;
+    }
+    best[at] = key;
 }
 
 #[cfg(test)]
@@ -148,6 +178,43 @@ mod tests {
         assert_eq!(n.k, 2);
         assert_eq!(n.local, vec![0, 1, 1, 0, 0, 1, 1, 0]);
         assert_eq!(n.global(), vec![0, 1, 1, 0, 2, 3, 3, 2]);
+    }
+
+    #[test]
+    fn both_selections_agree_with_a_sort() {
+        // Random features with repeated values (ties), k on both sides of the branch-free
+        // selection's capacity.
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            ((state >> 33) % 5) as f32
+        };
+        let (nodes, dims) = (40, 2);
+        let h: Vec<f32> = (0..nodes * dims).map(|_| next()).collect();
+        for k in [2, 10, KEPT + 1, KEPT + 2, 30] {
+            let n = Neighbours::of(&h, 1, nodes, dims, k);
+            for i in 0..nodes {
+                let d = |j: usize| -> f32 {
+                    (0..dims)
+                        .map(|c| (h[i * dims + c] - h[j * dims + c]).powi(2))
+                        .sum()
+                };
+                let mut others: Vec<usize> = (0..nodes).filter(|&j| j != i).collect();
+                others.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
+                let expected: Vec<u32> = std::iter::once(i)
+                    .chain(others)
+                    .take(k)
+                    .map(|j| j as u32)
+                    .collect();
+                assert_eq!(
+                    &n.local[i * k..(i + 1) * k],
+                    &expected[..],
+                    "k {k}, node {i}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -159,10 +159,7 @@ fn project_scores_rows<const H: usize>(y: &[f32], shape: GatShape, a: &[f32], sc
         .zip(scores.chunks_exact_mut(2 * heads))
     {
         for (v, s) in yr.chunks_exact(d_out).zip(sr.chunks_exact_mut(heads)) {
-            s.fill(0.0);
-            for (vt, at) in v.chunks_exact(heads).zip(a.chunks_exact(heads)) {
-                add_product(s, vt, at);
-            }
+            piece_dots(s, v, a);
         }
     }
 }
@@ -372,10 +369,7 @@ fn scatter_grads_rows<const H: usize>(
             .zip(g_alpha.chunks_exact_mut(heads))
         {
             let q = &saved.y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-            ga.fill(0.0);
-            for (g_t, q_t) in g_acc.chunks_exact(heads).zip(q.chunks_exact(heads)) {
-                add_product(ga, g_t, q_t);
-            }
+            piece_dots(ga, &g_acc, q);
             add_product(
                 &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
                 alpha,
@@ -383,14 +377,7 @@ fn scatter_grads_rows<const H: usize>(
             );
         }
         // Softmax over the neighbours, then the score's LeakyReLU.
-        dot.fill(0.0);
-        for (alpha, ga) in att
-            .alpha
-            .chunks_exact(heads)
-            .zip(g_alpha.chunks_exact(heads))
-        {
-            add_product(dot, alpha, ga);
-        }
+        piece_dots(dot, &att.alpha, &g_alpha);
         repeat(&mut dots, dot);
         for (((g, &w), &d), &p) in g_alpha.iter_mut().zip(&att.alpha).zip(&dots).zip(&att.pre) {
             let v = w * (*g - d);
@@ -447,11 +434,30 @@ fn fold_score_grads_rows<const H: usize>(
     }
 }
 
+/// Values per piece of [`add_product`] and [`add`]: the loops run over fixed-size arrays,
+/// which the compiler keeps in vector registers (over a slice of a constant 16 it unrolled
+/// to scalar operations instead).
+const PIECE: usize = 8;
+
 /// `out += a * b`, element by element. (A function of its own, so that the compiler knows
 /// that `out` overlaps neither input and keeps the loop on whole vectors.)
 #[inline(always)]
 fn add_product(out: &mut [f32], a: &[f32], b: &[f32]) {
-    for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+    let n = out.len().min(a.len()).min(b.len());
+    let whole = n - n % PIECE;
+    let (out_whole, out_rest) = out[..n].split_at_mut(whole);
+    for ((o, x), y) in out_whole
+        .as_chunks_mut::<PIECE>()
+        .0
+        .iter_mut()
+        .zip(a[..whole].as_chunks::<PIECE>().0)
+        .zip(b[..whole].as_chunks::<PIECE>().0)
+    {
+        for l in 0..PIECE {
+            o[l] += x[l] * y[l];
+        }
+    }
+    for ((o, &x), &y) in out_rest.iter_mut().zip(&a[whole..n]).zip(&b[whole..n]) {
         *o += x * y;
     }
 }
@@ -459,8 +465,50 @@ fn add_product(out: &mut [f32], a: &[f32], b: &[f32]) {
 /// `out += a`, element by element (see [`add_product`]).
 #[inline(always)]
 fn add(out: &mut [f32], a: &[f32]) {
-    for (o, &x) in out.iter_mut().zip(a) {
+    let n = out.len().min(a.len());
+    let whole = n - n % PIECE;
+    let (out_whole, out_rest) = out[..n].split_at_mut(whole);
+    for (o, x) in out_whole
+        .as_chunks_mut::<PIECE>()
+        .0
+        .iter_mut()
+        .zip(a[..whole].as_chunks::<PIECE>().0)
+    {
+        for l in 0..PIECE {
+            o[l] += x[l];
+        }
+    }
+    for (o, &x) in out_rest.iter_mut().zip(&a[whole..n]) {
         *o += x;
+    }
+}
+
+/// `out[z] = sum_t a[t H + z] b[t H + z]` with `H = out.len()`, `t` over the `H`-long pieces
+/// of `a` and `b` in order: per head, a dot product over the channels (or neighbours).
+///
+/// The sums run in [`PIECE`]-lane arrays along the heads: accumulating into `out` over a
+/// loop of pieces, the compiler kept each head in a scalar register.
+#[inline(always)]
+fn piece_dots(out: &mut [f32], a: &[f32], b: &[f32]) {
+    let h = out.len();
+    let pieces = (a.len().min(b.len())) / h.max(1);
+    if !h.is_multiple_of(PIECE) {
+        out.fill(0.0);
+        for (at, bt) in a.chunks_exact(h).zip(b.chunks_exact(h)).take(pieces) {
+            add_product(out, at, bt);
+        }
+        return;
+    }
+    for (z0, o) in out.as_chunks_mut::<PIECE>().0.iter_mut().enumerate() {
+        let mut acc = [0f32; PIECE];
+        for t in 0..pieces {
+            let at = t * h + z0 * PIECE;
+            let (x, y) = (&a[at..at + PIECE], &b[at..at + PIECE]);
+            for l in 0..PIECE {
+                acc[l] += x[l] * y[l];
+            }
+        }
+        *o = acc;
     }
 }
 

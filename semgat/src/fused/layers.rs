@@ -2,6 +2,7 @@
 //! forward and backward: the convolution runs per task of graphs, the batch norm's
 //! statistics and weight gradients are summed over the tasks in task order.
 
+use super::buffers;
 use super::edge;
 use super::gat::{self, Chunk};
 use super::norm::{
@@ -28,6 +29,15 @@ pub(crate) struct LayerTape {
     pub argmax: Vec<u16>,
     /// The batch norm's map.
     pub map: NormMap,
+}
+
+impl LayerTape {
+    /// Gives the tape's buffers back to the pool.
+    pub(crate) fn recycle(self) {
+        for buffer in [self.y, self.scores, self.z] {
+            buffers::recycle(buffer);
+        }
+    }
 }
 
 const SLOPE_F32: f32 = SLOPE as f32;
@@ -108,14 +118,14 @@ pub(crate) fn forward(
     let k = neighbours.k;
     let tr = task_rows(n);
     let w_cat = transform(branch, layer, params);
-    let mut y = vec![0f32; rows * 2 * d_out];
-    let mut out = vec![0f32; rows * d_out];
+    let mut y = buffers::zeroed(rows * 2 * d_out);
+    let mut out = buffers::zeroed(rows * d_out);
     let chunks = |nb| Chunk::new(n, k, nb);
     let tape = match layer.conv {
         ConvPlan::Gat { a, shape, .. } => {
             let w_cat = shape.head_minor(&w_cat);
-            let mut scores = vec![0f32; rows * 2 * shape.heads];
-            let mut z = vec![0f32; rows * d_out];
+            let mut scores = buffers::zeroed(rows * 2 * shape.heads);
+            let mut z = buffers::zeroed(rows * d_out);
             h.par_chunks(tr * d_in)
                 .zip(y.par_chunks_mut(tr * 2 * d_out))
                 .zip(scores.par_chunks_mut(tr * 2 * shape.heads))
@@ -227,7 +237,7 @@ pub(crate) fn backward(
     let tasks = rows.div_ceil(tr);
     let w_cat = transform(branch, layer, params);
     let gamma = layer.norm.gamma.of(params);
-    let mut g_h = want_input.then(|| vec![0f32; rows * d_in]);
+    let mut g_h = want_input.then(|| buffers::zeroed(rows * d_in));
     let chunks = |nb| Chunk::new(n, k, nb);
     let map = &tape.map;
     let parts: Vec<Vec<Vec<f32>>> = match layer.conv {

@@ -11,6 +11,7 @@
 
 mod attention;
 mod autodiff;
+mod buffers;
 mod edge;
 mod gat;
 pub(crate) mod gemm;
@@ -72,12 +73,15 @@ pub(crate) fn encode<B: Backend>(
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        let out = pass::forward(&plan, &params, &host, &Stats::Running(&running), dropout)?;
+        let vectors = match dropout {
+            None => pass::infer(&plan, &params, &host, &running)?,
+            // Masks are drawn over the whole batch.
+            Some(_) => {
+                pass::forward(&plan, &params, &host, &Stats::Running(&running), dropout)?.vectors
+            }
+        };
         let shape = [host.dims.graphs, plan.d_model];
-        Ok(Tensor::from_data(
-            TensorData::new(out.vectors, shape),
-            &device,
-        ))
+        Ok(Tensor::from_data(TensorData::new(vectors, shape), &device))
     })())
 }
 

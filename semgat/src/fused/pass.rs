@@ -2,6 +2,7 @@
 //! backward, on a batch held on the host.
 
 use super::attention::{self, AttentionGrads, AttentionSaved, AttentionWeights, Graphs};
+use super::buffers;
 use super::gemm::{Operand, matmul};
 use super::layers::{self, LayerTape, add_norm_grads, norm_map};
 use super::norm::{
@@ -44,6 +45,26 @@ pub(crate) struct HostInput {
 }
 
 impl HostInput {
+    /// The graphs `range` of the batch.
+    fn graphs(&self, range: std::ops::Range<usize>) -> HostInput {
+        let n = self.dims.nodes;
+        let rows = |(x, channels): &(Vec<f32>, usize)| {
+            (
+                x[range.start * n * channels..range.end * n * channels].to_vec(),
+                *channels,
+            )
+        };
+        HostInput {
+            dims: Dims {
+                graphs: range.len(),
+                nodes: n,
+            },
+            geometry: self.geometry.as_ref().map(rows),
+            centroid: rows(&self.centroid),
+            one_hot: rows(&self.one_hot),
+        }
+    }
+
     fn get(&self, input: Input) -> Option<&(Vec<f32>, usize)> {
         match input {
             Input::Geometry => self.geometry.as_ref(),
@@ -81,6 +102,32 @@ pub(crate) struct Tape {
     /// `[rows, d]`: the node embeddings.
     nodes: Vec<f32>,
     pooling: PoolingTape,
+}
+
+impl Drop for Tape {
+    /// Gives the activations back to the pool for the next pass.
+    fn drop(&mut self) {
+        let take = std::mem::take::<Vec<f32>>;
+        for buffer in self.outputs.drain(..).flatten() {
+            buffers::recycle(buffer);
+        }
+        for layer in self.layers.drain(..).flatten() {
+            layer.recycle();
+        }
+        let fusion = match &mut self.fusion {
+            FusionTape::Attention { qkv, ctx } => [take(qkv), take(ctx)],
+            FusionTape::Conv { z, .. } => [take(z), Vec::new()],
+        };
+        let pooling = self.pooling.attention.take().map(|(q, c)| [q, c]);
+        let buffers = [take(&mut self.fused_input), take(&mut self.nodes)];
+        for buffer in fusion
+            .into_iter()
+            .chain(buffers)
+            .chain(pooling.into_iter().flatten())
+        {
+            buffers::recycle(buffer);
+        }
+    }
 }
 
 enum FusionTape {
@@ -167,8 +214,8 @@ fn attention_forward(
 ) -> (Vec<f32>, Vec<f32>) {
     let rows = dims.rows();
     let tr = task_rows(dims.nodes);
-    let mut qkv = vec![0f32; rows * 3 * w.e];
-    let mut ctx = vec![0f32; rows * w.e];
+    let mut qkv = buffers::zeroed(rows * 3 * w.e);
+    let mut ctx = buffers::zeroed(rows * w.e);
     x.par_chunks(tr * w.e)
         .zip(qkv.par_chunks_mut(tr * 3 * w.e))
         .zip(ctx.par_chunks_mut(tr * w.e))
@@ -196,7 +243,7 @@ fn attention_backward(
 ) -> (Vec<f32>, Vec<Vec<f32>>) {
     let rows = dims.rows();
     let tr = task_rows(dims.nodes);
-    let mut g_x = vec![0f32; rows * w.e];
+    let mut g_x = buffers::zeroed(rows * w.e);
     let parts = x
         .par_chunks(tr * w.e)
         .zip(saved.0.par_chunks(tr * 3 * w.e))
@@ -232,6 +279,34 @@ fn attention_backward(
     (g_x, sum_grads_in_order(parts))
 }
 
+/// Graphs per forward pass in inference: with the running statistics every graph is
+/// encoded on its own, so the batch is cut into pieces whose activations stay in cache
+/// (and are small enough for the allocator to reuse instead of mapping fresh pages).
+const INFERENCE_GRAPHS: usize = 2 * GRAPHS_PER_TASK;
+
+/// The graph vectors (`[graphs, d]`) of the encoder in inference: batch norms on their
+/// running statistics, no dropout, pieces of [`INFERENCE_GRAPHS`] graphs in parallel.
+///
+/// # Errors
+/// As [`forward`].
+pub(crate) fn infer(
+    plan: &Plan,
+    params: &[f32],
+    input: &HostInput,
+    running: &[RunningStats],
+) -> Result<Vec<f32>> {
+    let graphs = input.dims.graphs;
+    let pieces = (0..graphs.div_ceil(INFERENCE_GRAPHS))
+        .into_par_iter()
+        .map(|p| {
+            let range = p * INFERENCE_GRAPHS..((p + 1) * INFERENCE_GRAPHS).min(graphs);
+            let piece = input.graphs(range);
+            Ok(forward(plan, params, &piece, &Stats::Running(running), None)?.vectors)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(pieces.concat())
+}
+
 /// The forward pass of the encoder.
 ///
 /// # Errors
@@ -260,7 +335,7 @@ pub(crate) fn forward(
                 branch.input
             )));
         }
-        let mut outs = vec![x.clone()];
+        let mut outs = vec![buffers::copied(x)];
         let mut tapes = Vec::with_capacity(branch.layers.len());
         for (l, layer) in branch.layers.iter().enumerate() {
             let mask = dropout.map(|d| {
@@ -290,7 +365,7 @@ pub(crate) fn forward(
         .map(|b| b.layers.last().map_or(0, |l| l.d_out))
         .collect();
     let total: usize = widths.iter().sum();
-    let mut fused_input = vec![0f32; rows * total];
+    let mut fused_input = buffers::zeroed(rows * total);
     for (r, row) in fused_input.chunks_exact_mut(total.max(1)).enumerate() {
         let mut at = 0;
         for (outs, &w) in outputs.iter().zip(&widths) {
@@ -300,7 +375,7 @@ pub(crate) fn forward(
         }
     }
     let d = plan.d_model;
-    let mut nodes = vec![0f32; rows * d];
+    let mut nodes = buffers::zeroed(rows * d);
     let fusion = match plan.fusion {
         FusionPlan::Attention { attention, window } => {
             let (out_w, out_b) = folded(&attention, window, params);
@@ -312,7 +387,7 @@ pub(crate) fn forward(
         FusionPlan::Conv {
             weight, d_in, norm, ..
         } => {
-            let mut z = vec![0f32; rows * d];
+            let mut z = buffers::zeroed(rows * d);
             let tr = task_rows(dims.nodes);
             fused_input
                 .par_chunks(tr * d_in)
@@ -371,7 +446,7 @@ fn pooling_forward(
     let mut weights = vec![0f32; dims.rows()];
     let attention = match plan.pooling {
         PoolingPlan::Attention(att) => {
-            let mut g = vec![0f32; dims.rows() * d];
+            let mut g = buffers::zeroed(dims.rows() * d);
             let w = weights_of(
                 &att,
                 params,
@@ -394,6 +469,7 @@ fn pooling_forward(
                     &mut vectors[b * d..(b + 1) * d],
                 );
             }
+            buffers::recycle(g);
             Some(saved)
         }
         PoolingPlan::SimGnn { weight } => {
@@ -439,7 +515,7 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
     // Graph embedding.
     let f = &tape.nodes;
     let p = &tape.pooling;
-    let mut g_f = vec![0f32; rows * d];
+    let mut g_f = buffers::zeroed(rows * d);
     let mut g_m = vec![0f32; dims.graphs * d];
     for (b, (g_fb, g_mb)) in g_f
         .chunks_exact_mut(n * d)
@@ -484,6 +560,7 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
             for (a, b) in g_f.iter_mut().zip(&g_x) {
                 *a += b;
             }
+            buffers::recycle(g_x);
         }
         PoolingPlan::SimGnn { weight } => {
             let w = weight.of(params);
@@ -536,7 +613,7 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
             add_norm_grads(&norm, &g_beta, &g_gamma, &mut grads);
             let grad = NormGrad::new(map, norm.gamma.of(params), &g_beta, &g_gamma, rows);
             let w = weight.of(params);
-            let mut g_x = vec![0f32; rows * d_in];
+            let mut g_x = buffers::zeroed(rows * d_in);
             let parts = z
                 .par_chunks(tr * d)
                 .zip(g_f.par_chunks(tr * d))
@@ -573,10 +650,13 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
     let mut at = 0;
     for (b, branch) in plan.branches.iter().enumerate() {
         let w = branch.layers.last().map_or(0, |l| l.d_out);
-        let mut g: Vec<f32> = g_fused
+        let mut g = buffers::zeroed(rows * w);
+        for (row, out) in g_fused
             .chunks_exact(total.max(1))
-            .flat_map(|row| row[at..at + w].iter().copied())
-            .collect();
+            .zip(g.chunks_exact_mut(w.max(1)))
+        {
+            out.copy_from_slice(&row[at..at + w]);
+        }
         at += w;
         for (l, layer) in branch.layers.iter().enumerate().rev() {
             let mask = tape.dropout.map(|dr| {
@@ -599,11 +679,14 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
                 &mut grads,
             );
             match g_h {
-                Some(g_h) => g = g_h,
+                Some(g_h) => buffers::recycle(std::mem::replace(&mut g, g_h)),
                 None => break,
             }
         }
+        buffers::recycle(g);
     }
+    buffers::recycle(g_fused);
+    buffers::recycle(g_f);
     grads
 }
 

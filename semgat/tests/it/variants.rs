@@ -148,3 +148,30 @@ fn cached_comparisons_match_the_pairwise_formula() {
         }
     }
 }
+
+#[test]
+fn inference_gives_each_graph_the_same_bits_in_any_batch() {
+    // Inference cuts a batch into pieces of graphs: a graph's vector must not depend on the
+    // graphs beside it, nor on where the cuts fall.
+    let _autodiff = crate::common::autodiff_lock();
+    let device = Default::default();
+    for config in grid() {
+        let model = config.init::<CpuBackend>(&device);
+        let n = config.encoder.node_num;
+        let mut r = rng(9);
+        let inputs: Vec<_> = (0..21)
+            .map(|i| random_input(&mut r, n, n - i % 3, true))
+            .collect();
+        let encode = |batch: usize| {
+            model
+                .encoder
+                .encode(&inputs, &config.encoder, batch, &device)
+                .unwrap()
+        };
+        let whole = encode(inputs.len());
+        assert_eq!(whole.len(), inputs.len());
+        for batch in [1, 5] {
+            assert_eq!(encode(batch), whole, "{config}: batches of {batch}");
+        }
+    }
+}
