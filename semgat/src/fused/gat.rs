@@ -434,9 +434,8 @@ fn fold_score_grads_rows<const H: usize>(
     }
 }
 
-/// Values per piece of [`add_product`] and [`add`]: the loops run over fixed-size arrays,
-/// which the compiler keeps in vector registers (over a slice of a constant 16 it unrolled
-/// to scalar operations instead).
+/// Values per piece of [`add_product`], [`add`] and [`piece_dots`]: their loops run over
+/// fixed-size arrays, which compile to whole vector operations whatever the slice length.
 const PIECE: usize = 8;
 
 /// `out += a * b`, element by element. (A function of its own, so that the compiler knows
