@@ -100,6 +100,8 @@ const KEPT: usize = 16;
 fn select_body(gram: &[f32], n: usize, k: usize, out: &mut [u32]) {
     let diag: Vec<f32> = (0..n).map(|i| gram[i * n + i]).collect();
     let mut keys = vec![0u64; n];
+    // The insertion loop's list, for a `k` beyond the branch-free selection.
+    let mut listed = vec![u64::MAX; if k - 1 > KEPT { k - 1 } else { 0 }];
     for (i, out) in out.chunks_exact_mut(k).enumerate() {
         let row = &gram[i * n..(i + 1) * n];
         let gii = diag[i];
@@ -109,19 +111,19 @@ fn select_body(gram: &[f32], n: usize, k: usize, out: &mut [u32]) {
         // The node itself is listed first, not selected.
         keys[i] = u64::MAX;
         out[0] = i as u32;
-        if k - 1 <= KEPT {
-            let best = smallest_sorted(&keys);
-            for (o, &key) in out[1..].iter_mut().zip(&best) {
-                *o = (key & 0xffff_ffff) as u32;
-            }
+        let kept;
+        let best: &[u64] = if listed.is_empty() {
+            kept = smallest_sorted(&keys);
+            &kept
         } else {
-            let mut best = vec![u64::MAX; k - 1];
+            listed.fill(u64::MAX);
             for &key in &keys {
-                insert(&mut best, key);
+                insert(&mut listed, key);
             }
-            for (o, &key) in out[1..].iter_mut().zip(&best) {
-                *o = (key & 0xffff_ffff) as u32;
-            }
+            &listed
+        };
+        for (o, &key) in out[1..].iter_mut().zip(best) {
+            *o = (key & 0xffff_ffff) as u32;
         }
     }
 }

@@ -119,10 +119,10 @@ impl Drop for Tape {
             FusionTape::Conv { z, .. } => [take(z), Vec::new()],
         };
         let pooling = self.pooling.attention.take().map(|(q, c)| [q, c]);
-        let buffers = [take(&mut self.fused_input), take(&mut self.nodes)];
+        let rest = [take(&mut self.fused_input), take(&mut self.nodes)];
         for buffer in fusion
             .into_iter()
-            .chain(buffers)
+            .chain(rest)
             .chain(pooling.into_iter().flatten())
         {
             buffers::recycle(buffer);
