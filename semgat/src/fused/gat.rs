@@ -493,7 +493,7 @@ fn piece_dots(out: &mut [f32], a: &[f32], b: &[f32]) {
     let pieces = (a.len().min(b.len())) / h.max(1);
     if !h.is_multiple_of(PIECE) {
         out.fill(0.0);
-        for (at, bt) in a.chunks_exact(h).zip(b.chunks_exact(h)).take(pieces) {
+        for (at, bt) in a.chunks_exact(h).zip(b.chunks_exact(h)) {
             add_product(out, at, bt);
         }
         return;

@@ -2,9 +2,10 @@
 //!
 //! The fused kernels run one product per chunk of graphs inside rayon tasks, so every product
 //! stays on its calling thread (`Parallelism::None`): its result depends on the shapes and
-//! the CPU only, never on the thread count. `gemm` multiplies the small and skinny shapes of
-//! these layers (50 x 12 x 50 attention heads, `h^T g` weight gradients) without the packing
-//! and blocking that dominated them on matrixmultiply (3-7x faster on those shapes).
+//! the CPU only, never on the thread count. `gemm` needs no blocking to stay on one thread and
+//! no packing of both operands on every call, which matrixmultiply did for the small and
+//! skinny shapes of these layers (50 x 12 x 50 attention heads, `h^T g` weight gradients;
+//! BENCHMARKS.md has the measured difference).
 
 /// A matrix operand of a product: `rows x cols` as it enters the product.
 #[derive(Clone, Copy, Debug)]
@@ -150,7 +151,7 @@ mod tests {
     }
 
     #[test]
-    fn blocked_products_match_the_naive_product() {
+    fn products_match_the_naive_product() {
         // Small, skinny and large shapes.
         for (m, k, n) in [(3, 4, 5), (200, 96, 288), (64, 9000, 40), (1, 1, 1)] {
             let (a, b) = (values(m * k, 1), values(k * n, 2));

@@ -9,6 +9,7 @@ use semgat::{
     ComparatorConfig, Conv, CpuBackend, EdgeOrder, EncoderConfig, Fusion, Geometry, GraphBatch,
     Kernels, ModelConfig, PoolingKind,
 };
+use semgraph::ModelInput;
 
 type Train = Autodiff<CpuBackend>;
 
@@ -54,12 +55,17 @@ pub fn grid() -> Vec<ModelConfig> {
     configs
 }
 
-fn batch<B: Backend>(config: &ModelConfig, seed: u64, device: &B::Device) -> GraphBatch<B> {
+/// `count` seeded random inputs of `config`'s size, with 0, 1 or 2 padded columns in turn.
+fn inputs(config: &ModelConfig, seed: u64, count: usize) -> Vec<ModelInput> {
     let mut r = rng(seed);
     let n = config.encoder.node_num;
-    let inputs: Vec<_> = (0..3)
-        .map(|i| random_input(&mut r, n, n - i, true))
-        .collect();
+    (0..count)
+        .map(|i| random_input(&mut r, n, n - i % 3, true))
+        .collect()
+}
+
+fn batch<B: Backend>(config: &ModelConfig, seed: u64, device: &B::Device) -> GraphBatch<B> {
+    let inputs = inputs(config, seed, 3);
     let refs: Vec<_> = inputs.iter().collect();
     GraphBatch::new(&refs, config.encoder.geometry, device).unwrap()
 }
@@ -157,11 +163,7 @@ fn inference_gives_each_graph_the_same_bits_in_any_batch() {
     let device = Default::default();
     for config in grid() {
         let model = config.init::<CpuBackend>(&device);
-        let n = config.encoder.node_num;
-        let mut r = rng(9);
-        let inputs: Vec<_> = (0..21)
-            .map(|i| random_input(&mut r, n, n - i % 3, true))
-            .collect();
+        let inputs = inputs(&config, 9, 21);
         let encode = |batch: usize| {
             model
                 .encoder
