@@ -83,7 +83,7 @@ pub fn files_under(dir: &Path) -> Vec<std::path::PathBuf> {
         return Vec::new();
     };
     let mut files = Vec::new();
-    for entry in entries.map(|e| e.expect("a directory entry").path()) {
+    for entry in entries.flatten().map(|e| e.path()) {
         if entry.is_dir() {
             files.extend(files_under(&entry));
         } else {

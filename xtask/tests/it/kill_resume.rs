@@ -1,5 +1,5 @@
 //! Interrupted work and shared folders: `graphs`, `simulate`, `train` and `reproduce` killed
-//! (SIGKILL) at seeded random moments and restarted end with files identical to an
+//! (SIGKILL) at seeded moments inside their work and restarted end with files identical to an
 //! uninterrupted run and redo at most the frame or epoch that was in flight (`killed`); two
 //! runs into one folder never interleave. Also the determinism of every seeded command.
 
@@ -196,7 +196,7 @@ fn reproduce_args(out: &Path) -> Vec<String> {
 }
 
 #[test]
-#[ignore = "about 4 minutes (the uninterrupted run alone takes 110 s); run with --ignored"]
+#[ignore = "about 3 minutes (the uninterrupted run alone takes 85 to 110 s); run with --ignored"]
 fn reproduce_killed_and_restarted_matches_an_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
     let (out, whole) = (dir.path().join("run"), dir.path().join("whole"));

@@ -51,9 +51,16 @@ pub fn timed(args: &[String]) -> Duration {
     start.elapsed()
 }
 
-/// Starts xtask with `args` on one thread and kills it after `delay`; true when it was
-/// still running.
-fn kill_after(args: &[String], delay: Duration) -> bool {
+/// Starts xtask with `args` on one thread, polls `progress` (its pieces of finished work)
+/// every millisecond until it reaches `target`, waits `fraction` of the time the last piece
+/// took (no wait when the target is the first piece seen: that time holds the start-up), and
+/// kills it; true when it was still running.
+fn kill_inside(
+    args: &[String],
+    progress: impl Fn() -> usize,
+    target: usize,
+    fraction: f64,
+) -> bool {
     let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args(args)
         .env("RAYON_NUM_THREADS", "1")
@@ -61,7 +68,20 @@ fn kill_after(args: &[String], delay: Duration) -> bool {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(delay);
+    let (mut count, mut changed, mut last_piece) = (progress(), None, Duration::ZERO);
+    while count < target {
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+        let now = progress();
+        if now != count {
+            let at = Instant::now();
+            last_piece = changed.map_or(Duration::ZERO, |c| at - c);
+            (count, changed) = (now, Some(at));
+        }
+    }
+    std::thread::sleep(last_piece.mul_f64(fraction));
     let running = child.try_wait().unwrap().is_none();
     child.kill().unwrap();
     child.wait().unwrap();
@@ -232,7 +252,8 @@ impl Folder<'_> {
     /// The finished work in `dir`, each piece with what identifies that very piece: a file
     /// written once by its inode and modification time (a file written again, even with the
     /// same bytes, gets another inode from `write_atomic`'s rename), an epoch by its line of
-    /// a rewritten `.jsonl` log with its wall-clock figures (an epoch trained again has other timings).
+    /// a rewritten `.jsonl` log with its wall-clock figures (an epoch trained again has other
+    /// timings). Also read while the command runs: a file gone since it was listed is skipped.
     fn finished_work(&self, dir: &Path) -> BTreeMap<String, String> {
         let mut work = BTreeMap::new();
         for file in files_under(dir) {
@@ -248,7 +269,9 @@ impl Folder<'_> {
                 continue;
             }
             if !self.is_rewritten(&name) {
-                let meta = std::fs::metadata(&file).unwrap();
+                let Ok(meta) = std::fs::metadata(&file) else {
+                    continue;
+                };
                 let identity = format!(
                     "inode {} mtime {}.{}",
                     meta.ino(),
@@ -257,7 +280,9 @@ impl Folder<'_> {
                 );
                 work.insert(name.display().to_string(), identity);
             } else if name.extension().is_some_and(|e| e == "jsonl") {
-                let text = std::fs::read_to_string(&file).unwrap();
+                let Ok(text) = std::fs::read_to_string(&file) else {
+                    continue;
+                };
                 for (k, line) in text.lines().enumerate() {
                     work.insert(
                         format!("{} line {}", name.display(), k + 1),
@@ -273,7 +298,7 @@ impl Folder<'_> {
     /// run's that is there is the same, but rewritten files, whose JSON lines must begin the
     /// uninterrupted run's (files that are not in `expected`, temporaries and a training
     /// checkpoint's earlier records, are removed later and checked by the end's comparison).
-    fn check_after_kill(&self, dir: &Path, expected: &BTreeMap<PathBuf, Vec<u8>>, when: f64) {
+    fn check_after_kill(&self, dir: &Path, expected: &BTreeMap<PathBuf, Vec<u8>>, kill: u64) {
         for (name, bytes) in self.comparable(dir) {
             let Some(whole) = expected.get(&name) else {
                 continue;
@@ -284,7 +309,7 @@ impl Folder<'_> {
             if !self.is_rewritten(&name) {
                 assert!(
                     &bytes == whole,
-                    "after a kill at {when:.2}: {} differs from the uninterrupted run",
+                    "after kill {kill}: {} differs from the uninterrupted run",
                     name.display()
                 );
             } else if name.extension().is_some_and(|e| e == "jsonl") {
@@ -296,7 +321,7 @@ impl Folder<'_> {
                 assert!(
                     all.lines().take(lines.len()).eq(lines.iter().copied())
                         && lines.len() <= all.lines().count(),
-                    "after a kill at {when:.2}: {} is not a beginning of the uninterrupted run's",
+                    "after kill {kill}: {} is not a beginning of the uninterrupted run's",
                     name.display()
                 );
             }
@@ -316,10 +341,11 @@ fn keep(finished: &mut BTreeMap<String, String>, now: BTreeMap<String, String>) 
 }
 
 /// Runs `args` (which write into `out`) uninterrupted, moves that folder to `baseline` (so
-/// that both runs write the very same paths), then runs `args` again, killed with SIGKILL at
-/// three moments drawn from `seed` (10 % to 90 % of the uninterrupted run's time, the first
-/// before 50 %) and
-/// restarted after each kill, and lets the last start finish. Checks:
+/// that both runs write the very same paths), then runs `args` again, killed with SIGKILL
+/// three times and restarted after each kill, and lets the last start finish. Each kill comes
+/// once a number of pieces of finished work drawn from `seed` is there (one more than the last
+/// start found, up to half of what was left), plus a drawn fraction of the last piece's
+/// time: so it lands inside the work, however fast the machine is at that moment. Checks:
 ///
 /// - after every kill, the files of the uninterrupted run that are there agree with it
 ///   ([`Folder::check_after_kill`]);
@@ -339,15 +365,16 @@ pub fn killed_and_restarted(
     let whole = timed(args);
     std::fs::rename(out, baseline).unwrap();
     let expected = folder.comparable(baseline);
+    let pieces = folder.finished_work(baseline).len();
     let mut landed = 0;
     let mut finished = BTreeMap::new();
     for k in 0..3 {
-        // The first kill within 10-50 % of the time, so that it lands even when the
-        // uninterrupted run was slowed by the machine's load; the others within 10-90 %.
-        let span = if k == 0 { 0.4 } else { 0.8 };
-        let fraction = 0.1 + span * unit(seed * 16 + k);
-        landed += usize::from(kill_after(args, whole.mul_f64(fraction)));
-        folder.check_after_kill(out, &expected, fraction);
+        let done = folder.finished_work(out).len();
+        let room = pieces.saturating_sub(done + 1) as f64 / 2.0;
+        let target = done + 1 + (room * unit(seed * 16 + k)) as usize;
+        let progress = || folder.finished_work(out).len();
+        landed += usize::from(kill_inside(args, progress, target, unit(seed * 16 + 8 + k)));
+        folder.check_after_kill(out, &expected, k);
         keep(&mut finished, folder.finished_work(out));
     }
     let kept = finished.len();
