@@ -63,7 +63,11 @@ pub(crate) use dispatch_wide;
 /// [`Error::TensorRead`] when the backend cannot read the tensor or its values are not
 /// floats.
 pub(crate) fn to_host<B: Backend, const D: usize>(t: Tensor<B, D>) -> Result<Vec<f32>> {
-    t.try_into_data()
+    // burn-ndarray hands a tensor's buffer over only when nothing else holds it, and copies a
+    // shared one element by element with an index per element (a twentieth of an encoding,
+    // for a batch's inputs). Times one is a fresh tensor with the same bits, made in one pass.
+    t.mul_scalar(1.0)
+        .try_into_data()
         .map_err(|e| Error::TensorRead(format!("{e:?}")))?
         .convert::<f32>()
         .into_vec()
@@ -103,64 +107,62 @@ pub(crate) fn exp_nonpositive(x: f32) -> f32 {
 
 /// In-place softmax of `k` rows of `width` values over the rows (per column).
 ///
-/// The columns go in blocks of 16, each block's loops with a constant trip count, so that
-/// they compile to whole vectors whatever `width` is (a width known only at run time leaves
-/// short rows to narrow remainder loops). Every column is computed alone, so the blocking
-/// does not change a bit.
+/// The columns go in blocks of 16, then one of 8, then one at a time, each block's values in
+/// fixed-size arrays, so that they compile to whole vectors whatever `width` is (on slices,
+/// a width known only at run time left short rows to remainder loops and a block of 8 was
+/// unrolled to scalar operations). Every column is computed alone, so the blocking does not
+/// change a bit.
 #[inline(always)]
-pub(crate) fn softmax_columns(
-    values: &mut [f32],
-    k: usize,
-    width: usize,
-    max: &mut [f32],
-    sum: &mut [f32],
-) {
-    const BLOCK: usize = 16;
-    let whole = width - width % BLOCK;
-    for start in (0..whole).step_by(BLOCK) {
-        softmax_block::<BLOCK>(values, k, width, start, BLOCK, max, sum);
+pub(crate) fn softmax_columns(values: &mut [f32], k: usize, width: usize) {
+    let mut start = 0;
+    while width - start >= 16 {
+        softmax_block::<16>(values, k, width, start);
+        start += 16;
     }
-    if whole < width {
-        softmax_block::<0>(values, k, width, whole, width - whole, max, sum);
+    if width - start >= 8 {
+        softmax_block::<8>(values, k, width, start);
+        start += 8;
+    }
+    for column in start..width {
+        softmax_block::<1>(values, k, width, column);
     }
 }
 
-/// [`softmax_columns`] on the columns `start..start + len`; `len` is `W` unless `W` is 0.
+/// [`softmax_columns`] on the columns `start..start + W`.
 #[inline(always)]
-fn softmax_block<const W: usize>(
-    values: &mut [f32],
-    k: usize,
-    width: usize,
-    start: usize,
-    len: usize,
-    max: &mut [f32],
-    sum: &mut [f32],
-) {
-    let len = if W == 0 { len } else { W };
-    let (max, sum) = (&mut max[start..start + len], &mut sum[start..start + len]);
-    let block = |r: usize| r * width + start..r * width + start + len;
-    max.fill(f32::NEG_INFINITY);
+fn softmax_block<const W: usize>(values: &mut [f32], k: usize, width: usize, start: usize) {
+    let mut max = [f32::NEG_INFINITY; W];
     for r in 0..k {
-        for (m, &v) in max.iter_mut().zip(&values[block(r)]) {
-            *m = m.max(v);
+        let row = block_of::<W>(values, r * width + start);
+        for l in 0..W {
+            max[l] = max[l].max(row[l]);
         }
     }
-    sum.fill(0.0);
+    let mut sum = [0f32; W];
     for r in 0..k {
-        let row = &mut values[block(r)];
-        for ((v, &m), s) in row.iter_mut().zip(max.iter()).zip(sum.iter_mut()) {
-            *v = exp_nonpositive(*v - m);
-            *s += *v;
+        let row = block_of::<W>(values, r * width + start);
+        for l in 0..W {
+            row[l] = exp_nonpositive(row[l] - max[l]);
+            sum[l] += row[l];
         }
     }
-    for s in sum.iter_mut() {
+    for s in &mut sum {
         *s = 1.0 / *s;
     }
     for r in 0..k {
-        for (v, &s) in values[block(r)].iter_mut().zip(sum.iter()) {
-            *v *= s;
+        let row = block_of::<W>(values, r * width + start);
+        for l in 0..W {
+            row[l] *= sum[l];
         }
     }
+}
+
+/// The `W` values of `values` from `at`, as an array.
+#[inline(always)]
+fn block_of<const W: usize>(values: &mut [f32], at: usize) -> &mut [f32; W] {
+    (&mut values[at..at + W])
+        .try_into()
+        .expect("a slice of W values is an array of W")
 }
 
 #[cfg(test)]
@@ -178,5 +180,29 @@ mod tests {
         assert!(worst < 5e-7, "relative error {worst}");
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert!(exp_nonpositive(-1e30) >= 0.0 && exp_nonpositive(-1e30) < 1e-37);
+    }
+
+    #[test]
+    fn blocked_softmax_has_the_bits_of_one_column_at_a_time() {
+        let (k, mut state) = (10, 1u32);
+        for width in [1, 7, 8, 9, 16, 24, 25, 50] {
+            let values: Vec<f32> = (0..k * width)
+                .map(|_| {
+                    state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    (state >> 8) as f32 / (1 << 20) as f32 - 8.0
+                })
+                .collect();
+            let mut blocked = values.clone();
+            softmax_columns(&mut blocked, k, width);
+            for col in 0..width {
+                let column: Vec<f32> = (0..k).map(|r| values[r * width + col]).collect();
+                let m = column.iter().fold(f32::NEG_INFINITY, |m, &v| m.max(v));
+                let e: Vec<f32> = column.iter().map(|&v| exp_nonpositive(v - m)).collect();
+                let inv = 1.0 / e.iter().fold(0f32, |s, &v| s + v);
+                for (r, &e) in e.iter().enumerate() {
+                    assert_eq!(blocked[r * width + col].to_bits(), (e * inv).to_bits());
+                }
+            }
+        }
     }
 }

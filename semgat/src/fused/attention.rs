@@ -94,7 +94,7 @@ struct Scratch {
     dropped_t: Vec<f32>,
     /// A gradient at the weights.
     grad_t: Vec<f32>,
-    max: Vec<f32>,
+    /// Per query: a sum of the softmax's backward pass.
     sum: Vec<f32>,
 }
 
@@ -113,7 +113,6 @@ impl Scratch {
             weights_t: vec![0f32; n * n],
             dropped_t: vec![0f32; n * n],
             grad_t: vec![0f32; n * n],
-            max: vec![0f32; n],
             sum: vec![0f32; n],
         }
     }
@@ -161,7 +160,7 @@ fn weights(
         scale,
         false,
     );
-    softmax_columns(&mut s.weights_t, n, n, &mut s.max, &mut s.sum);
+    softmax_columns(&mut s.weights_t, n, n);
     if let Some((mask, first)) = mask {
         s.dropped_t.copy_from_slice(&s.weights_t);
         apply_mask_t(&mut s.dropped_t, n, mask, first);

@@ -31,39 +31,43 @@ fn pool() -> std::sync::MutexGuard<'static, Pool> {
     POOL.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-/// `len` zeros: the smallest pooled buffer that holds them in at most twice their size, or a
-/// new one.
-pub(crate) fn zeroed(len: usize) -> Vec<f32> {
+/// An empty pooled buffer with room for `len` values: the smallest that holds them in at most
+/// twice their size.
+fn pooled(len: usize) -> Option<Vec<f32>> {
     if len >= MIN_LEN {
-        let reused = {
-            let mut pool = pool();
-            let best = (pool.free.iter().enumerate())
-                .filter(|(_, b)| (len..=2 * len).contains(&b.capacity()))
-                .min_by_key(|(_, b)| b.capacity())
-                .map(|(at, _)| at);
-            best.map(|at| {
-                let buffer = pool.free.swap_remove(at);
-                pool.pooled -= buffer.capacity();
-                buffer
-            })
-        };
-        if let Some(mut buffer) = reused {
+        let mut pool = pool();
+        let best = (pool.free.iter().enumerate())
+            .filter(|(_, b)| (len..=2 * len).contains(&b.capacity()))
+            .min_by_key(|(_, b)| b.capacity())
+            .map(|(at, _)| at);
+        if let Some(at) = best {
+            let mut buffer = pool.free.swap_remove(at);
+            pool.pooled -= buffer.capacity();
             buffer.clear();
-            buffer.resize(len, 0.0);
-            return buffer;
+            return Some(buffer);
         }
     }
-    vec![0f32; len]
+    None
 }
 
-/// A pooled copy of `values`.
-pub(crate) fn copied(values: &[f32]) -> Vec<f32> {
-    let mut buffer = zeroed(values.len());
-    buffer.copy_from_slice(values);
+/// `len` zeros, in a pooled buffer when one fits.
+pub(crate) fn zeroed(len: usize) -> Vec<f32> {
+    let Some(mut buffer) = pooled(len) else {
+        return vec![0f32; len];
+    };
+    buffer.resize(len, 0.0);
     buffer
 }
 
-/// Gives `buffer` back for a later [`zeroed`] (or frees it: small, or the pool is full).
+/// A copy of `values`, in a pooled buffer when one fits.
+pub(crate) fn copied(values: &[f32]) -> Vec<f32> {
+    let mut buffer = pooled(values.len()).unwrap_or_default();
+    buffer.extend_from_slice(values);
+    buffer
+}
+
+/// Gives `buffer` back for a later [`zeroed`] or [`copied`] (or frees it: small, or the pool
+/// is full).
 pub(crate) fn recycle(buffer: Vec<f32>) {
     let capacity = buffer.capacity();
     if capacity < MIN_LEN {

@@ -177,8 +177,6 @@ struct Attention {
     alpha: Vec<f32>,
     repeated: Vec<f32>,
     centre: Vec<f32>,
-    max: Vec<f32>,
-    sum: Vec<f32>,
 }
 
 impl Attention {
@@ -189,8 +187,6 @@ impl Attention {
             alpha: vec![0f32; k * shape.heads],
             repeated: vec![0f32; k * shape.d_out()],
             centre: vec![0f32; k * shape.heads],
-            max: vec![0f32; shape.heads],
-            sum: vec![0f32; shape.heads],
         }
     }
 
@@ -209,14 +205,7 @@ impl Attention {
         for (a, &p) in self.alpha.iter_mut().zip(&self.pre) {
             *a = lrelu(p, slope);
         }
-        // (Sliced to `heads`, so that a constant head count bounds the loops.)
-        softmax_columns(
-            &mut self.alpha,
-            chunk.k,
-            heads,
-            &mut self.max[..heads],
-            &mut self.sum[..heads],
-        );
+        softmax_columns(&mut self.alpha, chunk.k, heads);
         let d_out = self.repeated.len() / chunk.k;
         for (rep, alpha) in self
             .repeated

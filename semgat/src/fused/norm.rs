@@ -108,14 +108,24 @@ pub(crate) fn normalise(
     mask: Option<(&Mask, usize)>,
     out: &mut [f32],
 ) {
-    let width = map.scale.len();
-    for (xr, or) in x.chunks_exact(width).zip(out.chunks_exact_mut(width)) {
-        for c in 0..width {
-            or[c] = lrelu(xr[c] * map.scale[c] + map.shift[c], slope);
-        }
-    }
+    map_rows(x, &map.scale, &map.shift, slope, out);
     if let Some((mask, first)) = mask {
         mask.apply(first, out);
+    }
+}
+
+dispatch_wide! {
+    /// `out = lrelu(x * scale + shift)` for rows of `scale.len()` channels.
+    fn map_rows(x: &[f32], scale: &[f32], shift: &[f32], slope: f32, out: &mut [f32]) => map_rows_body
+}
+
+#[inline(always)]
+fn map_rows_body(x: &[f32], scale: &[f32], shift: &[f32], slope: f32, out: &mut [f32]) {
+    let width = scale.len();
+    for (xr, or) in x.chunks_exact(width).zip(out.chunks_exact_mut(width)) {
+        for (((o, &x), &a), &b) in or.iter_mut().zip(xr).zip(scale).zip(shift) {
+            *o = lrelu(x * a + b, slope);
+        }
     }
 }
 
