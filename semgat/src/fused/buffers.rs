@@ -31,8 +31,8 @@ fn pool() -> std::sync::MutexGuard<'static, Pool> {
     POOL.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
-/// An empty pooled buffer with room for `len` values: the smallest that holds them in at most
-/// twice their size.
+/// A pooled buffer with room for `len` values, holding what its last user left: the smallest
+/// that holds them in at most twice their size.
 fn pooled(len: usize) -> Option<Vec<f32>> {
     if len >= MIN_LEN {
         let mut pool = pool();
@@ -41,9 +41,8 @@ fn pooled(len: usize) -> Option<Vec<f32>> {
             .min_by_key(|(_, b)| b.capacity())
             .map(|(at, _)| at);
         if let Some(at) = best {
-            let mut buffer = pool.free.swap_remove(at);
+            let buffer = pool.free.swap_remove(at);
             pool.pooled -= buffer.capacity();
-            buffer.clear();
             return Some(buffer);
         }
     }
@@ -55,6 +54,18 @@ pub(crate) fn zeroed(len: usize) -> Vec<f32> {
     let Some(mut buffer) = pooled(len) else {
         return vec![0f32; len];
     };
+    buffer.clear();
+    buffer.resize(len, 0.0);
+    buffer
+}
+
+/// `len` values for a kernel that writes every one before it reads any: a pooled buffer keeps
+/// what its last user left (no pass to clear it), a new one is zeros.
+pub(crate) fn to_overwrite(len: usize) -> Vec<f32> {
+    let Some(mut buffer) = pooled(len) else {
+        return vec![0f32; len];
+    };
+    buffer.truncate(len);
     buffer.resize(len, 0.0);
     buffer
 }
@@ -62,12 +73,13 @@ pub(crate) fn zeroed(len: usize) -> Vec<f32> {
 /// A copy of `values`, in a pooled buffer when one fits.
 pub(crate) fn copied(values: &[f32]) -> Vec<f32> {
     let mut buffer = pooled(values.len()).unwrap_or_default();
+    buffer.clear();
     buffer.extend_from_slice(values);
     buffer
 }
 
-/// Gives `buffer` back for a later [`zeroed`] or [`copied`] (or frees it: small, or the pool
-/// is full).
+/// Gives `buffer` back for a later [`zeroed`], [`to_overwrite`] or [`copied`] (or frees it:
+/// small, or the pool is full).
 pub(crate) fn recycle(buffer: Vec<f32>) {
     let capacity = buffer.capacity();
     if capacity < MIN_LEN {
@@ -99,5 +111,11 @@ mod tests {
         }
         // Far larger requests never take a small buffer.
         assert_eq!(zeroed(MIN_LEN * 7).len(), MIN_LEN * 7);
+        // A buffer to overwrite has the length asked for, shorter or longer than its last.
+        let mut last = to_overwrite(MIN_LEN * 5);
+        last.fill(3.0);
+        recycle(last);
+        assert_eq!(to_overwrite(MIN_LEN * 4).len(), MIN_LEN * 4);
+        assert_eq!(to_overwrite(MIN_LEN * 6).len(), MIN_LEN * 6);
     }
 }

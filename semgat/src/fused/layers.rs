@@ -118,14 +118,14 @@ pub(crate) fn forward(
     let k = neighbours.k;
     let tr = task_rows(n);
     let w_cat = transform(branch, layer, params);
-    let mut y = buffers::zeroed(rows * 2 * d_out);
-    let mut out = buffers::zeroed(rows * d_out);
+    let mut y = buffers::to_overwrite(rows * 2 * d_out);
+    let mut out = buffers::to_overwrite(rows * d_out);
     let chunks = |nb| Chunk::new(n, k, nb);
     let tape = match layer.conv {
         ConvPlan::Gat { a, shape, .. } => {
             let w_cat = shape.head_minor(&w_cat);
-            let mut scores = buffers::zeroed(rows * 2 * shape.heads);
-            let mut z = buffers::zeroed(rows * d_out);
+            let mut scores = buffers::to_overwrite(rows * 2 * shape.heads);
+            let mut z = buffers::to_overwrite(rows * d_out);
             h.par_chunks(tr * d_in)
                 .zip(y.par_chunks_mut(tr * 2 * d_out))
                 .zip(scores.par_chunks_mut(tr * 2 * shape.heads))

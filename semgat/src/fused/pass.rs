@@ -214,8 +214,8 @@ fn attention_forward(
 ) -> (Vec<f32>, Vec<f32>) {
     let rows = dims.rows();
     let tr = task_rows(dims.nodes);
-    let mut qkv = buffers::zeroed(rows * 3 * w.e);
-    let mut ctx = buffers::zeroed(rows * w.e);
+    let mut qkv = buffers::to_overwrite(rows * 3 * w.e);
+    let mut ctx = buffers::to_overwrite(rows * w.e);
     x.par_chunks(tr * w.e)
         .zip(qkv.par_chunks_mut(tr * 3 * w.e))
         .zip(ctx.par_chunks_mut(tr * w.e))
@@ -365,7 +365,7 @@ pub(crate) fn forward(
         .map(|b| b.layers.last().map_or(0, |l| l.d_out))
         .collect();
     let total: usize = widths.iter().sum();
-    let mut fused_input = buffers::zeroed(rows * total);
+    let mut fused_input = buffers::to_overwrite(rows * total);
     for (r, row) in fused_input.chunks_exact_mut(total.max(1)).enumerate() {
         let mut at = 0;
         for (outs, &w) in outputs.iter().zip(&widths) {
@@ -375,7 +375,7 @@ pub(crate) fn forward(
         }
     }
     let d = plan.d_model;
-    let mut nodes = buffers::zeroed(rows * d);
+    let mut nodes = buffers::to_overwrite(rows * d);
     let fusion = match plan.fusion {
         FusionPlan::Attention { attention, window } => {
             let (out_w, out_b) = folded(&attention, window, params);
@@ -387,7 +387,7 @@ pub(crate) fn forward(
         FusionPlan::Conv {
             weight, d_in, norm, ..
         } => {
-            let mut z = buffers::zeroed(rows * d);
+            let mut z = buffers::to_overwrite(rows * d);
             let tr = task_rows(dims.nodes);
             fused_input
                 .par_chunks(tr * d_in)
