@@ -35,14 +35,17 @@ pub fn s(p: &Path) -> String {
     p.to_str().expect("temp paths are UTF-8").to_string()
 }
 
+/// xtask with `args`, on one thread (`RAYON_NUM_THREADS=1`).
+fn one_thread(args: &[String]) -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    command.args(args).env("RAYON_NUM_THREADS", "1");
+    command
+}
+
 /// Runs xtask with `args` on one thread (`RAYON_NUM_THREADS=1`); returns how long it took.
 pub fn timed(args: &[String]) -> Duration {
     let start = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .env("RAYON_NUM_THREADS", "1")
-        .output()
-        .unwrap();
+    let out = one_thread(args).output().unwrap();
     assert!(
         out.status.success(),
         "{args:?}: {}",
@@ -61,9 +64,7 @@ fn kill_inside(
     target: usize,
     fraction: f64,
 ) -> bool {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .env("RAYON_NUM_THREADS", "1")
+    let mut child = one_thread(args)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -366,16 +367,17 @@ pub fn killed_and_restarted(
     std::fs::rename(out, baseline).unwrap();
     let expected = folder.comparable(baseline);
     let pieces = folder.finished_work(baseline).len();
-    let mut landed = 0;
+    let (mut landed, mut done) = (0, 0);
     let mut finished = BTreeMap::new();
     for k in 0..3 {
-        let done = folder.finished_work(out).len();
         let room = pieces.saturating_sub(done + 1) as f64 / 2.0;
         let target = done + 1 + (room * unit(seed * 16 + k)) as usize;
         let progress = || folder.finished_work(out).len();
         landed += usize::from(kill_inside(args, progress, target, unit(seed * 16 + 8 + k)));
         folder.check_after_kill(out, &expected, k);
-        keep(&mut finished, folder.finished_work(out));
+        let now = folder.finished_work(out);
+        done = now.len();
+        keep(&mut finished, now);
     }
     let kept = finished.len();
     timed(args);
