@@ -290,7 +290,8 @@ fn generate_over(poses: &[Iso3], frames: &[usize], config: &PairGeneration) -> P
 /// their counts as JSON beside it (`FILE.counts.json`), both atomically.
 ///
 /// # Errors
-/// [`Error::Io`] naming the file.
+/// [`Error::Io`] naming the file, [`Error::Json`] naming the counts file when the counts do
+/// not serialise.
 pub fn write_labelled_pairs(path: &Path, set: &PairSet, counts: &PairCounts) -> Result<()> {
     let mut text = String::from("# i j label(1 = revisit) distance_m\n");
     for p in &set.pairs {
@@ -305,8 +306,9 @@ pub fn write_labelled_pairs(path: &Path, set: &PairSet, counts: &PairCounts) -> 
     write_atomic(path, text.as_bytes())?;
     let mut counts_path = path.as_os_str().to_os_string();
     counts_path.push(".counts.json");
-    let json = serde_json::to_string_pretty(counts).unwrap_or_default();
-    write_atomic(Path::new(&counts_path), json.as_bytes())
+    let counts_path = Path::new(&counts_path);
+    let json = serde_json::to_string_pretty(counts).map_err(|e| Error::json(counts_path, e))?;
+    write_atomic(counts_path, json.as_bytes())
 }
 
 #[cfg(test)]

@@ -311,13 +311,12 @@ fn tables_markdown(
     md
 }
 
-/// The released checkpoint of `kind` in the shared reference data, when it is there.
-pub fn shared_released(kind: ModelKind) -> Option<super::config::ReleasedCheckpoint> {
+/// Where the shared reference data keeps the released checkpoint of `kind` (it may be
+/// absent).
+pub fn shared_released_path(kind: ModelKind) -> std::path::PathBuf {
     let file = match kind {
         ModelKind::Slc => "reference/checkpoints/slc_fusion_best.pth",
         ModelKind::Sgpr => "reference/checkpoints/sgpr_model.pth",
     };
-    let path = semgraph::shared::shared_dir().join(file);
-    path.is_file()
-        .then_some(super::config::ReleasedCheckpoint { kind, path })
+    semgraph::shared::shared_dir().join(file)
 }
