@@ -5,9 +5,7 @@ use anyhow::Context;
 use burn::backend::Autodiff;
 use semgat::{CpuBackend, ModelKind};
 use std::path::PathBuf;
-use xtask::pipeline::{
-    DataSource, ReleasedCheckpoint, ReproduceConfig, reproduce, shared_released_path,
-};
+use xtask::pipeline::{DataSource, ReproduceConfig, reproduce, shared_released};
 
 /// Flags of `cargo xtask reproduce`.
 #[derive(clap::Args)]
@@ -143,18 +141,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     config.budget.sweeps &= !args.no_sweeps;
     if !args.no_released {
-        for kind in [ModelKind::Slc, ModelKind::Sgpr] {
-            let path = shared_released_path(kind);
-            if path.is_file() {
-                config.released.push(ReleasedCheckpoint { kind, path });
-            } else {
-                eprintln!(
-                    "note: no released checkpoint at {} (set SEMLOOP_SHARED to the shared \
-                     data folder); its rows are left out of the tables",
-                    path.display()
-                );
-            }
-        }
+        config.released = [ModelKind::Slc, ModelKind::Sgpr]
+            .into_iter()
+            .filter_map(shared_released)
+            .collect();
     }
     let bars = StageBars::default();
     let done = reproduce::<Autodiff<CpuBackend>>(&config, &Default::default(), &|s, d, t| {

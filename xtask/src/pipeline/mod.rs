@@ -39,7 +39,7 @@ pub use evaluate::{Detector, Evaluated, EvaluationJob, Metrics, evaluate_pairs, 
 pub use graph_scorer::GraphScorer;
 pub use ground_truth::{GroundTruth, write_trajectory};
 pub use network::{NetworkScorer, frame_input, load_model};
-pub use reproduce::{Reproduction, reproduce, shared_released_path};
+pub use reproduce::{Reproduction, reproduce, shared_released};
 pub use simulated_scans::SimulatedScans;
 pub use train::validation_metric;
 

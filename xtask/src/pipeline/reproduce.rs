@@ -311,12 +311,13 @@ fn tables_markdown(
     md
 }
 
-/// Where the shared reference data keeps the released checkpoint of `kind` (it may be
-/// absent).
-pub fn shared_released_path(kind: ModelKind) -> std::path::PathBuf {
+/// The released checkpoint of `kind` in the shared reference data, when it is there (when it
+/// is not, says so and where to point `SEMLOOP_SHARED`).
+pub fn shared_released(kind: ModelKind) -> Option<super::config::ReleasedCheckpoint> {
     let file = match kind {
         ModelKind::Slc => "reference/checkpoints/slc_fusion_best.pth",
         ModelKind::Sgpr => "reference/checkpoints/sgpr_model.pth",
     };
-    semgraph::shared::shared_dir().join(file)
+    semgraph::shared::shared_path_or_skip(file)
+        .map(|path| super::config::ReleasedCheckpoint { kind, path })
 }
