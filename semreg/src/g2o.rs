@@ -1,6 +1,6 @@
 //! g2o files: `VERTEX_SE3:QUAT id x y z qx qy qz qw` and
 //! `EDGE_SE3:QUAT i j x y z qx qy qz qw` followed by the 21 upper-triangular entries of the
-//! information matrix, row by row, plus `FIX id`.
+//! information matrix, row by row, plus `FIX 0` (the optimiser holds vertex 0 fixed).
 //!
 //! g2o's error of an SE3 edge is `[t; q.xyz]` of `Z⁻¹ Tᵢ⁻¹ Tⱼ`, the quaternion's vector part
 //! being half the rotation vector for small errors; this crate's error uses the rotation
@@ -178,7 +178,15 @@ pub fn graph_from_g2o(path: &Path, text: &str) -> Result<PoseGraph> {
                 ));
             }
             "FIX" => {
-                numbers(1)?;
+                // The optimiser holds vertex 0 fixed; another choice cannot be honoured.
+                let fixed = id(numbers(1)?[0])?;
+                if fixed != 0 {
+                    return Err(Error::parse(
+                        path,
+                        line_no,
+                        format!("FIX {fixed}: only vertex 0 can be fixed"),
+                    ));
+                }
             }
             other => {
                 return Err(Error::parse(

@@ -4,7 +4,7 @@
 //! perturbed on the left in registration (`T ← exp(δ) T`) and on the right in the pose graph
 //! (`T ← T exp(δ)`).
 
-use nalgebra::{Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Translation3, UnitQuaternion, Vector3, Vector6};
 
 /// A rigid transform in double precision.
 pub type Iso3 = semgraph::math::Iso3;
@@ -63,15 +63,6 @@ pub fn so3_right_jacobian_inverse(theta: &Vec3) -> Mat3 {
     // (1 + cos θ) / sin θ = cot(θ/2), stable up to θ = π.
     let coefficient = 1.0 / (angle * angle) - 1.0 / (2.0 * angle * (0.5 * angle).tan());
     Mat3::identity() + 0.5 * k + coefficient * k * k
-}
-
-/// A pose from a rotation matrix that may have drifted from orthogonality (projected back).
-pub fn pose_from_parts(rotation: &Mat3, translation: &Vec3) -> Iso3 {
-    let rotation = Rotation3::from_matrix(rotation);
-    Iso3::from_parts(
-        Translation3::from(*translation),
-        UnitQuaternion::from_rotation_matrix(&rotation),
-    )
 }
 
 /// The pose with its quaternion scaled back to unit length.

@@ -282,6 +282,7 @@ fn levenberg_marquardt(
             }
         }
         // Try steps with growing damping until the cost falls.
+        let mut factorised = false;
         loop {
             let mut damped = values.clone();
             for b in 0..free {
@@ -292,6 +293,7 @@ fn levenberg_marquardt(
                 }
             }
             let step = solve(pattern, symbolic, &damped, &gradient);
+            factorised |= step.is_some();
             let candidate: Option<Vec<Iso3>> = step.map(|delta| {
                 let mut poses = graph.poses.clone();
                 for b in 0..free {
@@ -315,6 +317,13 @@ fn levenberg_marquardt(
             }
             lambda *= 4.0;
             if lambda > 1e12 {
+                if !factorised {
+                    return Err(Error::Numerical {
+                        what: "pose graph",
+                        reason: "the normal equations have no finite solution at any damping"
+                            .into(),
+                    });
+                }
                 // No step lowers the cost: at a minimum for this kernel.
                 return Ok(iteration + 1);
             }

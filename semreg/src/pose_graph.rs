@@ -67,19 +67,23 @@ impl PoseGraph {
     /// Adds an edge after checking its indices and information.
     ///
     /// # Errors
-    /// [`Error::Invalid`] when an index is out of range, the edge joins a pose to itself or
-    /// the information matrix is not finite and symmetric.
+    /// [`Error::Invalid`] when an index is out of range, the edge joins a pose to itself, the
+    /// measurement is not finite or the information matrix is not finite, symmetric and
+    /// positive semi-definite.
     pub fn add_edge(&mut self, edge: PoseEdge) -> Result<()> {
         self.check_edge(&edge)?;
         self.edges.push(edge);
         Ok(())
     }
 
-    /// Checks every edge (see [`PoseGraph::add_edge`]).
+    /// Checks every pose (finite) and every edge (see [`PoseGraph::add_edge`]).
     ///
     /// # Errors
-    /// As [`PoseGraph::add_edge`].
+    /// As [`PoseGraph::add_edge`], and [`Error::Invalid`] for a pose that is not finite.
     pub fn validate(&self) -> Result<()> {
+        if let Some(i) = self.poses.iter().position(|p| !is_finite(p)) {
+            return Err(Error::invalid(format!("pose {i}"), "not finite"));
+        }
         self.edges.iter().try_for_each(|e| self.check_edge(e))
     }
 
@@ -89,15 +93,32 @@ impl PoseGraph {
         if edge.from >= n || edge.to >= n || edge.from == edge.to {
             return Err(Error::invalid(context(), format!("indices for {n} poses")));
         }
+        if !is_finite(&edge.measurement) {
+            return Err(Error::invalid(context(), "measurement not finite"));
+        }
         let info = &edge.information;
+        let scale = info.abs().max().max(1.0);
         if !info.iter().all(|v| v.is_finite())
-            || (info - info.transpose()).abs().max() > 1e-9 * info.abs().max().max(1.0)
+            || (info - info.transpose()).abs().max() > 1e-9 * scale
         {
             return Err(Error::invalid(
                 context(),
                 "information matrix not finite and symmetric",
             ));
         }
+        let smallest = info.symmetric_eigenvalues().min();
+        if smallest < -1e-9 * scale {
+            return Err(Error::invalid(
+                context(),
+                format!("information matrix not positive semi-definite (eigenvalue {smallest})"),
+            ));
+        }
         Ok(())
     }
+}
+
+/// Whether every entry of the pose is finite.
+fn is_finite(pose: &Iso3) -> bool {
+    pose.translation.vector.iter().all(|v| v.is_finite())
+        && pose.rotation.coords.iter().all(|v| v.is_finite())
 }

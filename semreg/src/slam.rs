@@ -1,7 +1,6 @@
 //! The loop-closing SLAM run: odometry, keyframes in a pose graph, loop candidates scored,
 //! verified by registration and added as robust edges, the graph optimised.
 
-use crate::Result;
 use crate::features::Features;
 use crate::loop_closure::{
     LoopClosureConfig, LoopConstraint, LoopScorer, best_candidates, loop_candidates,
@@ -12,6 +11,7 @@ use crate::optimizer::{OptimizationReport, OptimizerConfig, optimize};
 use crate::pose_graph::{EdgeKind, PoseEdge, PoseGraph, information};
 use crate::registration::{Target, register};
 use crate::semantics::ClassPolicy;
+use crate::{Error, Result};
 use semgraph::LabelledScan;
 
 /// Settings of the SLAM run.
@@ -130,7 +130,9 @@ impl<'s> Slam<'s> {
     /// Processes the next scan (frame number `frame`).
     ///
     /// # Errors
-    /// Scorer errors, and [`crate::Error::Numerical`] when the pose graph cannot be solved.
+    /// Scorer errors ([`Error::Scorer`] too when it returns a score count other than the
+    /// candidates'), and [`Error::Numerical`] when the pose graph or a loop's registration
+    /// cannot be solved.
     pub fn add_scan(&mut self, frame: usize, scan: &LabelledScan) -> Result<SlamStep> {
         let index = self.frames.len();
         let step = self.odometry.step(scan);
@@ -203,8 +205,15 @@ impl<'s> Slam<'s> {
             return Ok(None);
         }
         let scores = self.scorer.score(query, &candidates)?;
+        if scores.len() != candidates.len() {
+            return Err(Error::Scorer(format!(
+                "{} scores for {} loop candidates of keyframe {query}",
+                scores.len(),
+                candidates.len()
+            )));
+        }
         for (matched, score) in best_candidates(&candidates, &scores, &self.config.loops) {
-            if let Some(constraint) = self.verify(query, matched, score) {
+            if let Some(constraint) = self.verify(query, matched, score)? {
                 self.graph.add_edge(PoseEdge {
                     from: matched,
                     to: query,
@@ -222,8 +231,8 @@ impl<'s> Slam<'s> {
     }
 
     /// Registers the query keyframe to a submap around the match; the constraint when the
-    /// fitness passes.
-    fn verify(&self, query: usize, matched: usize, score: f32) -> Option<LoopConstraint> {
+    /// fitness passes (too few correspondences is a rejection, like a poor fitness).
+    fn verify(&self, query: usize, matched: usize, score: f32) -> Result<Option<LoopConstraint>> {
         let poses = &self.graph.poses;
         let around = self.config.loops.submap_keyframes;
         let mut submap = Features::default();
@@ -232,15 +241,19 @@ impl<'s> Slam<'s> {
             submap.extend(&self.keyframes[n].features.transformed(&relative));
         }
         let initial = poses[matched].inverse() * poses[query];
-        let registration = register(
+        let registration = match register(
             &self.keyframes[query].features,
             &Target::new(&submap),
             self.odometry.policy(),
             &initial,
             &self.config.loops.registration,
-        )
-        .ok()?;
-        self.config
+        ) {
+            Ok(registration) => registration,
+            Err(Error::TooFewCorrespondences { .. }) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        Ok(self
+            .config
             .loops
             .fitness
             .accepts(&registration.fitness)
@@ -250,7 +263,7 @@ impl<'s> Slam<'s> {
                 score,
                 fitness: registration.fitness,
                 relative: registration.pose,
-            })
+            }))
     }
 
     /// Ends the run: a final optimisation and every frame's loop-closed pose (a frame

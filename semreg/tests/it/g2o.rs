@@ -96,6 +96,11 @@ fn malformed_files_name_the_file_and_line() {
             "twice",
         ),
         ("VERTEX_SE2 0 0 0 0\n", 1, "unknown record"),
+        (
+            "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\nVERTEX_SE3:QUAT 1 1 0 0 0 0 0 1\nFIX 1\n",
+            3,
+            "only vertex 0",
+        ),
     ];
     for (text, line, reason) in cases {
         let err = graph_from_g2o(path, text).unwrap_err();

@@ -8,3 +8,4 @@ mod g2o;
 mod odometry;
 mod pose_graph;
 mod registration;
+mod slam;

@@ -129,3 +129,25 @@ fn one_false_loop_in_ten_is_switched_off() {
     optimize(&mut plain, &least_squares).unwrap();
     assert!(max_error(&plain.poses, &truth) > 2.0);
 }
+
+#[test]
+fn an_indefinite_information_matrix_or_a_nan_pose_is_refused_before_optimising() {
+    let truth = truth();
+    let mut graph = drifting_graph(&truth);
+    let mut indefinite = information(0.1, 0.01);
+    indefinite[(2, 2)] = -indefinite[(2, 2)];
+    let edge = PoseEdge {
+        from: 0,
+        to: PER_LAP,
+        measurement: Iso3::identity(),
+        information: indefinite,
+        kind: EdgeKind::Loop,
+    };
+    let message = graph.add_edge(edge).unwrap_err().to_string();
+    assert!(message.contains("positive semi-definite"), "{message}");
+    graph.poses[7].translation.vector.x = f64::NAN;
+    let message = optimize(&mut graph, &OptimizerConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("pose 7"), "{message}");
+}
