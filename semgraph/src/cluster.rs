@@ -43,7 +43,8 @@ impl ClusterParams {
 /// Splits `points` into Euclidean clusters and returns each cluster's point indices.
 ///
 /// Clusters are ordered by their smallest point index, and indices within a cluster ascend.
-/// Clusters outside `[min_points, max_points]` are dropped. Points must be finite.
+/// Clusters outside `[min_points, max_points]` are dropped. A point that is not finite
+/// belongs to no cluster.
 ///
 /// ```
 /// use semgraph::{euclidean_clusters, ClusterParams};
@@ -52,6 +53,24 @@ impl ClusterParams {
 /// assert_eq!(euclidean_clusters(&points, &params), vec![vec![0, 1, 3], vec![2]]);
 /// ```
 pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Vec<u32>> {
+    let finite = |p: &[f32; 3]| p.iter().all(|v| v.is_finite());
+    if points.iter().all(finite) {
+        return clusters_of_finite(points, params);
+    }
+    // Cluster the finite points, then name them by their index in `points` (an ascending
+    // map, so the order of clusters and within them is kept).
+    let kept: Vec<u32> = (0..points.len() as u32)
+        .filter(|&i| finite(&points[i as usize]))
+        .collect();
+    let finite_points: Vec<[f32; 3]> = kept.iter().map(|&i| points[i as usize]).collect();
+    clusters_of_finite(&finite_points, params)
+        .into_iter()
+        .map(|cluster| cluster.into_iter().map(|k| kept[k as usize]).collect())
+        .collect()
+}
+
+/// [`euclidean_clusters`] of points that are all finite.
+fn clusters_of_finite(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Vec<u32>> {
     let tol = params.tolerance;
     // Slightly below tol / sqrt(3) so that rounding never makes a cell's diagonal exceed tol.
     let side = tol / 3f32.sqrt() * (1.0 - 1e-5);

@@ -54,20 +54,23 @@ impl SequenceDir {
         self.root.join("calib.txt")
     }
 
-    /// Frame numbers that have a `.bin` file, ascending.
+    /// Frame numbers that have a `.bin` file named as [`SequenceDir::velodyne`] names it
+    /// (`000123.bin`), ascending; other files are not frames.
     ///
     /// # Errors
     /// [`Error::Io`] when the velodyne directory cannot be listed.
     pub fn frames(&self) -> Result<Vec<usize>> {
         let dir = self.root.join("velodyne");
-        let entries = std::fs::read_dir(&dir).map_err(|e| Error::io(&dir, e))?;
-        let mut frames: Vec<usize> = entries
-            .filter_map(|e| e.ok())
-            .filter_map(|e| {
-                let name = e.file_name().into_string().ok()?;
-                name.strip_suffix(".bin")?.parse().ok()
-            })
-            .collect();
+        let mut frames = Vec::new();
+        for entry in std::fs::read_dir(&dir).map_err(|e| Error::io(&dir, e))? {
+            let name = entry.map_err(|e| Error::io(&dir, e))?.file_name();
+            let frame = name
+                .to_str()
+                .and_then(|n| n.strip_suffix(".bin"))
+                .and_then(|stem| stem.parse::<usize>().ok())
+                .filter(|&n| self.velodyne(n).file_name() == Some(name.as_os_str()));
+            frames.extend(frame);
+        }
         frames.sort_unstable();
         Ok(frames)
     }
@@ -97,5 +100,30 @@ impl SequenceDir {
     /// As [`LabelledScan::read`].
     pub fn read_frame(&self, frame: usize) -> Result<LabelledScan> {
         LabelledScan::read(&self.velodyne(frame), &self.labels(frame))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_files_named_as_velodyne_names_them_are_frames() {
+        let dir = tempfile::tempdir().unwrap();
+        let sequence = SequenceDir::new(dir.path(), "08");
+        let velodyne = sequence.root.join("velodyne");
+        std::fs::create_dir_all(&velodyne).unwrap();
+        for name in [
+            "000007.bin",
+            "000001.bin",
+            "1.bin",
+            "0000002.bin",
+            "000003.bin.tmp",
+            "notes.txt",
+            "1234567.bin",
+        ] {
+            std::fs::write(velodyne.join(name), b"").unwrap();
+        }
+        assert_eq!(sequence.frames().unwrap(), vec![1, 7, 1_234_567]);
     }
 }

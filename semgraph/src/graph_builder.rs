@@ -47,7 +47,8 @@ impl Default for GraphConfig {
 /// the map's `instance_min_points` dropped), the others are split by Euclidean clustering
 /// with the class's tolerance and size limits. Each group becomes a node (centroid, box,
 /// point count); nodes whose closest points are within `edge_distance` are joined with
-/// weight `1 - d / edge_distance`. An empty scan gives an empty graph.
+/// weight `1 - d / edge_distance`. An empty scan gives an empty graph; points that are not
+/// finite are left out.
 ///
 /// ```
 /// use semgraph::{build_graph, GraphConfig, Label, LabelledScan, Scan};
@@ -67,6 +68,9 @@ pub fn build_graph(scan: &LabelledScan, config: &GraphConfig, pose: Option<Iso3>
     let xyz = &scan.scan.xyz;
     let mut by_class: Vec<Vec<u32>> = vec![Vec::new(); map.node_classes().len()];
     for (i, label) in scan.labels.iter().enumerate().take(xyz.len()) {
+        if !xyz[i].iter().all(|v| v.is_finite()) {
+            continue;
+        }
         if let Some(c) = map.node_class(label.semantic()) {
             by_class[usize::from(c)].push(i as u32);
         }

@@ -181,7 +181,8 @@ pub fn label_pairs(
 pub struct PairGeneration {
     /// Distance thresholds.
     pub thresholds: PairThresholds,
-    /// Negatives drawn per positive.
+    /// Negatives drawn per positive (at most every distant pair there is; zero, negative
+    /// or NaN: none).
     pub negatives_per_positive: f64,
     /// Seed of the random draw.
     pub seed: u64,
@@ -238,6 +239,7 @@ pub fn generate_frame_pairs(
 fn generate_over(poses: &[Iso3], frames: &[usize], config: &PairGeneration) -> PairSet {
     let t = config.thresholds;
     let mut set = PairSet::default();
+    let n = frames.len();
     let gap = config.min_frame_gap;
     let pair = |i: usize, j: usize| {
         (
@@ -259,12 +261,13 @@ fn generate_over(poses: &[Iso3], frames: &[usize], config: &PairGeneration) -> P
             }
         }
     }
-    let n = frames.len();
-    let wanted = (set.pairs.len() as f64 * config.negatives_per_positive).round() as usize;
+    // `as` saturates: NaN and negative ratios ask for none; no more than there are pairs.
+    let wanted = ((set.pairs.len() as f64 * config.negatives_per_positive).round() as usize)
+        .min(n.saturating_mul(n.saturating_sub(1)) / 2);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(config.seed);
     let mut seen = std::collections::HashSet::new();
     // Give up after many fruitless draws (a sequence that has few distant pairs).
-    let mut budget = 50 * wanted + 1000;
+    let mut budget = wanted.saturating_mul(50).saturating_add(1000);
     while n > 1 && set.negatives() < wanted && budget > 0 {
         budget -= 1;
         let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
@@ -286,6 +289,35 @@ fn generate_over(poses: &[Iso3], frames: &[usize], config: &PairGeneration) -> P
     set
 }
 
+/// The labelled pairs of a sequence and their counts: the published `list` labelled by
+/// `poses`, or, without a list, pairs generated over `frames` (those with a scan) as
+/// `generation` says; `generated` names the generated set in errors.
+///
+/// # Errors
+/// A missing or malformed list, a listed frame without a pose, no frame to pair.
+pub fn sequence_pairs(
+    list: Option<&Path>,
+    poses: &[Iso3],
+    frames: &[usize],
+    generation: &PairGeneration,
+    generated: &str,
+) -> Result<(PairSet, PairCounts)> {
+    let thresholds = generation.thresholds;
+    let (set, seed) = match list {
+        Some(list) => {
+            let source = list.display().to_string();
+            let listed = read_pair_list(list)?;
+            (label_pairs(&source, &listed, poses, thresholds)?, None)
+        }
+        None => (
+            generate_frame_pairs(generated, poses, frames, generation)?,
+            Some(generation.seed),
+        ),
+    };
+    let counts = set.counts(thresholds, seed);
+    Ok((set, counts))
+}
+
 /// Writes labelled pairs as text (`i j label distance` a line, label 1 for a revisit) and
 /// their counts as JSON beside it (`FILE.counts.json`), both atomically.
 ///
@@ -303,12 +335,13 @@ pub fn write_labelled_pairs(path: &Path, set: &PairSet, counts: &PairCounts) -> 
             p.distance
         ));
     }
-    write_atomic(path, text.as_bytes())?;
+    // The counts first: a list that exists has its counts beside it, even after a kill.
     let mut counts_path = path.as_os_str().to_os_string();
     counts_path.push(".counts.json");
     let counts_path = Path::new(&counts_path);
     let json = serde_json::to_string_pretty(counts).map_err(|e| Error::json(counts_path, e))?;
-    write_atomic(counts_path, json.as_bytes())
+    write_atomic(counts_path, json.as_bytes())?;
+    write_atomic(path, text.as_bytes())
 }
 
 #[cfg(test)]
@@ -342,6 +375,26 @@ mod tests {
         assert_eq!(labels, vec![(3, true), (20, false), (5, true)]);
         assert_eq!(set.ambiguous, 2);
         assert!(label_pairs("list", &[(0, 99)], &poses, PairThresholds::default()).is_err());
+    }
+
+    #[test]
+    fn an_extreme_negative_ratio_draws_every_distant_pair_or_none() {
+        let poses = line_poses(30, 1.0);
+        let ratio = |negatives_per_positive| {
+            generate_pairs(
+                &poses,
+                &PairGeneration {
+                    negatives_per_positive,
+                    ..Default::default()
+                },
+            )
+            .negatives()
+        };
+        // Pairs at least 20 m apart: 10 + 9 + ... + 1.
+        assert_eq!(ratio(1e300), 55);
+        assert_eq!(ratio(f64::INFINITY), 55);
+        assert_eq!(ratio(f64::NAN), 0);
+        assert_eq!(ratio(-2.0), 0);
     }
 
     #[test]

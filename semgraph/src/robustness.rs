@@ -10,7 +10,8 @@ use std::f32::consts::PI;
 pub enum Perturbation {
     /// Rotate the scan about the sensor's z axis by a yaw drawn from `[-max_deg, max_deg]`.
     Rotation {
-        /// Largest absolute yaw in degrees (the paper: 30).
+        /// Largest absolute yaw in degrees (the paper: 30; its sign is ignored, and NaN means
+        /// no rotation).
         max_deg: f32,
     },
     /// Remove the points whose azimuth lies in a randomly placed window of `fov_deg`.
@@ -45,7 +46,13 @@ impl Perturbation {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         match *self {
             Perturbation::Rotation { max_deg } => {
-                let yaw = rng.random_range(-max_deg..=max_deg);
+                // A yaw beyond a half turn is one within it; NaN rotates nothing.
+                let max = if max_deg.is_nan() {
+                    0.0
+                } else {
+                    max_deg.abs().min(180.0)
+                };
+                let yaw = rng.random_range(-max..=max);
                 let (s, c) = yaw.to_radians().sin_cos();
                 for p in &mut scan.scan.xyz {
                     *p = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]];
@@ -106,5 +113,16 @@ mod tests {
                 .all(|p| ((p[0].hypot(p[1])) - 10.0).abs() < 1e-4)
         );
         assert_ne!(a, ring(100));
+    }
+
+    #[test]
+    fn a_negative_or_nan_yaw_bound_rotates_within_its_magnitude_or_not_at_all() {
+        for seed in 0..20 {
+            let yaw = Perturbation::Rotation { max_deg: -10.0 }.apply(&mut ring(4), seed);
+            assert!(yaw.abs() <= 10.0, "{yaw}");
+        }
+        let mut scan = ring(4);
+        let yaw = Perturbation::Rotation { max_deg: f32::NAN }.apply(&mut scan, 1);
+        assert_eq!((yaw, scan), (0.0, ring(4)));
     }
 }

@@ -119,6 +119,35 @@ fn empty_files_give_an_empty_graph() {
 }
 
 #[test]
+fn nan_points_set_in_memory_are_left_out_of_the_graph() {
+    // A car instance (raw 10, instance 1) and an unlabelled-instance pole cluster (raw 80),
+    // built once as they are and once with NaN points among them.
+    let mut xyz: Vec<[f32; 3]> = (0..30).map(|i| [i as f32 * 0.1, 0.0, 0.0]).collect();
+    xyz.extend((0..120).map(|i| [10.0, 0.0, i as f32 * 0.05]));
+    let mut labels = vec![semgraph::Label::new(10, 1); 30];
+    labels.extend(vec![semgraph::Label::new(80, 0); 120]);
+    let scan = |xyz: Vec<[f32; 3]>, labels: Vec<semgraph::Label>| LabelledScan {
+        scan: Scan {
+            remission: vec![0.0; xyz.len()],
+            xyz,
+        },
+        labels,
+        dropped_non_finite: 0,
+    };
+    let config = semgraph::GraphConfig::default();
+    let clean = semgraph::build_graph(&scan(xyz.clone(), labels.clone()), &config, None);
+    assert_eq!(clean.nodes.len(), 2);
+    let (mut dirty_xyz, mut dirty_labels) = (xyz, labels);
+    for (at, label) in [(3, 10), (40, 80)] {
+        dirty_xyz.insert(at, [f32::NAN, 1e30, f32::INFINITY]);
+        let instance = if label == 10 { 1 } else { 0 };
+        dirty_labels.insert(at, semgraph::Label::new(label, instance));
+    }
+    let dirty = semgraph::build_graph(&scan(dirty_xyz, dirty_labels), &config, None);
+    assert_eq!(dirty, clean);
+}
+
+#[test]
 fn malformed_graph_json_names_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = write(
