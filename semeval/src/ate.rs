@@ -159,7 +159,28 @@ mod tests {
             (r.rmse, r.mean, r.median, r.max, r.poses),
             (1.0, 0.5, 0.0, 2.0, 4)
         );
-        assert!(ate(&estimate, &reference, Alignment::Se3).unwrap().rmse < 1.0);
+        // Aligned, the error does not depend on where the estimate's frame is: a rigid move
+        // of the whole estimate leaves it as it was, and moves the reference itself to 0.
+        let moved = |poses: &[Iso3]| -> Vec<Iso3> {
+            let frame = Iso3::new(Vector3::new(5.0, -2.0, 1.0), Vector3::new(0.1, -0.2, 0.7));
+            poses.iter().map(|p| frame * p).collect()
+        };
+        let aligned = ate(&estimate, &reference, Alignment::Se3).unwrap().rmse;
+        let aligned_moved = ate(&moved(&estimate), &reference, Alignment::Se3)
+            .unwrap()
+            .rmse;
+        assert!(
+            (aligned - aligned_moved).abs() < 1e-9,
+            "{aligned} {aligned_moved}"
+        );
+        assert!(
+            ate(&moved(&reference), &reference, Alignment::Se3)
+                .unwrap()
+                .rmse
+                < 1e-9
+        );
+        // And no worse than the best shift alone (the mean offset, 0.5 m up): sqrt(0.75).
+        assert!(aligned <= 0.75f64.sqrt() + 1e-12, "{aligned}");
         assert!(ate(&estimate[..3], &reference, Alignment::None).is_err());
     }
 }

@@ -81,30 +81,26 @@ impl PrFigure {
         Ok(semgraph::write_atomic(path, svg.as_bytes())?)
     }
 
-    /// Writes the figure as PNG (to a temporary file beside `path`, then renamed).
+    /// Writes the figure as PNG (atomically: drawn and encoded in memory).
     ///
     /// # Errors
     /// [`Error::Plot`] naming the file when drawing or encoding fails; I/O errors naming it.
     pub fn write_png(&self, path: &Path) -> Result<()> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let (width, height) = self.size;
+        let mut rgb = vec![0u8; width as usize * height as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, self.size).into_drawing_area();
+            self.draw(root).map_err(|reason| plot_error(path, reason))?;
         }
-        // The encoder picks the format from the extension, so the temporary name ends in .png.
-        let mut tmp_name = std::ffi::OsString::from(".");
-        tmp_name.push(path.file_name().unwrap_or_default());
-        tmp_name.push(format!(".{}.tmp.png", std::process::id()));
-        let tmp = path.with_file_name(tmp_name);
-        let drawn = {
-            let root = BitMapBackend::new(&tmp, self.size).into_drawing_area();
-            self.draw(root)
-        };
-        let result = drawn
-            .map_err(|reason| plot_error(path, reason))
-            .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result
+        let mut png_bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut png_bytes, width, height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder
+            .write_header()
+            .and_then(|mut writer| writer.write_image_data(&rgb))
+            .map_err(|e| plot_error(path, format!("PNG encoding: {e}")))?;
+        Ok(semgraph::write_atomic(path, &png_bytes)?)
     }
 
     /// Writes `STEM.png` and `STEM.svg`; returns their paths.
@@ -228,6 +224,17 @@ mod tests {
         assert_eq!(u32::from_be_bytes(bytes[16..20].try_into().unwrap()), 800);
         assert_eq!(u32::from_be_bytes(bytes[20..24].try_into().unwrap()), 600);
         assert!(bytes.len() > 10_000, "{} bytes", bytes.len());
+        // Decoded: the first method's red curve is drawn.
+        let mut reader = png::Decoder::new(std::io::Cursor::new(&bytes))
+            .read_info()
+            .unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size()];
+        reader.next_frame(&mut pixels).unwrap();
+        let red = pixels
+            .chunks_exact(3)
+            .filter(|p| p == &[214, 39, 40])
+            .count();
+        assert!(red > 500, "{red} pixels of the first curve's colour");
 
         let text = std::fs::read_to_string(&svg).unwrap();
         let doc = roxmltree::Document::parse(&text).unwrap();

@@ -55,7 +55,7 @@ pub use labels_noise::{PredictionConfig, predict_labels};
 pub use lidar::LidarConfig;
 pub use phenomena::Phenomenon;
 pub use raycast::{Hit, Scene};
-pub use render::{BevOptions, render_bev, semantic_kitti_colour};
+pub use render::{BevOptions, MAX_BEV_SIDE, render_bev, semantic_kitti_colour};
 pub use returns::{RayDrop, Remission};
 pub use scan::{SimulatedScan, simulate_scan, simulate_sweep};
 pub use sequence::{PREDICTIONS_DIR, SequenceOptions, SequenceReport, simulate_sequence};

@@ -1,5 +1,6 @@
 //! A bird's-eye view of a labelled scan as a PNG, coloured by the SemanticKITTI colour map.
 
+use crate::{Error, Result};
 use semgraph::Label;
 
 /// Options of [`render_bev`].
@@ -53,16 +54,30 @@ pub fn semantic_kitti_colour(raw: u16) -> [u8; 3] {
     }
 }
 
+/// The largest image side [`render_bev`] draws, in pixels (a 256 MiB image).
+pub const MAX_BEV_SIDE: usize = 16_384;
+
 /// Renders the points `xyz` (sensor frame, x forward drawn up, y left drawn left) with
 /// their labels as a PNG file's bytes; higher points are drawn over lower ones.
 ///
 /// ```
 /// use semgraph::Label;
-/// let png = semsim::render_bev(&[[1.0, 2.0, 0.0]], &[Label::new(10, 1)], &Default::default());
+/// let png = semsim::render_bev(&[[1.0, 2.0, 0.0]], &[Label::new(10, 1)], &Default::default())?;
 /// assert_eq!(&png[1..4], b"PNG");
+/// # Ok::<(), semsim::Error>(())
 /// ```
-pub fn render_bev(xyz: &[[f32; 3]], labels: &[Label], options: &BevOptions) -> Vec<u8> {
+///
+/// # Errors
+/// [`Error::Config`] for a side above [`MAX_BEV_SIDE`] pixels, or when the PNG encoder refuses
+/// the image.
+pub fn render_bev(xyz: &[[f32; 3]], labels: &[Label], options: &BevOptions) -> Result<Vec<u8>> {
     let size = options.size.max(1);
+    if size > MAX_BEV_SIDE {
+        return Err(Error::config(
+            "bird's-eye view",
+            format!("{size} pixels a side, at most {MAX_BEV_SIDE}"),
+        ));
+    }
     let scale = size as f32 / (2.0 * options.half_extent.max(1e-3));
     let mut palette: Vec<[u8; 3]> = vec![[0, 0, 0]];
     let mut index_of = std::collections::HashMap::new();
@@ -90,86 +105,33 @@ pub fn render_bev(xyz: &[[f32; 3]], labels: &[Label], options: &BevOptions) -> V
     encode_png_indexed(size, size, &palette, &pixels)
 }
 
-/// A minimal PNG encoder: 8-bit palette, stored (uncompressed) deflate blocks.
-fn encode_png_indexed(width: usize, height: usize, palette: &[[u8; 3]], pixels: &[u8]) -> Vec<u8> {
-    let mut raw = Vec::with_capacity((width + 1) * height);
-    for row in pixels.chunks(width) {
-        raw.push(0); // filter: none
-        raw.extend_from_slice(row);
-    }
-    let mut zlib = vec![0x78, 0x01];
-    let mut blocks = raw.chunks(65_535).peekable();
-    if blocks.peek().is_none() {
-        zlib.extend_from_slice(&[1, 0, 0, 0xff, 0xff]);
-    }
-    while let Some(block) = blocks.next() {
-        zlib.push(u8::from(blocks.peek().is_none()));
-        let len = block.len() as u16;
-        zlib.extend_from_slice(&len.to_le_bytes());
-        zlib.extend_from_slice(&(!len).to_le_bytes());
-        zlib.extend_from_slice(block);
-    }
-    zlib.extend_from_slice(&adler32(&raw).to_be_bytes());
-
-    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
-    let mut ihdr = Vec::new();
-    ihdr.extend_from_slice(&(width as u32).to_be_bytes());
-    ihdr.extend_from_slice(&(height as u32).to_be_bytes());
-    ihdr.extend_from_slice(&[8, 3, 0, 0, 0]);
-    chunk(&mut png, b"IHDR", &ihdr);
-    let plte: Vec<u8> = palette.iter().flatten().copied().collect();
-    chunk(&mut png, b"PLTE", &plte);
-    chunk(&mut png, b"IDAT", &zlib);
-    chunk(&mut png, b"IEND", &[]);
-    png
-}
-
-fn chunk(png: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-    png.extend_from_slice(&(data.len() as u32).to_be_bytes());
-    let start = png.len();
-    png.extend_from_slice(kind);
-    png.extend_from_slice(data);
-    let crc = crc32(&png[start..]);
-    png.extend_from_slice(&crc.to_be_bytes());
-}
-
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
-fn adler32(bytes: &[u8]) -> u32 {
-    let (mut a, mut b) = (1u32, 0u32);
-    for chunk in bytes.chunks(5552) {
-        for &x in chunk {
-            a += u32::from(x);
-            b += a;
-        }
-        a %= 65_521;
-        b %= 65_521;
-    }
-    (b << 16) | a
+/// An 8-bit palette PNG of `pixels` (row-major palette indices).
+///
+/// # Errors
+/// [`Error::Config`] when the encoder refuses the image.
+fn encode_png_indexed(
+    width: usize,
+    height: usize,
+    palette: &[[u8; 3]],
+    pixels: &[u8],
+) -> Result<Vec<u8>> {
+    let refused = |e: png::EncodingError| Error::config("bird's-eye PNG", e.to_string());
+    let side =
+        |n: usize| u32::try_from(n).map_err(|e| Error::config("bird's-eye PNG", e.to_string()));
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, side(width)?, side(height)?);
+    encoder.set_color(png::ColorType::Indexed);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_palette(palette.iter().flatten().copied().collect::<Vec<u8>>());
+    let mut writer = encoder.write_header().map_err(refused)?;
+    writer.write_image_data(pixels).map_err(refused)?;
+    writer.finish().map_err(refused)?;
+    Ok(bytes)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn checksums_match_known_values() {
-        assert_eq!(crc32(b"123456789"), 0xcbf4_3926);
-        assert_eq!(adler32(b"Wikipedia"), 0x11e6_0398);
-    }
 
     #[test]
     fn png_has_the_requested_size() {
@@ -180,9 +142,24 @@ mod tests {
                 size: 300,
                 half_extent: 20.0,
             },
-        );
-        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-        assert_eq!(&png[16..24], &[0, 0, 1, 44, 0, 0, 1, 44]);
-        assert!(png.len() > 300 * 301);
+        )
+        .unwrap();
+        // Decoded: 300 x 300, black but for the two points in their classes' colours.
+        let mut reader = png::Decoder::new(std::io::Cursor::new(&png))
+            .read_info()
+            .unwrap();
+        assert_eq!((reader.info().width, reader.info().height), (300, 300));
+        let palette = reader.info().palette.as_ref().unwrap().to_vec();
+        let mut indices = vec![0; reader.output_buffer_size()];
+        reader.next_frame(&mut indices).unwrap();
+        let colour = |row: usize, col: usize| {
+            let i = usize::from(indices[row * 300 + col]);
+            [palette[3 * i], palette[3 * i + 1], palette[3 * i + 2]]
+        };
+        // x forward drawn up, y left drawn left, 7.5 pixels a metre from the centre.
+        assert_eq!(colour(150, 150), semantic_kitti_colour(40));
+        assert_eq!(colour(75, 187), semantic_kitti_colour(10));
+        let drawn = indices.iter().filter(|&&i| i != 0).count();
+        assert_eq!(drawn, 2);
     }
 }

@@ -41,7 +41,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         size: args.size,
         half_extent: args.extent,
     };
-    let png = render_bev(&scan.scan.xyz, &scan.labels, &options);
+    let png = render_bev(&scan.scan.xyz, &scan.labels, &options)?;
     semgraph::write_atomic(&args.out, &png)?;
     println!(
         "{} points -> {} ({} px, +-{} m)",
