@@ -3,10 +3,7 @@
 use crate::sequence_args::SequenceArgs;
 use anyhow::Context;
 use semgraph::dataset::SequenceDir;
-use semgraph::pairs::{
-    PairCounts, PairGeneration, PairSet, PairThresholds, generate_frame_pairs, label_pairs,
-    read_pair_list, write_labelled_pairs,
-};
+use semgraph::pairs::{PairCounts, PairGeneration, PairSet, PairThresholds, write_labelled_pairs};
 use std::path::{Path, PathBuf};
 
 /// Flags of `cargo xtask pairs`.
@@ -64,23 +61,19 @@ pub fn sequence_pairs(
     (generation, seed): (GenerationArgs, u64),
 ) -> anyhow::Result<(PairSet, PairCounts, String)> {
     let poses = sequence.camera_poses()?;
-    let thresholds = PairThresholds::default();
-    Ok(match list {
-        Some(list) => {
-            let source = list.display().to_string();
-            let set = label_pairs(&source, &read_pair_list(list)?, &poses, thresholds)?;
-            let counts = set.counts(thresholds, None);
-            (set, counts, source)
-        }
-        None => {
-            let frames = sequence.frames()?;
-            let source = format!("pairs generated over {}", sequence.root.display());
-            let config = generation.generation(seed);
-            let set = generate_frame_pairs(&source, &poses, &frames, &config)?;
-            let counts = set.counts(thresholds, Some(config.seed));
-            (set, counts, source)
-        }
-    })
+    // A published list needs no scans.
+    let frames = match list {
+        Some(_) => Vec::new(),
+        None => sequence.frames()?,
+    };
+    let source = match list {
+        Some(list) => list.display().to_string(),
+        None => format!("pairs generated over {}", sequence.root.display()),
+    };
+    let generation = generation.generation(seed);
+    let (set, counts) =
+        semgraph::pairs::sequence_pairs(list, &poses, &frames, &generation, &source)?;
+    Ok((set, counts, source))
 }
 
 /// Runs the command.

@@ -60,6 +60,8 @@ impl RunLog {
             .append(true)
             .open(&self.path)
             .with_context(|| format!("opening {}", self.path.display()))?;
-        writeln!(file, "{line}").with_context(|| format!("writing {}", self.path.display()))
+        // One write of the whole line: a kill leaves the file without it, never half of it.
+        file.write_all(format!("{line}\n").as_bytes())
+            .with_context(|| format!("writing {}", self.path.display()))
     }
 }

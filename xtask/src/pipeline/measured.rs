@@ -2,7 +2,7 @@
 //! read from `OUT/scores/`, evaluated under both protocols.
 
 use super::scores::scores_path;
-use semeval::{Evaluation, PrCurve, ScoredPair, read_scores, revisits_only};
+use semeval::{Error as EvalError, Evaluation, PrCurve, ScoredPair, read_scores, revisits_only};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -60,7 +60,13 @@ impl Measured {
                         Protocol::Standard => pairs.clone(),
                         Protocol::RevisitsOnly => revisits_only(&pairs, REVISIT_GAP_FRAMES),
                     };
-                    let evaluation = Evaluation::new(&source, &pairs).ok();
+                    // A set without both classes (revisits only, on a short drive) has no
+                    // max F1; any other failure (a NaN score) is the file's fault.
+                    let evaluation = match Evaluation::new(&source, &pairs) {
+                        Ok(evaluation) => Some(evaluation),
+                        Err(EvalError::EmptyPairs { .. } | EvalError::OneClass { .. }) => None,
+                        Err(e) => return Err(e.into()),
+                    };
                     measured.cells.insert(
                         (method.clone(), sequence.clone(), protocol),
                         Measurement { pairs, evaluation },
@@ -118,5 +124,45 @@ impl Measured {
             .cells
             .get(&(method.to_string(), sequence.to_string(), protocol))?;
         Some(Evaluation::curve(&m.pairs))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write_scores_file(out: &Path, text: &str) {
+        let path = scores_path(out, "ours", "08");
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, text).unwrap();
+    }
+
+    #[test]
+    fn a_nan_score_is_an_error_naming_the_file_not_a_missing_cell() {
+        let dir = tempfile::tempdir().unwrap();
+        write_scores_file(
+            dir.path(),
+            "frame_i,frame_j,label,score\n0,200,1,0.9\n0,300,0,NaN\n",
+        );
+        let Err(error) = Measured::load(dir.path(), &["ours".into()], &["08".into()]) else {
+            panic!("a NaN score must fail");
+        };
+        let message = error.to_string();
+        assert!(message.contains("08.csv"), "{message}");
+        assert!(message.contains("NaN"), "{message}");
+    }
+
+    #[test]
+    fn a_set_without_revisits_far_apart_has_no_revisits_only_cell() {
+        let dir = tempfile::tempdir().unwrap();
+        // Both revisits are neighbours (under 100 frames apart): the revisits-only set
+        // keeps the two non-revisits only.
+        write_scores_file(
+            dir.path(),
+            "frame_i,frame_j,label,score\n0,1,1,0.9\n5,6,1,0.8\n0,300,0,0.2\n5,400,0,0.7\n",
+        );
+        let measured = Measured::load(dir.path(), &["ours".into()], &["08".into()]).unwrap();
+        assert_eq!(measured.max_f1("ours", "08", Protocol::Standard), Some(1.0));
+        assert_eq!(measured.max_f1("ours", "08", Protocol::RevisitsOnly), None);
     }
 }

@@ -236,6 +236,7 @@ mod tests {
                 })
                 .collect();
             let direct = semgat::score_pairs(model, config, &inputs, 1, device).unwrap();
+            assert_eq!(cached.len(), direct.scores.len());
             for (c, d) in cached.iter().zip(&direct.scores) {
                 assert!((c - f64::from(*d)).abs() < 1e-5, "{cached:?} vs {direct:?}");
             }

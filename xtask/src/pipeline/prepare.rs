@@ -10,10 +10,7 @@ use anyhow::Context;
 use semeval::{check_classes, pair_frames};
 use semgraph::dataset::SequenceDir;
 use semgraph::math::Iso3;
-use semgraph::pairs::{
-    PairGeneration, PairSet, PairThresholds, generate_frame_pairs, label_pairs, read_pair_list,
-    write_labelled_pairs,
-};
+use semgraph::pairs::{PairGeneration, PairSet, sequence_pairs, write_labelled_pairs};
 use semsim::{PREDICTIONS_DIR, SequenceOptions, Trajectory, TrajectorySource, simulate_sequence};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -177,30 +174,18 @@ fn label_sequence(
     poses: &[Iso3],
     frames: &[usize],
 ) -> anyhow::Result<(PairSet, String)> {
-    let (pairs, source) = match published_list(config, name) {
-        Some(list) => {
-            let source = list.display().to_string();
-            let listed = read_pair_list(&list)?;
-            (
-                label_pairs(&source, &listed, poses, PairThresholds::default())?,
-                source,
-            )
-        }
-        None => {
-            let source = format!("sequence {name} (generated pairs)");
-            let generation = PairGeneration {
-                seed: config.seed,
-                ..PairGeneration::default()
-            };
-            (
-                generate_frame_pairs(&source, poses, frames, &generation)?,
-                source,
-            )
-        }
+    let list = published_list(config, name);
+    let source = match &list {
+        Some(list) => list.display().to_string(),
+        None => format!("sequence {name} (generated pairs)"),
     };
+    let generation = PairGeneration {
+        seed: config.seed,
+        ..PairGeneration::default()
+    };
+    let (pairs, counts) = sequence_pairs(list.as_deref(), poses, frames, &generation, &source)?;
     let path = config.out.join("pairs").join(format!("{name}.txt"));
     if !path.is_file() {
-        let counts = pairs.counts(PairThresholds::default(), Some(config.seed));
         write_labelled_pairs(&path, &pairs, &counts)?;
     }
     Ok((pairs, source))

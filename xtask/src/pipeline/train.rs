@@ -77,7 +77,9 @@ pub fn train_models<B: AutodiffBackend>(
         let stem = model_stem(config, &spec.name);
         let settings = stem.with_file_name("settings.json");
         let identity = training_identity(config, spec);
-        if stem.with_extension("mpk").is_file() {
+        // The settings are written last: without them the model may be half saved (killed
+        // between the files), and training, resumed from its last epoch, saves it again.
+        if settings.is_file() {
             let saved = std::fs::read_to_string(&settings)
                 .with_context(|| format!("reading {}", settings.display()))?;
             if saved != identity {

@@ -1,6 +1,6 @@
 //! `OUT/summary.json`: what a training run did, with the validation set's chance level.
 
-use super::{Args, TrainBackend, validation_metric};
+use super::{Args, TrainBackend};
 use semgat::training::{GraphPairs, Run, Trained, TrainingConfig, Validation};
 use serde::Serialize;
 use std::path::Path;
@@ -40,7 +40,8 @@ impl<'a> Summary<'a> {
         pair_source: String,
         started: Instant,
     ) -> anyhow::Result<Self> {
-        let labels = validation.labels();
+        let positives = validation.positives();
+        let chance = semeval::Chance::of(positives, validation.len() - positives);
         // Each epoch's training time is its pairs over its rate (validation excluded).
         let training_seconds: f64 = trained
             .epochs
@@ -58,7 +59,10 @@ impl<'a> Summary<'a> {
             training_positives: run.pairs.positives(),
             validation_pairs: validation.len(),
             validation_positives: validation.positives(),
-            validation_chance: validation_metric(&vec![0.5; labels.len()], &labels),
+            validation_chance: Validation {
+                max_f1: chance.max_f1,
+                average_precision: chance.average_precision,
+            },
             best_epoch: trained.best.map(|b| b.epoch),
             best_validation: trained.best.map(|b| b.validation),
             epochs: trained.epochs.len(),

@@ -93,3 +93,18 @@ pub fn files_under(dir: &Path) -> Vec<std::path::PathBuf> {
     files.sort();
     files
 }
+
+/// Max F1 of scored pairs by brute force: every score as the threshold (a pair at or above
+/// it claimed a revisit), the best F1 = 2 hits / (claimed + revisits). The oracle the
+/// pipeline's metrics are checked against.
+pub fn brute_force_max_f1(scores: &[semeval::ScoredPair]) -> f64 {
+    let revisits = scores.iter().filter(|p| p.positive).count();
+    scores
+        .iter()
+        .map(|t| {
+            let claimed: Vec<_> = scores.iter().filter(|p| p.score >= t.score).collect();
+            let hits = claimed.iter().filter(|p| p.positive).count();
+            2.0 * hits as f64 / (claimed.len() + revisits) as f64
+        })
+        .fold(0.0, f64::max)
+}

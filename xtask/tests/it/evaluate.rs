@@ -2,6 +2,7 @@
 //! small constructed sequence (a street of poles seen from eight places), and the bad inputs
 //! that must fail with the file named and nothing written.
 
+use crate::common::brute_force_max_f1;
 use burn::prelude::Backend;
 use semeval::{Evaluation, read_scores};
 use semgat::{CpuBackend, ModelConfig, checkpoint};
@@ -255,11 +256,9 @@ fn a_network_record_scores_the_graphs_and_must_hold_the_model_named() {
     );
     let scored = read_scores(&out.join("scores.csv")).unwrap();
     assert_eq!(scored.len(), 8);
-    assert!(
-        scored.iter().all(|p| p.score > 0.0 && p.score < 1.0),
-        "{scored:?}"
-    );
     let m = metrics(&out);
+    let max_f1 = m["max_f1"].as_f64().unwrap();
+    assert!((max_f1 - brute_force_max_f1(&scored)).abs() < 1e-12, "{m}");
     assert_eq!(m["positives"], 4);
     assert_eq!(m["negatives"], 4);
 

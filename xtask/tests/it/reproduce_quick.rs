@@ -1,6 +1,7 @@
 //! A miniature reproduction end to end: two generated worlds, every table's stages, the
 //! trained model checked against the chance level of its pairs; then a resumed run.
 
+use crate::common::brute_force_max_f1;
 use burn::backend::Autodiff;
 use semgat::CpuBackend;
 use semgraph::batch::graph_path;
@@ -85,11 +86,13 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         let v = r.get(key).unwrap_or_else(|| panic!("no {key} in {r:?}"));
         assert!(v.is_finite(), "{key}: {v}");
     }
-    assert_eq!(
-        r["max_f1.ours.08"],
-        run.measured
-            .max_f1("ours", "08", Protocol::Standard)
-            .unwrap()
+    // The table's number is the raw scores' max F1, recomputed here by brute force.
+    let scores = semeval::read_scores(&dir.path().join("scores/ours/08.csv")).unwrap();
+    let brute_force_max_f1 = brute_force_max_f1(&scores);
+    assert!(
+        (r["max_f1.ours.08"] - brute_force_max_f1).abs() < 1e-12,
+        "{} against {brute_force_max_f1}",
+        r["max_f1.ours.08"]
     );
     for file in [
         "tables.md",
@@ -141,4 +144,12 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
             "{a:?} {b:?}"
         );
     }
+
+    // A model whose settings file is missing (a kill between the model's files and its
+    // settings, written last) is saved again from its finished training, not refused.
+    let settings = dir.path().join("models/ours/settings.json");
+    std::fs::remove_file(&settings).unwrap();
+    let third = reproduce::<Autodiff<CpuBackend>>(&config, &device, &|_, _, _| {}).unwrap();
+    assert!(settings.is_file());
+    assert_eq!(third.results["max_f1.ours.08"], r["max_f1.ours.08"]);
 }
