@@ -3,6 +3,7 @@
 use crate::{Error, Result};
 use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Writes `bytes` to `path` atomically: to a temporary file beside it, then renamed.
 ///
@@ -15,8 +16,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
+    // Unique to the process and the call, so that threads writing one path never share it.
+    static CALLS: AtomicU64 = AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
     let mut tmp_name = path.file_name().unwrap_or_default().to_os_string();
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
+    tmp_name.push(format!(".{}-{call}.tmp", std::process::id()));
     let tmp = path.with_file_name(tmp_name);
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;
@@ -71,7 +75,7 @@ pub struct OutputLock {
 
 /// Claims `dir` (created if missing) for one run, so that two runs writing into the same
 /// folder cannot interleave their files. Once claimed, the temporary files that killed runs
-/// left behind ([`write_atomic`]'s `NAME.PID.tmp`, anywhere under `dir`) are removed.
+/// left behind ([`write_atomic`]'s `NAME.PID-CALL.tmp`, anywhere under `dir`) are removed.
 ///
 /// # Errors
 /// [`Error::Io`] naming the lock file when it cannot be created, [`Error::Invalid`] naming
@@ -98,12 +102,17 @@ pub fn lock_output(dir: &Path) -> Result<OutputLock> {
     }
 }
 
-/// Whether `name` is a temporary file of [`write_atomic`]: `NAME.PID.tmp`.
+/// Whether `name` is a temporary file of [`write_atomic`]: `NAME.PID-CALL.tmp` (or
+/// `NAME.PID.tmp`, as earlier versions named them).
 fn is_temporary(name: &std::ffi::OsStr) -> bool {
+    let number = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
     name.to_str()
         .and_then(|n| n.strip_suffix(".tmp"))
         .and_then(|n| n.rsplit_once('.'))
-        .is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+        .is_some_and(|(_, id)| match id.split_once('-') {
+            Some((pid, call)) => number(pid) && number(call),
+            None => number(id),
+        })
 }
 
 /// Removes [`write_atomic`]'s temporary files under `dir`, recursively.
@@ -133,6 +142,9 @@ mod tests {
             ("notes.tmp", false),
             ("000001.json..tmp", false),
             ("000001.json.42a.tmp", false),
+            ("000001.json.4242-17.tmp", true),
+            ("000001.json.4242-.tmp", false),
+            ("000001.json.-17.tmp", false),
             ("000001.json", false),
         ] {
             assert_eq!(is_temporary(name.as_ref()), stale, "{name}");

@@ -215,11 +215,11 @@ fn train_claims_its_folder_after_the_input_checks() {
     let run = f.root.join("run");
     // While another run holds the folder, a training into it is refused and changes nothing.
     let held = semgraph::lock_output(&run).unwrap();
-    // What a run killed while writing leaves behind (`write_atomic`'s `NAME.PID.tmp`), or
+    // What a run killed while writing leaves behind (`write_atomic`'s `NAME.PID-CALL.tmp`), or
     // what the run that holds the folder is writing.
     let stale = [
-        run.join("best/model.json.4242.tmp"),
-        run.join("checkpoint/state.json.4242.tmp"),
+        run.join("best/model.json.4242-0.tmp"),
+        run.join("checkpoint/state.json.4242-1.tmp"),
     ];
     for file in &stale {
         std::fs::write(file, "half").unwrap();
