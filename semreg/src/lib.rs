@@ -15,7 +15,8 @@
 //!   [`g2o`] files;
 //! - [`Slam`]: keyframes, loop candidates scored by a [`LoopScorer`], verified and closed;
 //! - [`ScanSource`]: where the scans come from ([`DatasetScans`] for a folder);
-//! - [`run_odometry`], [`run_slam`]: whole runs over a source, timed.
+//! - [`run_odometry`], [`run_slam`], [`run_slam_on`]: whole runs over a source (or scans as
+//!   they come), timed.
 #![warn(missing_docs)]
 
 mod cloud;
@@ -57,7 +58,7 @@ pub use pose_graph::{EdgeKind, PoseEdge, PoseGraph, information};
 pub use registration::{Registration, RegistrationConfig, Target, register};
 pub use rings::{BeamLayout, RangeLimits, Rings, split_rings};
 pub use robust::RobustKernel;
-pub use run::{OdometryRun, SlamRun, run_odometry, run_slam};
+pub use run::{OdometryRun, SlamRun, run_odometry, run_slam, run_slam_on};
 pub use semantics::{ClassPolicy, SemanticConfig};
 pub use slam::{Slam, SlamConfig, SlamResult, SlamStep};
 pub use source::{DatasetScans, ScanSource};

@@ -8,6 +8,8 @@ use crate::semantics::ClassPolicy;
 use crate::slam::{Slam, SlamConfig, SlamResult};
 use crate::source::ScanSource;
 use crate::{Error, Result};
+use semgraph::LabelledScan;
+use std::borrow::Borrow;
 use std::time::{Duration, Instant};
 
 /// What [`run_odometry`] estimated.
@@ -51,26 +53,38 @@ fn rate(scans: usize, busy: Duration) -> f64 {
     scans as f64 / busy.as_secs_f64().max(1e-9)
 }
 
-/// Feeds every scan of `source` to `process` in order, timing `process` only;
-/// `progress(done)` after each.
-fn for_each_scan(
-    source: &dyn ScanSource,
+/// Feeds `scans` (frame numbers and scans, in order) to `process`, timing `process` only;
+/// `progress(done)` after each. `process`'s errors are tagged with the frame.
+fn for_each_scan<S: Borrow<LabelledScan>>(
+    scans: impl IntoIterator<Item = Result<(usize, S)>>,
     progress: &mut dyn FnMut(usize),
-    mut process: impl FnMut(usize, &semgraph::LabelledScan) -> Result<()>,
+    mut process: impl FnMut(usize, &LabelledScan) -> Result<()>,
 ) -> Result<Duration> {
     let mut busy = Duration::ZERO;
-    for (done, &frame) in source.frames().iter().enumerate() {
-        let at_frame = |e: Error| Error::Frame {
-            frame,
-            source: Box::new(e),
-        };
-        let scan = source.scan(frame).map_err(at_frame)?;
+    for (done, scan) in scans.into_iter().enumerate() {
+        let (frame, scan) = scan?;
         let start = Instant::now();
-        process(frame, &scan).map_err(at_frame)?;
+        process(frame, scan.borrow()).map_err(|e| at_frame(frame, e))?;
         busy += start.elapsed();
         progress(done + 1);
     }
     Ok(busy)
+}
+
+/// Every scan of `source` in order, a read error tagged with its frame.
+fn scans_of(source: &dyn ScanSource) -> impl Iterator<Item = Result<(usize, LabelledScan)>> + '_ {
+    source.frames().iter().map(|&frame| {
+        let scan = source.scan(frame).map_err(|e| at_frame(frame, e))?;
+        Ok((frame, scan))
+    })
+}
+
+/// `error`, saying at which frame it happened.
+fn at_frame(frame: usize, error: Error) -> Error {
+    Error::Frame {
+        frame,
+        source: Box::new(error),
+    }
 }
 
 /// Scan-to-map odometry over every scan of `source`.
@@ -85,7 +99,7 @@ pub fn run_odometry(
 ) -> Result<OdometryRun> {
     let mut odometry = Odometry::new(config, policy);
     let mut low_confidence = Vec::new();
-    let busy = for_each_scan(source, progress, |frame, scan| {
+    let busy = for_each_scan(scans_of(source), progress, |frame, scan| {
         if let Some(reason) = odometry.step(scan).low_confidence {
             low_confidence.push((frame, reason));
         }
@@ -111,8 +125,24 @@ pub fn run_slam(
     scorer: &mut dyn LoopScorer,
     progress: &mut dyn FnMut(usize),
 ) -> Result<SlamRun> {
+    run_slam_on(scans_of(source), config, policy, scorer, progress)
+}
+
+/// [`run_slam`] over `scans` as they come (frame numbers and scans, in order; a scan may be
+/// shared, e.g. an `Arc` that other systems are driven with too); an error item ends the
+/// run with that error.
+///
+/// # Errors
+/// As [`run_slam`].
+pub fn run_slam_on<S: Borrow<LabelledScan>>(
+    scans: impl IntoIterator<Item = Result<(usize, S)>>,
+    config: SlamConfig,
+    policy: ClassPolicy,
+    scorer: &mut dyn LoopScorer,
+    progress: &mut dyn FnMut(usize),
+) -> Result<SlamRun> {
     let mut slam = Slam::new(config, policy, scorer);
-    let mut busy = for_each_scan(source, progress, |frame, scan| {
+    let mut busy = for_each_scan(scans, progress, |frame, scan| {
         slam.add_scan(frame, scan).map(|_| ())
     })?;
     let start = Instant::now();

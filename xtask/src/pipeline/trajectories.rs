@@ -26,14 +26,14 @@ use semgraph::dataset::SequenceDir;
 use semgraph::{ClassMap, LabelledScan};
 use semreg::{
     BeamLayout, ClassPolicy, DatasetScans, Deskew, LoopClosureConfig, LoopScorer, OdometryConfig,
-    ScanSource, SemanticConfig, Slam, SlamConfig, SlamResult,
+    ScanSource, SemanticConfig, SlamConfig, SlamRun, run_slam_on,
 };
 use semsim::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::mpsc::Receiver;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Scans the producer may run ahead of a system.
 const PREFETCH: usize = 2;
@@ -183,9 +183,8 @@ type ScanMessage = (usize, Arc<LabelledScan>);
 /// What a system's thread finished with.
 struct Finished {
     system: System,
-    result: SlamResult,
+    run: SlamRun,
     threshold: f32,
-    busy: Duration,
 }
 
 /// Produces the scans on this thread and drives each system on a thread of its own.
@@ -237,21 +236,20 @@ fn drive<S: ScanSource + Sync>(
         .into_iter()
         .map(|f| {
             let dir = sequence_out(config, name).join(f.system.id());
-            let ate = write_slam_result(&dir, &f.result, truth)?;
+            let ate = write_slam_result(&dir, &f.run.result, truth)?;
             let rmse = |a: Option<semeval::ate::AteReport>| {
                 a.map(|a| a.rmse)
                     .with_context(|| format!("sequence {name} has no ground-truth poses"))
             };
-            let frames = f.result.frames.len();
             Ok(TrajectoryMeasurement {
                 sequence: name.to_string(),
                 system: f.system.id().to_string(),
-                frames,
-                loops: f.result.loops.len(),
+                frames: f.run.result.frames.len(),
+                loops: f.run.result.loops.len(),
                 score_threshold: f.threshold,
                 ate_odometry: rmse(ate.odometry)?,
                 ate_loop_closure: rmse(ate.optimized)?,
-                scans_per_second: frames as f64 / f.busy.as_secs_f64().max(1e-9),
+                scans_per_second: f.run.scans_per_second(),
             })
         })
         .collect()
@@ -279,22 +277,17 @@ fn run_system(
             (Box::new(scorer), semantic, ours_threshold)
         }
     };
-    let mut slam = Slam::new(slam_config(config, threshold)?, policy, scorer.as_mut());
-    let mut busy = Duration::ZERO;
-    for (frame, scan) in received {
-        let started = Instant::now();
-        slam.add_scan(frame, &scan)
-            .with_context(|| format!("frame {frame}"))?;
-        busy += started.elapsed();
-    }
-    let started = Instant::now();
-    let result = slam.finish()?;
-    busy += started.elapsed();
+    let run = run_slam_on(
+        received.into_iter().map(Ok),
+        slam_config(config, threshold)?,
+        policy,
+        scorer.as_mut(),
+        &mut |_| {},
+    )?;
     Ok(Finished {
         system,
-        result,
+        run,
         threshold,
-        busy,
     })
 }
 
