@@ -56,7 +56,8 @@ impl ScanContextConfig {
     /// Checks that the grid can hold points.
     ///
     /// # Errors
-    /// [`Error::Config`] for zero rings or sectors or a range that is not positive.
+    /// [`Error::Config`] for zero rings or sectors, a range that is not positive or a sensor
+    /// height that is not finite.
     pub fn validate(&self) -> Result<()> {
         if self.rings == 0 || self.sectors == 0 {
             return Err(Error::Config(format!(
@@ -66,6 +67,12 @@ impl ScanContextConfig {
         }
         if !(self.max_range > 0.0 && self.max_range.is_finite()) {
             return Err(Error::Config(format!("max range {}", self.max_range)));
+        }
+        if !self.sensor_height.is_finite() {
+            return Err(Error::Config(format!(
+                "sensor height {}",
+                self.sensor_height
+            )));
         }
         Ok(())
     }
@@ -103,13 +110,21 @@ impl ScanContext {
     /// code bins them.
     ///
     /// # Errors
-    /// [`Error::Config`] for a grid that cannot hold points.
+    /// [`Error::Config`] for a grid that cannot hold points, or an intensity descriptor
+    /// given a remission count other than the point count.
     pub fn new(
         xyz: &[[f32; 3]],
         remission: &[f32],
         config: &ScanContextConfig,
     ) -> Result<ScanContext> {
         config.validate()?;
+        if matches!(config.channel, Channel::Intensity) && remission.len() != xyz.len() {
+            return Err(Error::Config(format!(
+                "{} remissions for {} points",
+                remission.len(),
+                xyz.len()
+            )));
+        }
         let (rings, sectors) = (config.rings, config.sectors);
         let mut bins = vec![f64::NEG_INFINITY; rings * sectors];
         let ring_scale = rings as f64 / f64::from(config.max_range);
@@ -120,7 +135,7 @@ impl ScanContext {
             let (x, y) = (f64::from(p[0]), f64::from(p[1]));
             let value = match config.channel {
                 Channel::Height => f64::from(p[2]) + height,
-                Channel::Intensity => remission.get(k).map_or(f64::NAN, |&r| f64::from(r)),
+                Channel::Intensity => f64::from(remission[k]),
             };
             let range = (x * x + y * y).sqrt();
             if !(range <= max_range && value.is_finite()) {
@@ -401,6 +416,19 @@ mod tests {
             ..config
         };
         assert!(ScanContext::new(&[], &[], &bad).is_err());
+        let no_height = ScanContextConfig {
+            sensor_height: f32::NAN,
+            ..config
+        };
+        assert!(matches!(
+            ScanContext::new(&[], &[], &no_height),
+            Err(Error::Config(m)) if m.contains("sensor height")
+        ));
+        let intensity = ScanContextConfig::intensity();
+        assert!(matches!(
+            ScanContext::new(&[[1.0, 1.0, 0.0]], &[], &intensity),
+            Err(Error::Config(m)) if m.contains("0 remissions for 1 points")
+        ));
         // Non-finite points are left out.
         let sc = ScanContext::new(&[[f32::NAN, 1.0, 0.0]], &[0.5], &config).unwrap();
         assert_eq!(sc.align(&sc).unwrap().distance, 1.0);

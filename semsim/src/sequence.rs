@@ -118,10 +118,7 @@ pub fn simulate_sequence(
     let simulator = FrameSimulator::new(trajectory, options)?;
     let dir = SequenceDir::new(&options.out, &options.sequence);
     let _lock = semgraph::lock_output(&dir.root)?;
-    let timestamp = serde_json::to_value(options.lidar.motion_distortion.timestamp)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_default();
+    let timestamp = options.lidar.motion_distortion.timestamp.name();
     let provenance = Provenance {
         trajectory: trajectory.name.clone(),
         phenomena: Phenomenon::ALL

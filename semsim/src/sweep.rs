@@ -18,6 +18,17 @@ pub enum SweepTimestamp {
     End,
 }
 
+impl SweepTimestamp {
+    /// The name as written in JSON: `start`, `middle` or `end`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepTimestamp::Start => "start",
+            SweepTimestamp::Middle => "middle",
+            SweepTimestamp::End => "end",
+        }
+    }
+}
+
 /// Motion distortion of a sweep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MotionDistortion {
@@ -60,6 +71,17 @@ impl MotionDistortion {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn timestamp_names_are_the_json_names() {
+        for t in [
+            SweepTimestamp::Start,
+            SweepTimestamp::Middle,
+            SweepTimestamp::End,
+        ] {
+            assert_eq!(serde_json::to_value(t).unwrap(), t.name());
+        }
+    }
 
     #[test]
     fn columns_span_one_revolution_around_the_timestamp() {
