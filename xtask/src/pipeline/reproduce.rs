@@ -23,7 +23,7 @@ use super::tables::geometry::geometry_table;
 use super::tables::max_f1::{per_sequence_table, rows};
 use super::tables::node_count::node_count_table;
 use super::tables::robustness::robustness_table;
-use super::tables::size_speed::{SizeSpeed, size_speed_table};
+use super::tables::size_speed::{SIZE_COLUMN, SizeSpeed, size_speed_table};
 use super::train::{model_stem, train_models};
 use super::trajectories::{TrajectoryMeasurement, detection_threshold, measure_trajectories};
 use super::validate::validate;
@@ -191,7 +191,7 @@ pub fn reproduce<B: AutodiffBackend>(
     ));
     tables.push(size_speed_table(
         &sizes,
-        &paper.model_size,
+        &paper.model_size_grid(SIZE_COLUMN),
         &paper.inference_speed,
     ));
     if !trajectories.is_empty() {

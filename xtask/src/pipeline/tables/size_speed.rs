@@ -3,7 +3,7 @@
 //! built (as the paper measures it), on this machine's CPU in batches.
 
 use super::super::network::frame_input;
-use semeval::table::{Column, Table};
+use semeval::table::{Column, Grid, Table};
 use semgat::{CpuBackend, Model, ModelConfig, checkpoint};
 use semgraph::SemanticGraph;
 use std::collections::BTreeMap;
@@ -60,25 +60,22 @@ impl SizeSpeed {
     }
 }
 
-/// The size-and-speed table; `paper_sizes` are the paper's printed sizes by row, `speed`
-/// its statement.
-pub fn size_speed_table(
-    measured: &[SizeSpeed],
-    paper_sizes: &BTreeMap<String, String>,
-    speed: &str,
-) -> Table {
+/// The column of the sizes, ours beside the paper's.
+pub const SIZE_COLUMN: &str = "size (bytes)";
+
+/// The size-and-speed table; `paper_sizes` are the paper's printed sizes by row in
+/// [`SIZE_COLUMN`] (`semeval::paper::PaperTables::model_size_grid`), `speed` its statement.
+pub fn size_speed_table(measured: &[SizeSpeed], paper_sizes: &Grid, speed: &str) -> Table {
     let mut t = Table::new("Model size and encoding speed", "model");
-    t.push_column(Column::compared("size (bytes)").with_decimals(0));
+    t.push_column(Column::compared(SIZE_COLUMN).with_decimals(0));
     t.push_column(Column::plain("parameters").with_decimals(0));
     t.push_column(Column::plain("graphs/s").with_decimals(1));
     for m in measured {
-        t.set_ours(&m.row, "size (bytes)", m.bytes as f64);
+        t.set_ours(&m.row, SIZE_COLUMN, m.bytes as f64);
         t.set_ours(&m.row, "parameters", m.parameters);
         t.set_ours(&m.row, "graphs/s", m.graphs_per_second);
-        if let Some(size) = paper_sizes.get(&m.row) {
-            t.set_paper(&m.row, "size (bytes)", size.as_str());
-        }
     }
+    t.fill_paper(paper_sizes);
     t.push_note(format!(
         "Speed here: one CPU thread pool, batches of {BATCH} graphs, graphs already built. The \
          paper: {speed}."
