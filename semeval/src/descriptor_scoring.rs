@@ -10,6 +10,7 @@ use semgraph::pairs::LabelledPair;
 use semgraph::robustness::Perturbation;
 use semgraph::{Label, LabelledScan, Scan};
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Descriptors by frame.
 pub type Descriptors = BTreeMap<usize, ScanContext>;
@@ -47,8 +48,8 @@ impl DescribeOptions {
 }
 
 /// Reads the scan of every frame of `pairs` from `sequence` (perturbed as `options` say) and
-/// computes its descriptor, in parallel, calling `progress` once per frame. `source` names
-/// the pair list in errors.
+/// computes its descriptor, in parallel, calling `progress(done, total)` once per frame
+/// (frames described so far, frames to describe). `source` names the pair list in errors.
 ///
 /// # Errors
 /// [`Error::MissingFrame`] naming the pair list, the pair and the scan file when a scan does
@@ -59,7 +60,7 @@ pub fn describe_pair_frames(
     source: &str,
     pairs: &[LabelledPair],
     options: &DescribeOptions,
-    progress: &(dyn Fn(usize) + Sync),
+    progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Descriptors> {
     options.config.validate()?;
     check_pair_frames(source, pairs, |frame| {
@@ -71,13 +72,14 @@ pub fn describe_pair_frames(
         .build()
         .map_err(|e| Error::Config(format!("thread pool: {e}")))?;
     let frames = pair_frames(pairs);
+    let done = AtomicUsize::new(0);
     let described: Result<Vec<(usize, ScanContext)>> = pool.install(|| {
         frames
             .par_iter()
             .map(|&frame| {
                 let scan = read_scan(sequence, frame, options)?;
                 let descriptor = ScanContext::new(&scan.xyz, &scan.remission, &options.config)?;
-                progress(frame);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, frames.len());
                 Ok((frame, descriptor))
             })
             .collect()
@@ -169,17 +171,25 @@ mod tests {
             jobs: 2,
             ..DescribeOptions::new(ScanContextConfig::scan_context())
         };
-        let descriptors = describe_pair_frames(&sequence, "p.txt", &pairs, &options, &|_| {
-            calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        })
-        .unwrap();
+        let descriptors =
+            describe_pair_frames(&sequence, "p.txt", &pairs, &options, &|done, total| {
+                assert!((1..=3).contains(&done) && total == 3, "{done} of {total}");
+                calls.fetch_add(1, Ordering::Relaxed);
+            })
+            .unwrap();
         assert_eq!(calls.into_inner(), 3);
         let scores = score_descriptor_pairs("p.txt", &descriptors, &pairs).unwrap();
         assert_eq!(scores[2], 1.0);
         assert!(scores[0] > scores[1], "{scores:?}");
 
-        let err = describe_pair_frames(&sequence, "p.txt", &[pair(0, 5, false)], &options, &|_| {})
-            .unwrap_err();
+        let err = describe_pair_frames(
+            &sequence,
+            "p.txt",
+            &[pair(0, 5, false)],
+            &options,
+            &|_, _| {},
+        )
+        .unwrap_err();
         assert!(matches!(err, Error::MissingFrame { frame: 5, .. }), "{err}");
         assert!(
             err.to_string().contains("000005.bin does not exist"),
@@ -209,7 +219,7 @@ mod tests {
                 seed,
                 ..DescribeOptions::new(ScanContextConfig::scan_context())
             };
-            describe_pair_frames(&sequence, "p.txt", &pairs, &options, &|_| {}).unwrap()
+            describe_pair_frames(&sequence, "p.txt", &pairs, &options, &|_, _| {}).unwrap()
         };
         let plain = describe(None, 0);
         assert_eq!(empty_sectors(&plain[&0]), 0);

@@ -7,12 +7,10 @@ use super::config::ReproduceConfig;
 use super::graph_sets::GraphSet;
 use super::scores::{method_id, scores_or};
 use semeval::{
-    DescribeOptions, ScanContextConfig, ScoredPair, describe_pair_frames, pair_frames,
-    score_descriptor_pairs,
+    DescribeOptions, ScanContextConfig, ScoredPair, describe_pair_frames, score_descriptor_pairs,
 };
 use semgraph::dataset::SequenceDir;
 use semgraph::pairs::LabelledPair;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A descriptor's settings.
 type DescriptorConfig = fn() -> ScanContextConfig;
@@ -40,7 +38,6 @@ pub fn score_descriptors(
     pairs: &[LabelledPair],
     progress: Progress,
 ) -> anyhow::Result<()> {
-    let total = pair_frames(pairs).len();
     for (base, descriptor) in DESCRIPTORS {
         for set in DESCRIPTOR_SETS {
             let method = method_id(base, set);
@@ -51,11 +48,11 @@ pub fn score_descriptors(
                     seed: config.seed,
                     jobs: config.jobs,
                 };
-                let done = AtomicUsize::new(0);
                 let stage = format!("{method} {name}");
-                let descriptors = describe_pair_frames(dir, source, pairs, &options, &|_| {
-                    progress(&stage, done.fetch_add(1, Ordering::Relaxed) + 1, total)
-                })?;
+                let descriptors =
+                    describe_pair_frames(dir, source, pairs, &options, &|done, total| {
+                        progress(&stage, done, total)
+                    })?;
                 let scores = score_descriptor_pairs(source, &descriptors, pairs)?;
                 Ok(ScoredPair::zip(source, pairs, &scores)?)
             })?;

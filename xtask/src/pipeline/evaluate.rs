@@ -118,12 +118,9 @@ pub fn evaluate_pairs(job: &EvaluationJob, progress: Progress) -> anyhow::Result
         Detector::Descriptor { options, sequence } => {
             let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
             let set = label(&source, &list, &poses)?;
-            let done = std::sync::atomic::AtomicUsize::new(0);
-            let total = pair_frames(&set.pairs).len();
             let descriptors =
-                describe_pair_frames(sequence, &source, &set.pairs, options, &|_| {
-                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                    progress("describe", n, total);
+                describe_pair_frames(sequence, &source, &set.pairs, options, &|done, total| {
+                    progress("describe", done, total)
                 })?;
             (
                 score_descriptor_pairs(&source, &descriptors, &set.pairs)?,
