@@ -194,14 +194,59 @@ pub fn read_graph(path: &Path) -> Result<SemanticGraph> {
 /// Writes a graph file (atomically).
 ///
 /// # Errors
-/// [`Error::Io`] naming the file.
+/// [`Error::Io`] naming the file; [`Error::Invalid`] naming it when a value is not finite
+/// (JSON would write it as `null`, and the file would not read back).
 pub fn write_graph(path: &Path, graph: &SemanticGraph) -> Result<()> {
+    if let Some(what) = first_non_finite(graph) {
+        return Err(Error::invalid(
+            path.display().to_string(),
+            format!("{what} holds a value that is not finite"),
+        ));
+    }
     write_atomic(path, graph_to_json(graph).as_bytes())
+}
+
+/// The first part of `graph` with a value that is not finite, named.
+fn first_non_finite(graph: &SemanticGraph) -> Option<String> {
+    let node = graph.nodes.iter().position(|n| {
+        !(n.centroid.iter().all(|v| v.is_finite())
+            && n.bbox_channels().iter().all(|v| v.is_finite())
+            && n.descriptor.iter().flatten().all(|v| v.is_finite()))
+    });
+    if let Some(i) = node {
+        return Some(format!("node {i}"));
+    }
+    if let Some(k) = graph.edges.iter().position(|e| !e.weight.is_finite()) {
+        return Some(format!("edge {k}"));
+    }
+    graph
+        .pose
+        .filter(|p| !pose_to_row(p).iter().all(|v| v.is_finite()))
+        .map(|_| "the pose".to_string())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_graph_with_a_nan_is_refused_before_anything_is_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("000000.json");
+        let mut graph = SemanticGraph {
+            nodes: vec![Node::centred_box(0, [1.0, 2.0, 3.0], [0.5; 3], 10); 2],
+            ..SemanticGraph::default()
+        };
+        write_graph(&path, &graph).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        graph.nodes[1].centroid.y = f32::NAN;
+        let message = write_graph(&path, &graph).unwrap_err().to_string();
+        assert!(
+            message.contains("node 1") && message.contains("000000.json"),
+            "{message}"
+        );
+        assert!(!path.exists());
+    }
 
     #[test]
     fn sg_pr_json_without_extensions_loads() {
