@@ -143,7 +143,11 @@ impl RunFolder {
             path: dir.clone(),
             source,
         })?;
-        for entry in entries.flatten() {
+        for entry in entries {
+            let entry = entry.map_err(|source| Error::Io {
+                path: dir.clone(),
+                source,
+            })?;
             let name = entry.file_name().to_string_lossy().into_owned();
             let record = name.ends_with(".mpk");
             if record && name != state.model_record && name != state.optimizer_record {
