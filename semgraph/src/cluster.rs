@@ -8,6 +8,7 @@
 //! dense regions almost every test succeeds on its first points.
 
 use crate::cells::{CellKey, Cells, aabb_distance_sq, point_aabb_distance_sq};
+use crate::math::is_finite_point;
 use serde::{Deserialize, Serialize};
 
 /// Parameters of Euclidean clustering.
@@ -53,14 +54,13 @@ impl ClusterParams {
 /// assert_eq!(euclidean_clusters(&points, &params), vec![vec![0, 1, 3], vec![2]]);
 /// ```
 pub fn euclidean_clusters(points: &[[f32; 3]], params: &ClusterParams) -> Vec<Vec<u32>> {
-    let finite = |p: &[f32; 3]| p.iter().all(|v| v.is_finite());
-    if points.iter().all(finite) {
+    if points.iter().all(is_finite_point) {
         return clusters_of_finite(points, params);
     }
     // Cluster the finite points, then name them by their index in `points` (an ascending
     // map, so the order of clusters and within them is kept).
     let kept: Vec<u32> = (0..points.len() as u32)
-        .filter(|&i| finite(&points[i as usize]))
+        .filter(|&i| is_finite_point(&points[i as usize]))
         .collect();
     let finite_points: Vec<[f32; 3]> = kept.iter().map(|&i| points[i as usize]).collect();
     clusters_of_finite(&finite_points, params)

@@ -5,7 +5,7 @@ use crate::classes::{ClassMap, Segmentation};
 use crate::cluster::euclidean_clusters;
 use crate::fpfh::fpfh_descriptor;
 use crate::graph::{Edge, Node, SemanticGraph};
-use crate::math::{Aabb, Iso3, Point3};
+use crate::math::{Aabb, Iso3, Point3, is_finite_point};
 use crate::scan::LabelledScan;
 use std::collections::BTreeMap;
 
@@ -68,7 +68,7 @@ pub fn build_graph(scan: &LabelledScan, config: &GraphConfig, pose: Option<Iso3>
     let xyz = &scan.scan.xyz;
     let mut by_class: Vec<Vec<u32>> = vec![Vec::new(); map.node_classes().len()];
     for (i, label) in scan.labels.iter().enumerate().take(xyz.len()) {
-        if !xyz[i].iter().all(|v| v.is_finite()) {
+        if !is_finite_point(&xyz[i]) {
             continue;
         }
         if let Some(c) = map.node_class(label.semantic()) {

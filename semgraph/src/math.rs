@@ -10,3 +10,8 @@ pub type Vector3 = nalgebra::Vector3<Real>;
 pub type Iso3 = nalgebra::Isometry3<f64>;
 /// An axis-aligned bounding box.
 pub type Aabb = parry3d::bounding_volume::Aabb;
+
+/// Whether every coordinate of a point is finite.
+pub(crate) fn is_finite_point(p: &[f32; 3]) -> bool {
+    p.iter().all(|v| v.is_finite())
+}

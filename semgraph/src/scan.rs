@@ -2,6 +2,7 @@
 
 use crate::io::write_atomic;
 use crate::labels::{Label, read_labels};
+use crate::math::is_finite_point;
 use crate::{Error, Result};
 use std::io::Read;
 use std::path::Path;
@@ -208,8 +209,7 @@ impl LabelledScan {
                 points: scan.len(),
             });
         }
-        let finite = |p: &[f32; 3]| p.iter().all(|v| v.is_finite());
-        if scan.xyz.iter().all(finite) {
+        if scan.xyz.iter().all(is_finite_point) {
             return Ok(LabelledScan {
                 scan,
                 labels,
@@ -218,7 +218,7 @@ impl LabelledScan {
         }
         let mut kept = LabelledScan::default();
         for ((p, r), l) in scan.xyz.iter().zip(&scan.remission).zip(&labels) {
-            if finite(p) {
+            if is_finite_point(p) {
                 kept.scan.xyz.push(*p);
                 kept.scan.remission.push(*r);
                 kept.labels.push(*l);
