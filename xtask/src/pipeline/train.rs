@@ -77,9 +77,11 @@ pub fn train_models<B: AutodiffBackend>(
         let stem = model_stem(config, &spec.name);
         let settings = stem.with_file_name("settings.json");
         let identity = training_identity(config, spec);
-        // The settings are written last: without them the model may be half saved (killed
-        // between the files), and training, resumed from its last epoch, saves it again.
-        if settings.is_file() {
+        // The settings are written last: without them, or without either model file
+        // (killed between the files, or deleted by hand), the model is trained again,
+        // resuming from its last epoch, and saved again.
+        let (record, model_config) = checkpoint::record_paths(&stem);
+        if settings.is_file() && record.is_file() && model_config.is_file() {
             let saved = std::fs::read_to_string(&settings)
                 .with_context(|| format!("reading {}", settings.display()))?;
             if saved != identity {

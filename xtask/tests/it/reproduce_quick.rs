@@ -149,7 +149,12 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     // settings, written last) is saved again from its finished training, not refused.
     let settings = dir.path().join("models/ours/settings.json");
     std::fs::remove_file(&settings).unwrap();
+    // So is a model whose record is missing beside its settings (deleted by hand).
+    let record = dir.path().join("models/sgpr/model.mpk");
+    std::fs::remove_file(&record).unwrap();
     let third = reproduce::<Autodiff<CpuBackend>>(&config, &device, &|_, _, _| {}).unwrap();
     assert!(settings.is_file());
+    assert!(record.is_file());
     assert_eq!(third.results["max_f1.ours.08"], r["max_f1.ours.08"]);
+    assert_eq!(third.results["max_f1.sgpr.08"], r["max_f1.sgpr.08"]);
 }
