@@ -132,6 +132,13 @@ pub struct Evaluation {
     pub average_precision: f64,
     /// Area under the ROC curve (0.5 for a constant score).
     pub roc_auc: f64,
+    /// The highest recall at precision 1 (0 when the top-scored pair is a non-revisit).
+    #[serde(default)]
+    pub recall_at_full_precision: f64,
+    /// Extended precision, SSC's second metric: the mean of the precision at the lowest
+    /// recall and the recall at precision 1 ([`PrCurve::extended_precision`]).
+    #[serde(default, rename = "ep")]
+    pub extended_precision: f64,
     /// The chance level of this pair set.
     pub chance: Chance,
 }
@@ -176,6 +183,8 @@ impl Evaluation {
             recall: best.recall,
             average_precision: curve.average_precision(),
             roc_auc: curve.roc_auc(),
+            recall_at_full_precision: curve.recall_at_full_precision(),
+            extended_precision: curve.extended_precision(),
             chance: Chance::of(curve.positives, curve.negatives),
         })
     }

@@ -17,12 +17,16 @@ mod pair_frames;
 pub mod paper;
 mod plot;
 mod precision_recall;
+pub mod retrieval;
 mod scan_context;
+mod semantic_scan_context;
+pub mod ssc_paper;
 mod scores_file;
 pub mod table;
 
 pub use descriptor_scoring::{
-    DescribeOptions, Descriptors, describe_pair_frames, frame_seed, score_descriptor_pairs,
+    DescribeOptions, DescriptorConfig, Descriptors, PlaceDescriptor, describe_frames,
+    describe_pair_frames, frame_seed, retrieve_descriptors, score_descriptor_pairs,
 };
 pub use error::{Error, Result};
 pub use evaluation::{Chance, Evaluation, ScoredPair, check_classes, revisits_only};
@@ -30,4 +34,5 @@ pub use pair_frames::{FramePair, check_pair_frames, missing_frame, pair_frames};
 pub use plot::{PrFigure, PrSeries};
 pub use precision_recall::{PrCurve, PrPoint};
 pub use scan_context::{Alignment, Channel, ScanContext, ScanContextConfig};
+pub use semantic_scan_context::{PlanarPose, SemanticScanContext, SscConfig, SscGrid, SscMatch};
 pub use scores_file::{SCORES_HEADER, read_scores, scores_from_csv, scores_to_csv, write_scores};

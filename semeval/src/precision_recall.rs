@@ -54,16 +54,33 @@ impl PrCurve {
     /// assert!((curve.max_f1() - 0.8).abs() < 1e-12); // threshold 0.3: P = 2/3, R = 1
     /// ```
     pub fn new(scores: &[f64], labels: &[bool]) -> PrCurve {
+        let n = scores.len().min(labels.len());
+        let positives = labels[..n].iter().filter(|&&l| l).count();
+        Self::with_positives(scores, labels, positives)
+    }
+
+    /// Builds the curve as [`PrCurve::new`] with recall measured against `positives`
+    /// instead of the true labels: for a retrieval run, where each query's best candidate
+    /// is scored and labelled correct or not, and a revisit query whose candidate is wrong
+    /// is a revisit missed.
+    ///
+    /// ```
+    /// use semeval::PrCurve;
+    /// // Two correct candidates of four queries, three of which are revisits.
+    /// let curve = PrCurve::with_positives(&[0.9, 0.7, 0.5, 0.2], &[true, false, true, false], 3);
+    /// assert_eq!(curve.points[2].recall, 2.0 / 3.0);
+    /// ```
+    pub fn with_positives(scores: &[f64], labels: &[bool], positives: usize) -> PrCurve {
         let mut ranked: Vec<(f64, bool)> = scores
             .iter()
             .map(|&s| if s.is_nan() { f64::NEG_INFINITY } else { s })
             .zip(labels.iter().copied())
             .collect();
         ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let positives = ranked.iter().filter(|(_, l)| *l).count();
+        let correct = ranked.iter().filter(|(_, l)| *l).count();
         let mut curve = PrCurve {
             positives,
-            negatives: ranked.len() - positives,
+            negatives: ranked.len() - correct,
             points: Vec::new(),
         };
         let (mut tp, mut fp) = (0usize, 0usize);
@@ -102,6 +119,33 @@ impl PrCurve {
     /// The best F1 score over all thresholds (the paper's "max F1"); 0 for an empty curve.
     pub fn max_f1(&self) -> f64 {
         self.best_point().map_or(0.0, |p| p.f1())
+    }
+
+    /// The highest recall at which precision is 1 (0 when the top-scored pair is not a
+    /// revisit).
+    pub fn recall_at_full_precision(&self) -> f64 {
+        self.points
+            .iter()
+            .take_while(|p| p.false_positives == 0)
+            .map(|p| p.recall)
+            .fold(0.0, f64::max)
+    }
+
+    /// Extended precision (Ferrarini et al., RA-L 2020; SSC's second metric): the mean of
+    /// the precision at the lowest recall (the highest threshold) and the recall at
+    /// precision 1. 0 for an empty curve.
+    ///
+    /// ```
+    /// use semeval::PrCurve;
+    /// // Top pair a revisit (precision 1 at recall 1/2), then a non-revisit.
+    /// let curve = PrCurve::new(&[0.9, 0.8, 0.7], &[true, false, true]);
+    /// assert_eq!(curve.extended_precision(), (1.0 + 0.5) / 2.0);
+    /// ```
+    pub fn extended_precision(&self) -> f64 {
+        match self.points.first() {
+            Some(first) => (first.precision + self.recall_at_full_precision()) / 2.0,
+            None => 0.0,
+        }
     }
 
     /// Average precision: the sum over points of precision times the recall gained there
@@ -191,6 +235,31 @@ mod tests {
         assert!((curve.max_f1() - 0.8).abs() < 1e-12);
         assert!((curve.average_precision() - 19.0 / 24.0).abs() < 1e-12);
         assert_eq!(curve.roc_auc(), 13.5 / 16.0);
+        // Precision 1 holds at the first point only (recall 1/4); EP = (1 + 1/4) / 2.
+        assert_eq!(curve.recall_at_full_precision(), 0.25);
+        assert_eq!(curve.extended_precision(), 0.625);
+    }
+
+    /// EP when the top pair is wrong: the precision at the lowest recall is that of the
+    /// first point, and no recall has precision 1.
+    #[test]
+    fn extended_precision_of_hand_computed_curves() {
+        // Ranks: -, +, +, -: first point P 0 (R 0), never precision 1.
+        let wrong_first = PrCurve::new(&[0.9, 0.8, 0.7, 0.1], &[false, true, true, false]);
+        assert_eq!(wrong_first.recall_at_full_precision(), 0.0);
+        assert_eq!(wrong_first.extended_precision(), 0.0);
+        // Ranks: (+ + tied at 0.8), +, -, +: precision 1 up to recall 3/4, then 3/4 at 4/4.
+        let tied = PrCurve::new(&[0.8, 0.8, 0.6, 0.5, 0.4], &[true, true, true, false, true]);
+        assert_eq!(tied.recall_at_full_precision(), 0.75);
+        assert_eq!(tied.extended_precision(), (1.0 + 0.75) / 2.0);
+        // A tie of a revisit and a non-revisit at the top: precision 1/2 there.
+        let mixed = PrCurve::new(&[0.9, 0.9, 0.2], &[true, false, true]);
+        assert_eq!(mixed.extended_precision(), 0.25);
+        assert_eq!(PrCurve::new(&[], &[]).extended_precision(), 0.0);
+        // Recall against more positives than correct labels (a retrieval run).
+        let retrieval = PrCurve::with_positives(&[0.9, 0.8], &[true, false], 4);
+        assert_eq!((retrieval.positives, retrieval.negatives), (4, 1));
+        assert_eq!(retrieval.recall_at_full_precision(), 0.25);
     }
 
     #[test]

@@ -23,6 +23,14 @@ pub fn graph_path(out: &Path, sequence: &str, frame: usize) -> PathBuf {
     out.join(sequence).join(format!("{frame:06}.json"))
 }
 
+/// The frames of a graph folder (`DIR/NNNNNN.json`), ascending.
+///
+/// # Errors
+/// [`Error::Io`] when the folder cannot be listed.
+pub fn graph_frames(dir: &Path) -> Result<Vec<usize>> {
+    crate::dataset::frame_files(dir, "json")
+}
+
 /// Builds and writes one JSON graph per scan of a sequence into `OUT/NN/NNNNNN.json`, on
 /// `jobs` threads (0: all cores). Frames whose file exists are skipped (files are written
 /// atomically, so an existing file is complete). The run holds `out`'s lock

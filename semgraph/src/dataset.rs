@@ -60,19 +60,7 @@ impl SequenceDir {
     /// # Errors
     /// [`Error::Io`] when the velodyne directory cannot be listed.
     pub fn frames(&self) -> Result<Vec<usize>> {
-        let dir = self.root.join("velodyne");
-        let mut frames = Vec::new();
-        for entry in std::fs::read_dir(&dir).map_err(|e| Error::io(&dir, e))? {
-            let name = entry.map_err(|e| Error::io(&dir, e))?.file_name();
-            let frame = name
-                .to_str()
-                .and_then(|n| n.strip_suffix(".bin"))
-                .and_then(|stem| stem.parse::<usize>().ok())
-                .filter(|&n| self.velodyne(n).file_name() == Some(name.as_os_str()));
-            frames.extend(frame);
-        }
-        frames.sort_unstable();
-        Ok(frames)
+        frame_files(&self.root.join("velodyne"), "bin")
     }
 
     /// The camera-frame poses of `poses.txt`.
@@ -101,6 +89,25 @@ impl SequenceDir {
     pub fn read_frame(&self, frame: usize) -> Result<LabelledScan> {
         LabelledScan::read(&self.velodyne(frame), &self.labels(frame))
     }
+}
+
+/// The frame numbers of the files `NNNNNN.<extension>` in `dir` (six digits or more, as
+/// SemanticKITTI names scans, labels and graphs), ascending; other files are not frames.
+///
+/// # Errors
+/// [`Error::Io`] when `dir` cannot be listed.
+pub fn frame_files(dir: &Path, extension: &str) -> Result<Vec<usize>> {
+    let mut frames = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+        let name = entry.map_err(|e| Error::io(dir, e))?.file_name();
+        let frame = name
+            .to_str()
+            .and_then(|n| n.strip_suffix(extension)?.strip_suffix('.'))
+            .and_then(|stem| stem.parse::<usize>().ok().filter(|n| format!("{n:06}") == stem));
+        frames.extend(frame);
+    }
+    frames.sort_unstable();
+    Ok(frames)
 }
 
 #[cfg(test)]

@@ -186,9 +186,29 @@ pub struct PairGeneration {
     pub negatives_per_positive: f64,
     /// Seed of the random draw.
     pub seed: u64,
-    /// Pairs of frames closer than this in the sequence are left out (0: none, as SG_PR's
+    /// Revisits of frames closer than this in the sequence are left out (0: none, as SG_PR's
     /// lists, which include each frame paired with itself; a gap keeps only true revisits).
+    /// Non-revisits are drawn at any gap.
     pub min_frame_gap: usize,
+}
+
+impl PairGeneration {
+    /// The protocol of SSC (Li et al., IROS 2021; `lilin-hitcrt/SSC`, `script/gen_pairs.py`):
+    /// revisits within 3 m and more than 50 frames apart, non-revisits beyond 20 m at any
+    /// gap, drawn to 100 times the revisits with `seed`.
+    ///
+    /// ```
+    /// let ssc = semgraph::pairs::PairGeneration::ssc(7);
+    /// assert_eq!((ssc.min_frame_gap, ssc.negatives_per_positive, ssc.seed), (51, 100.0, 7));
+    /// ```
+    pub fn ssc(seed: u64) -> PairGeneration {
+        PairGeneration {
+            thresholds: PairThresholds::default(),
+            negatives_per_positive: 100.0,
+            seed,
+            min_frame_gap: 51,
+        }
+    }
 }
 
 impl Default for PairGeneration {
@@ -203,9 +223,10 @@ impl Default for PairGeneration {
 }
 
 /// Generates a labelled pair list the way SG_PR's published lists are made: every revisit
-/// pair `i <= j` (the same frame included unless `min_frame_gap` > 0), then non-revisit pairs
-/// drawn at random (with the seed, without repeats) until `negatives_per_positive` times as
-/// many; random draws that fall in the ambiguous band are skipped and counted.
+/// pair `i <= j` at least `min_frame_gap` frames apart (the same frame included when the gap
+/// is 0), then non-revisit pairs `i < j` drawn at random (with the seed, without repeats)
+/// until `negatives_per_positive` times as many; random draws that fall in the ambiguous
+/// band are skipped and counted.
 pub fn generate_pairs(poses: &[Iso3], config: &PairGeneration) -> PairSet {
     let frames: Vec<usize> = (0..poses.len()).collect();
     generate_over(poses, &frames, config)
@@ -272,7 +293,7 @@ fn generate_over(poses: &[Iso3], frames: &[usize], config: &PairGeneration) -> P
         budget -= 1;
         let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
         let (i, j, distance) = pair(a.min(b), a.max(b));
-        if j - i < gap || !seen.insert((i, j)) {
+        if i == j || !seen.insert((i, j)) {
             continue;
         }
         match t.label(distance) {
@@ -420,7 +441,7 @@ mod tests {
         // All revisits with i <= j: frames within 3 m = 6 steps of 0.5 m.
         let expected: usize = (0..200).map(|i: usize| (200 - i).min(7)).sum();
         assert_eq!(a.positives(), expected);
-        // A frame gap of 3 keeps only the pairs 3 to 6 frames apart.
+        // A frame gap of 3 keeps only the revisits 3 to 6 frames apart.
         let gapped = generate_pairs(
             &poses,
             &PairGeneration {
@@ -428,7 +449,7 @@ mod tests {
                 ..config
             },
         );
-        assert!(gapped.pairs.iter().all(|p| p.j - p.i >= 3));
+        assert!(gapped.pairs.iter().all(|p| !p.positive || p.j - p.i >= 3));
         assert_eq!(
             gapped.positives(),
             (0..200)
@@ -460,6 +481,47 @@ mod tests {
         assert_eq!(set.positives(), expected);
         assert_eq!(set.negatives(), expected);
         assert!(generate_frame_pairs("poses", &poses, &[3, 60], &config).is_err());
+    }
+
+    /// A drive around a square block of 40 m sides, 1 m a frame, twice: every place is
+    /// revisited 160 frames later.
+    fn square_loop() -> Vec<Iso3> {
+        (0..320)
+            .map(|k| {
+                let s = (k % 160) as f64;
+                let (x, z) = match (s / 40.0) as usize {
+                    0 => (s, 0.0),
+                    1 => (40.0, s - 40.0),
+                    2 => (120.0 - s, 40.0),
+                    _ => (0.0, 160.0 - s),
+                };
+                Iso3::translation(x, 0.0, z)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_ssc_protocol_keeps_revisits_over_50_frames_and_near_non_revisits() {
+        let poses = square_loop();
+        // 10 non-revisits a revisit here: the 320 frames hold fewer distant pairs than 100.
+        let config = PairGeneration {
+            negatives_per_positive: 10.0,
+            ..PairGeneration::ssc(3)
+        };
+        let set = generate_pairs(&poses, &config);
+        let brute_force = (0..320)
+            .flat_map(|i| (i + 51..320).map(move |j| (i, j)))
+            .filter(|&(i, j)| protocol_distance(&poses[i], &poses[j]) <= 3.0)
+            .count();
+        assert!(brute_force > 1000, "{brute_force}");
+        assert_eq!(set.positives(), brute_force);
+        assert!(set.pairs.iter().all(|p| !p.positive || p.j - p.i > 50));
+        assert_eq!(set.negatives(), 10 * brute_force);
+        // Non-revisits are drawn at any gap: some are under 50 frames apart (20 m along
+        // the block is 20 frames).
+        assert!(set.pairs.iter().any(|p| !p.positive && p.j - p.i < 50));
+        assert!(set.pairs.iter().all(|p| p.positive || p.distance >= 20.0));
+        assert_eq!(set, generate_pairs(&poses, &config));
     }
 
     #[test]

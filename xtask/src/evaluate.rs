@@ -1,13 +1,15 @@
-//! `cargo xtask evaluate`: score a pair list with a network checkpoint (on graphs) or with
-//! Scan Context / ISC (on scans), and write `scores.csv` and `metrics.json`.
+//! `cargo xtask evaluate`: score one sequence with a network checkpoint (on graphs) or with
+//! Scan Context / ISC / Semantic Scan Context (on scans), under a pair list or the retrieval
+//! protocol, and write the scores and `metrics.json`.
 
 use crate::model_arg::ModelArg;
 use crate::progress::StageBars;
 use anyhow::{Context, bail};
-use semeval::{DescribeOptions, ScanContextConfig};
+use semeval::retrieval::RetrievalProtocol;
+use semeval::{DescribeOptions, DescriptorConfig, ScanContextConfig};
 use semgraph::dataset::SequenceDir;
 use std::path::PathBuf;
-use xtask::pipeline::{Detector, EvaluationJob, evaluate_pairs, write_evaluation};
+use xtask::pipeline::{Detector, Evaluated, EvaluationJob, Target, evaluate, write_evaluation};
 
 /// What scores the pairs.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -18,6 +20,18 @@ enum Method {
     Sc,
     /// Intensity Scan Context (max remission per bin) on the scans.
     Isc,
+    /// Semantic Scan Context on the scans and their labels (`--labels`).
+    Ssc,
+}
+
+/// What is measured.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Protocol {
+    /// The pairs of `--pairs` (a published list, or one of `xtask pairs`, e.g. SSC's).
+    Pairs,
+    /// Every frame queries the frames stored at least `--min-frame-gap` before it; its
+    /// best candidate is a true detection within 3 m (also reported at 5 m).
+    Retrieval,
 }
 
 /// Flags of `cargo xtask evaluate`.
@@ -25,14 +39,22 @@ enum Method {
 pub struct Args {
     /// Pair list, `i j` a line (a published list, or one written by `xtask pairs`); each
     /// pair is labelled from the poses: revisit within 3 m, non-revisit beyond 20 m.
-    #[arg(long)]
-    pairs: PathBuf,
-    /// Output folder: `scores.csv` (`frame_i,frame_j,label,score`) and `metrics.json`.
+    #[arg(long, required_if_eq("protocol", "pairs"))]
+    pairs: Option<PathBuf>,
+    /// Output folder: `scores.csv` (`frame_i,frame_j,label,score`) or `retrieval.csv`
+    /// (`query,rank,candidate,score`), and `metrics.json`.
     #[arg(long)]
     out: PathBuf,
     /// What scores the pairs.
     #[arg(long, value_enum, default_value = "network")]
     method: Method,
+    /// What is measured: the pair list, or a retrieval run over every frame there is a
+    /// graph (network) or a scan (descriptors) of.
+    #[arg(long, value_enum, default_value = "pairs")]
+    protocol: Protocol,
+    /// The retrieval protocol's gap: frame `i` searches the frames at most `i - gap`.
+    #[arg(long, default_value_t = 50)]
+    min_frame_gap: usize,
     /// The sequence's graph folder, `NNNNNN.json` a frame (e.g. `data/graphs/08` as written
     /// by `xtask graphs --out data/graphs`).
     #[arg(long)]
@@ -44,13 +66,18 @@ pub struct Args {
     /// record, checks that the record holds that model.
     #[arg(long, value_enum)]
     model: Option<ModelArg>,
-    /// Dataset root (the folder holding `sequences/`): the scans for `sc` / `isc`, and the
-    /// `poses.txt` that labels the pairs (a network uses the graphs' own poses without it).
+    /// Dataset root (the folder holding `sequences/`): the scans for `sc` / `isc` / `ssc`,
+    /// and the `poses.txt` that labels the pairs (a network uses the graphs' own poses
+    /// without it).
     #[arg(long)]
     dataset: Option<PathBuf>,
     /// Sequence of `--dataset`, e.g. `08`.
     #[arg(long)]
     sequence: Option<String>,
+    /// The label folder `ssc` reads beside `velodyne/` (`predictions` for a segmentation
+    /// network's labels: SSC-RN).
+    #[arg(long, default_value = "labels")]
+    labels: String,
     /// Seed of the node sampling of graphs larger than the model's input.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -62,7 +89,9 @@ pub struct Args {
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let sequence = match (&args.dataset, &args.sequence) {
-        (Some(dataset), Some(sequence)) => Some(SequenceDir::new(dataset, sequence)),
+        (Some(dataset), Some(sequence)) => {
+            Some(SequenceDir::new(dataset, sequence).with_labels_dir(&args.labels))
+        }
         (None, None) => None,
         _ => bail!("--dataset and --sequence go together"),
     };
@@ -86,14 +115,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             };
             (name, detector)
         }
-        Method::Sc | Method::Isc => {
+        Method::Sc | Method::Isc | Method::Ssc => {
             let Some(sequence) = sequence.clone() else {
-                bail!("--method sc|isc needs --dataset and --sequence");
+                bail!("--method sc|isc|ssc needs --dataset and --sequence");
             };
-            let (name, config) = if args.method == Method::Sc {
-                ("sc", ScanContextConfig::scan_context())
-            } else {
-                ("isc", ScanContextConfig::intensity())
+            let (name, config) = match args.method {
+                Method::Sc => ("sc", ScanContextConfig::scan_context().into()),
+                Method::Isc => ("isc", ScanContextConfig::intensity().into()),
+                _ => ("ssc", DescriptorConfig::semantic_kitti_ssc()),
             };
             let options = DescribeOptions {
                 jobs: args.jobs,
@@ -103,32 +132,75 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (name.to_string(), detector)
         }
     };
+    let target = match (args.protocol, &args.pairs) {
+        (Protocol::Pairs, Some(pairs)) => Target::Pairs(pairs.clone()),
+        (Protocol::Pairs, None) => bail!("--protocol pairs needs --pairs"),
+        (Protocol::Retrieval, _) => Target::Retrieval(RetrievalProtocol {
+            min_frame_gap: args.min_frame_gap,
+            ..RetrievalProtocol::default()
+        }),
+    };
+    let what = match &target {
+        Target::Pairs(pairs) => pairs.display().to_string(),
+        Target::Retrieval(_) => "the retrieval run".to_string(),
+    };
     let job = EvaluationJob {
         name,
-        pairs: args.pairs.clone(),
+        target,
         detector,
-        poses: sequence,
+        poses: sequence.map(|s| s.with_labels_dir("labels")),
     };
     let bars = StageBars::default();
-    let evaluated = evaluate_pairs(&job, &|s, d, t| bars.update(s, d, t));
+    let evaluated = evaluate(&job, &|s, d, t| bars.update(s, d, t));
     bars.finish();
-    let evaluated = evaluated.with_context(|| format!("evaluating {}", args.pairs.display()))?;
+    let evaluated = evaluated.with_context(|| format!("evaluating {what}"))?;
     write_evaluation(&args.out, &evaluated)?;
-    let m = &evaluated.metrics;
-    let e = &m.evaluation;
-    println!(
-        "{}: {} revisits, {} non-revisits ({} ambiguous left out)",
-        m.method, e.positives, e.negatives, m.ambiguous
-    );
-    println!(
-        "max F1 {:.3} at threshold {:.4} (precision {:.3}, recall {:.3}), AP {:.3}, ROC AUC {:.3}",
-        e.max_f1, e.threshold, e.precision, e.recall, e.average_precision, e.roc_auc
-    );
-    println!(
-        "chance (a constant score): max F1 {:.3}, AP {:.3} -> {}",
-        e.chance.max_f1,
-        e.chance.average_precision,
-        args.out.display()
-    );
+    match &evaluated {
+        Evaluated::Pairs { metrics: m, .. } => {
+            let e = &m.evaluation;
+            println!(
+                "{}: {} revisits, {} non-revisits ({} ambiguous left out)",
+                m.method, e.positives, e.negatives, m.ambiguous
+            );
+            println!(
+                "max F1 {:.3} at threshold {:.4} (precision {:.3}, recall {:.3}), EP {:.3}, AP \
+                 {:.3}, ROC AUC {:.3}",
+                e.max_f1,
+                e.threshold,
+                e.precision,
+                e.recall,
+                e.extended_precision,
+                e.average_precision,
+                e.roc_auc
+            );
+            println!(
+                "chance (a constant score): max F1 {:.3}, AP {:.3} -> {}",
+                e.chance.max_f1,
+                e.chance.average_precision,
+                args.out.display()
+            );
+        }
+        Evaluated::Retrieval { metrics: m, .. } => {
+            for e in [&m.evaluation, &m.loose] {
+                println!(
+                    "{} within {} m: {} queries, {} revisit queries; max F1 {:.3}, recall at \
+                     precision 1 {:.3}, EP {:.3}, recall@1 {:.3}, recall@5 {:.3} (a random \
+                     candidate: max F1 {:.3}, recall@1 {:.3})",
+                    m.method,
+                    e.protocol.radius,
+                    e.queries,
+                    e.revisit_queries,
+                    e.max_f1,
+                    e.recall_at_full_precision,
+                    e.extended_precision,
+                    e.recall_at(1),
+                    e.recall_at(5),
+                    e.chance.max_f1,
+                    e.chance.recall_at_k.first().copied().unwrap_or(0.0),
+                );
+            }
+            println!("-> {}", args.out.display());
+        }
+    }
     Ok(())
 }

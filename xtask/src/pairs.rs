@@ -24,26 +24,44 @@ pub struct Args {
     generation: GenerationArgs,
 }
 
+/// The protocols a generated list follows.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Protocol {
+    /// As SG_PR's lists: every revisit (each frame with itself included), and
+    /// `--negatives-per-positive` non-revisits each, pairs `--min-frame-gap` apart or more.
+    SgPr,
+    /// SSC's (`lilin-hitcrt/SSC`): revisits more than 50 frames apart, 100 non-revisits
+    /// each (as `--min-frame-gap 51 --negatives-per-positive 100`).
+    Ssc,
+}
+
 /// How a pair list is generated when none is given.
 #[derive(clap::Args, Clone, Copy)]
 pub struct GenerationArgs {
+    /// The protocol of a generated list.
+    #[arg(long, value_enum, default_value = "sg-pr")]
+    protocol: Protocol,
     /// Negatives per positive in a generated list.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, conflicts_with = "protocol")]
     negatives_per_positive: f64,
-    /// In a generated list, leave out pairs of frames fewer than this apart (0: keep all, as
-    /// SG_PR's lists, which pair each frame with itself).
-    #[arg(long, default_value_t = 0)]
+    /// In a generated list, leave out revisits of frames fewer than this apart (0: keep
+    /// all, as SG_PR's lists, which pair each frame with itself); non-revisits are drawn at
+    /// any gap.
+    #[arg(long, default_value_t = 0, conflicts_with = "protocol")]
     min_frame_gap: usize,
 }
 
 impl GenerationArgs {
     /// The generation settings, drawing with `seed`.
     fn generation(self, seed: u64) -> PairGeneration {
-        PairGeneration {
-            thresholds: PairThresholds::default(),
-            negatives_per_positive: self.negatives_per_positive,
-            seed,
-            min_frame_gap: self.min_frame_gap,
+        match self.protocol {
+            Protocol::Ssc => PairGeneration::ssc(seed),
+            Protocol::SgPr => PairGeneration {
+                thresholds: PairThresholds::default(),
+                negatives_per_positive: self.negatives_per_positive,
+                seed,
+                min_frame_gap: self.min_frame_gap,
+            },
         }
     }
 }

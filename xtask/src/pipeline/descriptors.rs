@@ -1,62 +1,118 @@
-//! Scan Context and Intensity Scan Context on a test sequence's scans, as they are and
-//! under the robustness perturbations, scored on the same pairs as the networks. Runs while
-//! the scans are on disk; the scores go to `OUT/scores/{sc,isc}[-rotation|-occlusion]/`.
+//! The scan descriptors on a test sequence's scans: Scan Context and ISC as they are and
+//! under the robustness perturbations, Semantic Scan Context on the ground-truth and the
+//! predicted labels; each scored on the same pairs as the networks, and the unperturbed ones
+//! also under SSC's protocol and the retrieval protocol. Runs while the scans are on disk;
+//! the scores go to `OUT/scores/<method>/` (and `scores-ssc/`, `retrieval/`).
 
 use super::Progress;
 use super::config::ReproduceConfig;
 use super::graph_sets::GraphSet;
-use super::scores::{method_id, scores_or};
+use super::prepare::PreparedSequence;
+use super::scores::{CachedDetector, method_id, score_sequence};
+use semeval::retrieval::{RetrievalProtocol, Retrieved};
 use semeval::{
-    DescribeOptions, ScanContextConfig, ScoredPair, describe_pair_frames, score_descriptor_pairs,
+    DescribeOptions, DescriptorConfig, Descriptors, ScanContextConfig, describe_frames,
+    retrieve_descriptors, score_descriptor_pairs,
 };
 use semgraph::dataset::SequenceDir;
 use semgraph::pairs::LabelledPair;
+use semsim::PREDICTIONS_DIR;
 
-/// A descriptor's settings.
-type DescriptorConfig = fn() -> ScanContextConfig;
-
-/// The descriptors, by method name.
-pub const DESCRIPTORS: [(&str, DescriptorConfig); 2] = [
-    ("sc", ScanContextConfig::scan_context),
-    ("isc", ScanContextConfig::intensity),
-];
-
-/// The graph sets whose perturbations the descriptors are also scored under.
+/// The graph sets whose perturbations Scan Context and ISC are also scored under.
 pub const DESCRIPTOR_SETS: [GraphSet; 3] =
     [GraphSet::Clean, GraphSet::Rotation, GraphSet::Occlusion];
 
-/// Scores every descriptor under every perturbation on `pairs` of sequence `name` (files
-/// already there are kept); `source` names the pairs in errors.
+/// One descriptor method of the tables.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DescriptorMethod {
+    /// Method id (the folder under `OUT/scores/`).
+    pub id: String,
+    /// The descriptor.
+    pub config: DescriptorConfig,
+    /// The set whose perturbation it runs on (labels: [`GraphSet::Predicted`] reads the
+    /// predicted ones).
+    pub set: GraphSet,
+}
+
+impl DescriptorMethod {
+    /// Whether it is also scored under SSC's protocol and the retrieval protocol (the
+    /// methods of table 1: no perturbation).
+    pub fn true_loops(&self) -> bool {
+        self.set.perturbation().is_none()
+    }
+}
+
+/// Every descriptor method: `sc` and `isc` on the clean, rotated and occluded scans, `ssc`
+/// on the ground-truth labels and `ssc-rn` on the predicted ones.
+pub fn descriptor_methods() -> Vec<DescriptorMethod> {
+    let mut methods = Vec::new();
+    for (base, config) in [
+        ("sc", ScanContextConfig::scan_context()),
+        ("isc", ScanContextConfig::intensity()),
+    ] {
+        for set in DESCRIPTOR_SETS {
+            methods.push(DescriptorMethod {
+                id: method_id(base, set),
+                config: config.into(),
+                set,
+            });
+        }
+    }
+    for set in [GraphSet::Clean, GraphSet::Predicted] {
+        methods.push(DescriptorMethod {
+            id: method_id("ssc", set),
+            config: DescriptorConfig::semantic_kitti_ssc(),
+            set,
+        });
+    }
+    methods
+}
+
+/// A sequence's descriptors, as a [`CachedDetector`].
+struct DescriptorCache(Descriptors);
+
+impl CachedDetector for DescriptorCache {
+    fn score_pairs(&self, source: &str, pairs: &[LabelledPair]) -> anyhow::Result<Vec<f64>> {
+        Ok(score_descriptor_pairs(source, &self.0, pairs)?)
+    }
+
+    fn retrieve(
+        &self,
+        source: &str,
+        protocol: &RetrievalProtocol,
+    ) -> anyhow::Result<Vec<Retrieved>> {
+        Ok(retrieve_descriptors(source, &self.0, protocol)?)
+    }
+}
+
+/// Scores every descriptor method on `sequence` (files already there are kept).
 ///
 /// # Errors
-/// A pair naming a frame without a scan; the reader's and writer's errors naming the file.
+/// A frame without a scan or labels; the reader's and writer's errors naming the file.
 pub fn score_descriptors(
     config: &ReproduceConfig,
     dir: &SequenceDir,
-    name: &str,
-    source: &str,
-    pairs: &[LabelledPair],
+    sequence: &PreparedSequence,
     progress: Progress,
 ) -> anyhow::Result<()> {
-    for (base, descriptor) in DESCRIPTORS {
-        for set in DESCRIPTOR_SETS {
-            let method = method_id(base, set);
-            scores_or(&config.out, &method, name, || {
-                let options = DescribeOptions {
-                    config: descriptor(),
-                    perturbation: set.perturbation(),
-                    seed: config.seed,
-                    jobs: config.jobs,
-                };
-                let stage = format!("{method} {name}");
-                let descriptors =
-                    describe_pair_frames(dir, source, pairs, &options, &|done, total| {
-                        progress(&stage, done, total)
-                    })?;
-                let scores = score_descriptor_pairs(source, &descriptors, pairs)?;
-                Ok(ScoredPair::zip(source, pairs, &scores)?)
+    for method in descriptor_methods() {
+        score_sequence(&config.out, &method.id, sequence, method.true_loops(), |frames| {
+            let options = DescribeOptions {
+                perturbation: method.set.perturbation(),
+                seed: config.seed,
+                jobs: config.jobs,
+                ..DescribeOptions::new(method.config.clone())
+            };
+            let scans = match method.set {
+                GraphSet::Predicted => dir.clone().with_labels_dir(PREDICTIONS_DIR),
+                _ => dir.clone(),
+            };
+            let stage = format!("{} {}", method.id, sequence.name);
+            let descriptors = describe_frames(&scans, &sequence.source, frames, &options, &|d, t| {
+                progress(&stage, d, t)
             })?;
-        }
+            Ok(DescriptorCache(descriptors))
+        })?;
     }
     Ok(())
 }

@@ -1,14 +1,18 @@
-//! Evaluating a detector on a pair list: the pairs are labelled from poses (3 m / 20 m),
-//! scored by a network on graphs or by Scan Context / ISC on scans, and measured beside the
-//! chance level of the pair set. Outputs: `scores.csv` and `metrics.json`.
+//! Evaluating a detector on one sequence, under one of two protocols: a pair list labelled
+//! from poses (3 m / 20 m; SG_PR's lists or SSC's), or the retrieval protocol (every scan
+//! queries the scans stored at least 50 frames before it). Detectors: a network on graphs,
+//! or Scan Context / ISC / Semantic Scan Context on scans; each measured beside the chance
+//! level. Outputs: `scores.csv` or `retrieval.csv`, and `metrics.json`.
 
 use super::Progress;
 use super::network::{NetworkScorer, load_model};
 use anyhow::{Context, bail};
 use rayon::prelude::*;
+use semeval::retrieval::{RetrievalEvaluation, RetrievalProtocol, Retrieved, write_retrieved};
 use semeval::{
-    DescribeOptions, Evaluation, ScoredPair, check_classes, check_pair_frames,
-    describe_pair_frames, pair_frames, score_descriptor_pairs, write_scores,
+    DescribeOptions, Evaluation, ScoredPair, check_classes, check_pair_frames, describe_frames,
+    describe_pair_frames, pair_frames, retrieve_descriptors, score_descriptor_pairs,
+    write_scores,
 };
 use semgat::{CpuBackend, ModelKind};
 use semgraph::SemanticGraph;
@@ -19,6 +23,9 @@ use semgraph::pairs::{PairSet, PairThresholds, label_pairs, read_pair_list};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// The radius of the second retrieval figures (SSC's recall plots use 5 m).
+pub const LOOSE_RADIUS_M: f64 = 5.0;
 
 /// What scores the pairs.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,31 +41,40 @@ pub enum Detector {
         /// Seed of the node sampling of graphs larger than the model's input.
         seed: u64,
     },
-    /// Scan Context or Intensity Scan Context on the sequence's scans.
+    /// Scan Context, ISC or Semantic Scan Context on the sequence's scans.
     Descriptor {
         /// The descriptor, and any perturbation of the scans.
         options: DescribeOptions,
-        /// The sequence holding `velodyne/`.
+        /// The sequence holding `velodyne/` (and the labels SSC reads).
         sequence: SequenceDir,
     },
 }
 
-/// One evaluation: a pair list, a detector, and where the poses that label the pairs are.
+/// What an evaluation measures.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    /// A pair list (`i j` a line; extra columns, as in a list written by `xtask pairs`,
+    /// are ignored), labelled from the poses.
+    Pairs(PathBuf),
+    /// A retrieval run over every frame the detector has (every graph, or every scan).
+    Retrieval(RetrievalProtocol),
+}
+
+/// One evaluation: what is measured, by which detector, and where the poses are.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EvaluationJob {
     /// Method name written to the metrics (e.g. `slc`, `sc`).
     pub name: String,
-    /// The pair list (`i j` a line; extra columns, as in a list written by `xtask pairs`,
-    /// are ignored).
-    pub pairs: PathBuf,
-    /// What scores the pairs.
+    /// The pair list or the retrieval run.
+    pub target: Target,
+    /// What scores.
     pub detector: Detector,
     /// The sequence whose `poses.txt` labels the pairs; `None`: the scored sequence's own
     /// (for a network: the poses stored in its graph files).
     pub poses: Option<SequenceDir>,
 }
 
-/// The content of `metrics.json`.
+/// The content of `metrics.json` for a pair list.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
     /// The method.
@@ -72,25 +88,55 @@ pub struct Metrics {
     pub evaluation: Evaluation,
 }
 
-/// Scored pairs and their metrics.
+/// The content of `metrics.json` for a retrieval run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RetrievalMetrics {
+    /// The method.
+    pub method: String,
+    /// The metrics with true detections within the protocol's radius (3 m).
+    pub evaluation: RetrievalEvaluation,
+    /// The same candidates with revisits and true detections within 5 m.
+    pub loose: RetrievalEvaluation,
+}
+
+/// What an evaluation produced.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Evaluated {
-    /// Every labelled pair with its score, in list order.
-    pub scored: Vec<ScoredPair>,
-    /// What goes to `metrics.json`.
-    pub metrics: Metrics,
+pub enum Evaluated {
+    /// A pair list's scores and metrics.
+    Pairs {
+        /// Every labelled pair with its score, in list order.
+        scored: Vec<ScoredPair>,
+        /// What goes to `metrics.json`.
+        metrics: Metrics,
+    },
+    /// A retrieval run's candidates and metrics.
+    Retrieval {
+        /// Each query's best candidates, in query order.
+        retrieved: Vec<Retrieved>,
+        /// What goes to `metrics.json`.
+        metrics: RetrievalMetrics,
+    },
 }
 
 /// Runs an evaluation; writes nothing.
 ///
 /// # Errors
 /// A pair naming a frame without a graph, scan or pose ([`semeval::Error::MissingFrame`] or
-/// the pose error, naming the list and the frame); an empty or one-class pair set; a
-/// checkpoint that does not hold the model asked for; any reader's error naming its file.
-pub fn evaluate_pairs(job: &EvaluationJob, progress: Progress) -> anyhow::Result<Evaluated> {
-    let source = job.pairs.display().to_string();
-    let list = read_pair_list(&job.pairs)?;
-    let scores_and_set = match &job.detector {
+/// the pose error, naming the list and the frame); an empty or one-class pair set, or a
+/// retrieval run without a revisit query; a checkpoint that does not hold the model asked
+/// for; any reader's error naming its file.
+pub fn evaluate(job: &EvaluationJob, progress: Progress) -> anyhow::Result<Evaluated> {
+    match &job.target {
+        Target::Pairs(list) => evaluate_pairs(job, list, progress),
+        Target::Retrieval(protocol) => evaluate_retrieval(job, protocol, progress),
+    }
+}
+
+/// [`evaluate`] on a pair list.
+fn evaluate_pairs(job: &EvaluationJob, list_path: &Path, progress: Progress) -> anyhow::Result<Evaluated> {
+    let source = list_path.display().to_string();
+    let list = read_pair_list(list_path)?;
+    let (scores, set) = match &job.detector {
         Detector::Network {
             checkpoint,
             kind,
@@ -99,11 +145,8 @@ pub fn evaluate_pairs(job: &EvaluationJob, progress: Progress) -> anyhow::Result
         } => {
             let device = Default::default();
             let (model, config) = load_model::<CpuBackend>(checkpoint, *kind, &device)?;
-            let graphs = read_pair_graphs(&source, &list, graphs, progress)?;
-            let set = match &job.poses {
-                Some(sequence) => label(&source, &list, &sequence.camera_poses()?)?,
-                None => label(&source, &list, &graph_poses(&graphs)?)?,
-            };
+            let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
+            let set = label(&source, &list, &job_poses(job, &graphs)?)?;
             let scorer = NetworkScorer {
                 model: &model,
                 config: &config,
@@ -128,17 +171,77 @@ pub fn evaluate_pairs(job: &EvaluationJob, progress: Progress) -> anyhow::Result
             )
         }
     };
-    let (scores, set) = scores_and_set;
     let scored = ScoredPair::zip(&source, &set.pairs, &scores)?;
-    Ok(Evaluated {
+    Ok(Evaluated::Pairs {
         metrics: Metrics {
             method: job.name.clone(),
-            pairs: job.pairs.clone(),
+            pairs: list_path.to_path_buf(),
             ambiguous: set.ambiguous,
             evaluation: Evaluation::new(&source, &scored)?,
         },
         scored,
     })
+}
+
+/// [`evaluate`] as a retrieval run.
+fn evaluate_retrieval(
+    job: &EvaluationJob,
+    protocol: &RetrievalProtocol,
+    progress: Progress,
+) -> anyhow::Result<Evaluated> {
+    let (source, frames, poses, retrieved) = match &job.detector {
+        Detector::Network {
+            checkpoint,
+            kind,
+            graphs: dir,
+            seed,
+        } => {
+            let source = dir.display().to_string();
+            let device = Default::default();
+            let (model, config) = load_model::<CpuBackend>(checkpoint, *kind, &device)?;
+            let frames = semgraph::batch::graph_frames(dir)
+                .with_context(|| format!("listing the graphs of {source}"))?;
+            let own: Vec<(usize, usize)> = frames.iter().map(|&f| (f, f)).collect();
+            let graphs = read_frame_graphs(&source, &own, dir, progress)?;
+            let poses = job_poses(job, &graphs)?;
+            let scorer = NetworkScorer {
+                model: &model,
+                config: &config,
+                seed: *seed,
+                device: &device,
+            };
+            let vectors = scorer.encode_frames(&graphs, &frames, &|done, total| {
+                progress("encode", done, total)
+            })?;
+            let retrieved = scorer.retrieve_cached(&vectors, &source, protocol)?;
+            (source, frames, poses, retrieved)
+        }
+        Detector::Descriptor { options, sequence } => {
+            let source = sequence.root.display().to_string();
+            let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
+            let frames = sequence.frames()?;
+            let descriptors = describe_frames(sequence, &source, &frames, options, &|done, total| {
+                progress("describe", done, total)
+            })?;
+            let retrieved = retrieve_descriptors(&source, &descriptors, protocol)?;
+            (source, frames, poses, retrieved)
+        }
+    };
+    let measure = |p: &RetrievalProtocol| RetrievalEvaluation::new(&source, &retrieved, &frames, &poses, p);
+    let metrics = RetrievalMetrics {
+        method: job.name.clone(),
+        evaluation: measure(protocol)?,
+        loose: measure(&protocol.with_radius(LOOSE_RADIUS_M))?,
+    };
+    Ok(Evaluated::Retrieval { retrieved, metrics })
+}
+
+/// The poses that label the pairs: the job's sequence, else those stored in the graphs.
+fn job_poses(job: &EvaluationJob, graphs: &BTreeMap<usize, SemanticGraph>) -> anyhow::Result<Vec<Iso3>> {
+    match &job.poses {
+        Some(sequence) => Ok(sequence.camera_poses()?),
+        None => graph_poses(graphs),
+    }
 }
 
 /// Labels the listed pairs under `poses` and checks that both classes are there.
@@ -149,7 +252,7 @@ fn label(source: &str, list: &[(usize, usize)], poses: &[Iso3]) -> anyhow::Resul
 }
 
 /// Reads the graph of every listed frame from `dir/NNNNNN.json`, in parallel.
-fn read_pair_graphs(
+fn read_frame_graphs(
     source: &str,
     list: &[(usize, usize)],
     dir: &Path,
@@ -190,15 +293,23 @@ fn graph_poses(graphs: &BTreeMap<usize, SemanticGraph>) -> anyhow::Result<Vec<Is
     Ok(poses)
 }
 
-/// Writes `OUT/scores.csv` (`frame_i,frame_j,label,score`) and `OUT/metrics.json`, each
-/// atomically.
+/// Writes `OUT/scores.csv` (`frame_i,frame_j,label,score`) or `OUT/retrieval.csv`
+/// (`query,rank,candidate,score`), and `OUT/metrics.json`, each atomically.
 ///
 /// # Errors
 /// Serialisation or I/O errors naming the file.
 pub fn write_evaluation(out: &Path, evaluated: &Evaluated) -> anyhow::Result<()> {
-    let json =
-        serde_json::to_string_pretty(&evaluated.metrics).context("serialising the metrics")?;
-    write_scores(&out.join("scores.csv"), &evaluated.scored)?;
+    let json = match evaluated {
+        Evaluated::Pairs { scored, metrics } => {
+            write_scores(&out.join("scores.csv"), scored)?;
+            serde_json::to_string_pretty(metrics)
+        }
+        Evaluated::Retrieval { retrieved, metrics } => {
+            write_retrieved(&out.join("retrieval.csv"), retrieved)?;
+            serde_json::to_string_pretty(metrics)
+        }
+    }
+    .context("serialising the metrics")?;
     semgraph::write_atomic(&out.join("metrics.json"), json.as_bytes())?;
     Ok(())
 }

@@ -1,21 +1,38 @@
 //! The measurements the tables are made of: every method's scores on every test sequence,
-//! read from `OUT/scores/`, evaluated under both protocols.
+//! read from `OUT/scores/` and `OUT/scores-ssc/`, evaluated under the pair protocols.
 
-use super::scores::scores_path;
-use semeval::{Error as EvalError, Evaluation, PrCurve, ScoredPair, read_scores, revisits_only};
+use super::scores::{PairList, scores_path};
+use semeval::{
+    Chance, Error as EvalError, Evaluation, PrCurve, ScoredPair, read_scores, revisits_only,
+};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Frames two scans must be apart for a revisit to count in the revisits-only protocol.
 pub const REVISIT_GAP_FRAMES: usize = 100;
 
-/// The two protocols.
+/// The pair protocols.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Protocol {
     /// Every listed pair (SG_PR's lists: each frame with itself and its neighbours too).
     Standard,
     /// Revisits at least [`REVISIT_GAP_FRAMES`] apart, the same non-revisits.
     RevisitsOnly,
+    /// SSC's pairs: revisits more than 50 frames apart, 100 non-revisits each.
+    Ssc,
+}
+
+impl Protocol {
+    /// Every pair protocol.
+    pub const ALL: [Protocol; 3] = [Protocol::Standard, Protocol::RevisitsOnly, Protocol::Ssc];
+
+    /// The list whose scores it evaluates.
+    pub fn list(self) -> PairList {
+        match self {
+            Protocol::Standard | Protocol::RevisitsOnly => PairList::Published,
+            Protocol::Ssc => PairList::Ssc,
+        }
+    }
 }
 
 /// The scored pairs of one method on one sequence, under one protocol.
@@ -49,19 +66,19 @@ impl Measured {
         };
         for method in methods {
             for sequence in sequences {
-                let path = scores_path(out, method, sequence);
-                if !path.is_file() {
-                    continue;
-                }
-                let pairs = read_scores(&path)?;
-                let source = path.display().to_string();
-                for protocol in [Protocol::Standard, Protocol::RevisitsOnly] {
+                for protocol in Protocol::ALL {
+                    let path = scores_path(out, protocol.list(), method, sequence);
+                    if !path.is_file() {
+                        continue;
+                    }
+                    let pairs = read_scores(&path)?;
                     let pairs = match protocol {
-                        Protocol::Standard => pairs.clone(),
                         Protocol::RevisitsOnly => revisits_only(&pairs, REVISIT_GAP_FRAMES),
+                        Protocol::Standard | Protocol::Ssc => pairs,
                     };
                     // A set without both classes (revisits only, on a short drive) has no
                     // max F1; any other failure (a NaN score) is the file's fault.
+                    let source = path.display().to_string();
                     let evaluation = match Evaluation::new(&source, &pairs) {
                         Ok(evaluation) => Some(evaluation),
                         Err(EvalError::EmptyPairs { .. } | EvalError::OneClass { .. }) => None,
@@ -98,24 +115,35 @@ impl Measured {
     /// The mean max F1 of `method` over the test sequences (`None` unless every sequence
     /// has one).
     pub fn mean_max_f1(&self, method: &str, protocol: Protocol) -> Option<f64> {
+        self.mean(method, protocol, |e| e.max_f1)
+    }
+
+    /// The mean of `metric` of `method`'s evaluations over the test sequences (`None`
+    /// unless every sequence has one).
+    pub fn mean(
+        &self,
+        method: &str,
+        protocol: Protocol,
+        metric: impl Fn(&Evaluation) -> f64,
+    ) -> Option<f64> {
         let values: Option<Vec<f64>> = self
             .sequences
             .iter()
-            .map(|s| self.max_f1(method, s, protocol))
+            .map(|s| Some(metric(self.evaluation(method, s, protocol)?)))
             .collect();
         values
             .filter(|v| !v.is_empty())
             .map(|v| v.iter().sum::<f64>() / v.len() as f64)
     }
 
-    /// The chance max F1 of `sequence`'s pairs under `protocol` (the same pairs for every
+    /// The chance level of `sequence`'s pairs under `protocol` (the same pairs for every
     /// method: read from the first method measured there).
-    pub fn chance(&self, sequence: &str, protocol: Protocol) -> Option<f64> {
+    pub fn chance(&self, sequence: &str, protocol: Protocol) -> Option<Chance> {
         self.cells
             .iter()
             .find(|((_, s, p), _)| s == sequence && *p == protocol)
             .and_then(|(_, m)| m.evaluation.as_ref())
-            .map(|e| e.chance.max_f1)
+            .map(|e| e.chance)
     }
 
     /// The precision-recall curve of `method` on `sequence`.
@@ -132,7 +160,7 @@ mod tests {
     use super::*;
 
     fn write_scores_file(out: &Path, text: &str) {
-        let path = scores_path(out, "ours", "08");
+        let path = scores_path(out, PairList::Published, "ours", "08");
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(path, text).unwrap();
     }

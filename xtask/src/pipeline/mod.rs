@@ -17,6 +17,7 @@ pub mod ground_truth;
 mod keyframes;
 pub mod log;
 pub mod measured;
+pub mod measured_retrieval;
 pub mod models;
 pub mod network;
 pub mod network_scores;
@@ -35,7 +36,10 @@ pub mod validate;
 pub use budget::{Budget, TrajectoryBudget};
 pub use config::{DataSource, ReleasedCheckpoint, ReproduceConfig, Split};
 pub use descriptor_scorer::DescriptorScorer;
-pub use evaluate::{Detector, Evaluated, EvaluationJob, Metrics, evaluate_pairs, write_evaluation};
+pub use evaluate::{
+    Detector, Evaluated, EvaluationJob, Metrics, RetrievalMetrics, Target, evaluate,
+    write_evaluation,
+};
 pub use graph_scorer::GraphScorer;
 pub use ground_truth::{GroundTruth, write_trajectory};
 pub use network::{NetworkScorer, frame_input, load_model};

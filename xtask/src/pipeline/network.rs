@@ -3,6 +3,7 @@
 
 use anyhow::{Context, bail};
 use burn::prelude::Backend;
+use semeval::retrieval::{RetrievalProtocol, Retrieved};
 use semeval::{check_pair_frames, missing_frame, pair_frames};
 use semgat::inference::load_checkpoint;
 use semgat::{EncoderConfig, Model, ModelConfig, ModelKind};
@@ -76,14 +77,32 @@ impl<B: Backend> NetworkScorer<'_, B> {
         check_pair_frames(source, pairs, |frame| {
             (!graphs.contains_key(&frame)).then(|| "it has no graph".to_string())
         })?;
+        self.encode_frames(graphs, &pair_frames(pairs), progress)
+    }
+
+    /// Encodes the graphs of `frames` (each must have one), once each, calling
+    /// `progress(done, total)` after each batch.
+    ///
+    /// # Errors
+    /// A frame without a graph; network errors.
+    pub fn encode_frames(
+        &self,
+        graphs: &BTreeMap<usize, SemanticGraph>,
+        frames: &[usize],
+        progress: &dyn Fn(usize, usize),
+    ) -> anyhow::Result<BTreeMap<usize, Vec<f32>>> {
         let config = &self.config.encoder;
-        let frames = pair_frames(pairs);
         let mut vectors = BTreeMap::new();
         for chunk in frames.chunks(ENCODE_BATCH) {
-            let inputs: Vec<ModelInput> = chunk
+            let inputs = chunk
                 .iter()
-                .filter_map(|f| Some(frame_input(graphs.get(f)?, config, *f, self.seed)))
-                .collect();
+                .map(|f| {
+                    let graph = graphs
+                        .get(f)
+                        .with_context(|| format!("frame {f} has no graph"))?;
+                    Ok(frame_input(graph, config, *f, self.seed))
+                })
+                .collect::<anyhow::Result<Vec<ModelInput>>>()?;
             let encoded = self
                 .model
                 .encoder
@@ -95,6 +114,34 @@ impl<B: Backend> NetworkScorer<'_, B> {
             progress(vectors.len(), frames.len());
         }
         Ok(vectors)
+    }
+
+    /// The retrieval run of cached graph vectors: every frame of `vectors` queries its
+    /// stored frames under `protocol`, scored by the host comparator (one query against
+    /// every stored vector, [`semgat::HostComparator`]); `source` names the sequence.
+    ///
+    /// # Errors
+    /// Network errors; those of [`RetrievalProtocol::retrieve`].
+    pub fn retrieve_cached(
+        &self,
+        vectors: &BTreeMap<usize, Vec<f32>>,
+        source: &str,
+        protocol: &RetrievalProtocol,
+    ) -> anyhow::Result<Vec<Retrieved>> {
+        let frames: Vec<usize> = vectors.keys().copied().collect();
+        let rows: Vec<Vec<f32>> = vectors.values().cloned().collect();
+        let comparator = &self.model.comparator;
+        let db = comparator.prepare_host(&rows, self.device)?;
+        let host = comparator.to_host()?;
+        Ok(protocol.retrieve(source, &frames, |query, stored| {
+            let index = frames.partition_point(|&f| f < query);
+            let to_eval = |e: semgat::Error| semeval::Error::Config(format!("{source}: {e}"));
+            let q = host.query(&db, index).map_err(to_eval)?;
+            let mut scores = vec![0.0f32; db.len()];
+            host.score_into(&q, &db, &mut scores).map_err(to_eval)?;
+            // The stored frames are the first frames of the sequence.
+            Ok(scores[..stored.len()].iter().map(|&s| f64::from(s)).collect())
+        })?)
     }
 
     /// Scores each pair from cached graph vectors; `source` names the pairs in errors.

@@ -1,6 +1,7 @@
 //! Stage 3 of a reproduction run: every network method scores every test sequence's pairs
-//! on its graph set (the trained models, and the released checkpoints when given). Scores
-//! already in `OUT/scores/` are read back.
+//! on its graph set (the trained models, and the released checkpoints when given); the
+//! methods of table 1 also under SSC's protocol and the retrieval protocol. Scores already
+//! in `OUT/` are kept.
 
 use super::Progress;
 use super::config::{ReleasedCheckpoint, ReproduceConfig};
@@ -9,11 +10,12 @@ use super::log::RunLog;
 use super::models::{ModelSpec, OURS, SGPR, trained_as};
 use super::network::{NetworkScorer, load_model};
 use super::prepare::PreparedSequence;
-use super::scores::{method_id, scores_or};
+use super::scores::{CachedDetector, method_id, score_sequence};
 use super::train::model_stem;
-use semeval::ScoredPair;
+use semeval::retrieval::{RetrievalProtocol, Retrieved};
 use semgat::{CpuBackend, Model, ModelConfig, ModelKind, checkpoint};
 use semgraph::SemanticGraph;
+use semgraph::pairs::LabelledPair;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -35,6 +37,9 @@ pub struct NetworkMethod {
     pub source: NetworkSource,
     /// The graphs it scores.
     pub graphs: GraphSet,
+    /// Whether it is also scored under SSC's protocol and the retrieval protocol (the
+    /// methods of table 1).
+    pub true_loops: bool,
 }
 
 /// The id of a released checkpoint's method: `ours-released`, `sgpr-released`.
@@ -61,6 +66,7 @@ pub fn network_methods(specs: &[ModelSpec], released: &[ReleasedCheckpoint]) -> 
                 id: method_id(base, graphs),
                 source: NetworkSource::Trained(base.into()),
                 graphs,
+                true_loops: matches!(graphs, GraphSet::Clean | GraphSet::Predicted),
             });
         }
     }
@@ -69,6 +75,7 @@ pub fn network_methods(specs: &[ModelSpec], released: &[ReleasedCheckpoint]) -> 
             id: released_id(checkpoint.kind),
             source: NetworkSource::Released(checkpoint.clone()),
             graphs: GraphSet::Clean,
+            true_loops: true,
         });
     }
     for spec in specs.iter().filter(|s| s.name != OURS && s.name != SGPR) {
@@ -76,6 +83,7 @@ pub fn network_methods(specs: &[ModelSpec], released: &[ReleasedCheckpoint]) -> 
             id: spec.name.clone(),
             source: NetworkSource::Trained(trained_as(specs, spec).name.clone()),
             graphs: spec.graphs,
+            true_loops: false,
         });
     }
     methods
@@ -110,37 +118,47 @@ pub fn score_networks(
     log: &RunLog,
     progress: Progress,
 ) -> anyhow::Result<()> {
+    let device = Default::default();
     let mut graphs: BTreeMap<(GraphSet, String), BTreeMap<usize, SemanticGraph>> = BTreeMap::new();
     for method in methods {
         let mut network = None;
         for sequence in tests {
             let started = Instant::now();
-            let (_, reused) = scores_or(&config.out, &method.id, &sequence.name, || {
-                if network.is_none() {
-                    network = Some(load_network(config, &method.source)?);
-                }
-                let key = (method.graphs, sequence.name.clone());
-                if !graphs.contains_key(&key) {
-                    let read = read_graphs(
-                        &config.out.join("graphs"),
-                        method.graphs,
-                        &sequence.name,
-                        &sequence.frames,
-                    )?;
-                    graphs.insert(key.clone(), read);
-                }
-                let (model, model_config) = network
-                    .as_ref()
-                    .ok_or_else(|| anyhow::anyhow!("no network for {}", method.id))?;
-                score_sequence(
-                    config,
-                    model,
-                    model_config,
-                    &graphs[&key],
-                    sequence,
-                    progress,
-                )
-            })?;
+            let reused = score_sequence(
+                &config.out,
+                &method.id,
+                sequence,
+                method.true_loops,
+                |frames| {
+                    if network.is_none() {
+                        network = Some(load_network(config, &method.source)?);
+                    }
+                    let key = (method.graphs, sequence.name.clone());
+                    if !graphs.contains_key(&key) {
+                        let read = read_graphs(
+                            &config.out.join("graphs"),
+                            method.graphs,
+                            &sequence.name,
+                            &sequence.frames,
+                        )?;
+                        graphs.insert(key.clone(), read);
+                    }
+                    let (model, model_config) = network
+                        .as_ref()
+                        .ok_or_else(|| anyhow::anyhow!("no network for {}", method.id))?;
+                    let scorer = NetworkScorer {
+                        model,
+                        config: model_config,
+                        seed: config.seed,
+                        device: &device,
+                    };
+                    let stage = format!("encode {}", sequence.name);
+                    let vectors = scorer.encode_frames(&graphs[&key], frames, &|done, total| {
+                        progress(&stage, done, total)
+                    })?;
+                    Ok(VectorCache { scorer, vectors })
+                },
+            )?;
             log.record(
                 "score",
                 &format!("{} {}", method.id, sequence.name),
@@ -153,26 +171,22 @@ pub fn score_networks(
     Ok(())
 }
 
-/// One network's scores on one sequence's pairs.
-fn score_sequence(
-    config: &ReproduceConfig,
-    model: &Model<CpuBackend>,
-    model_config: &ModelConfig,
-    graphs: &BTreeMap<usize, SemanticGraph>,
-    sequence: &PreparedSequence,
-    progress: Progress,
-) -> anyhow::Result<Vec<ScoredPair>> {
-    let device = Default::default();
-    let scorer = NetworkScorer {
-        model,
-        config: model_config,
-        seed: config.seed,
-        device: &device,
-    };
-    let pairs = &sequence.pairs.pairs;
-    let stage = format!("encode {}", sequence.name);
-    let scores = scorer.score(graphs, &sequence.source, pairs, &|done, total| {
-        progress(&stage, done, total)
-    })?;
-    Ok(ScoredPair::zip(&sequence.source, pairs, &scores)?)
+/// A network with the vectors of a sequence's graphs, as a [`CachedDetector`].
+struct VectorCache<'a> {
+    scorer: NetworkScorer<'a, CpuBackend>,
+    vectors: BTreeMap<usize, Vec<f32>>,
+}
+
+impl CachedDetector for VectorCache<'_> {
+    fn score_pairs(&self, source: &str, pairs: &[LabelledPair]) -> anyhow::Result<Vec<f64>> {
+        self.scorer.score_cached_pairs(&self.vectors, source, pairs)
+    }
+
+    fn retrieve(
+        &self,
+        source: &str,
+        protocol: &RetrievalProtocol,
+    ) -> anyhow::Result<Vec<Retrieved>> {
+        self.scorer.retrieve_cached(&self.vectors, source, protocol)
+    }
 }

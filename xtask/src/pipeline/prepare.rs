@@ -1,6 +1,8 @@
 //! Stage 1 of a reproduction run, per sequence: simulate it (generated or `--kitti` runs),
-//! label its pairs, build every graph set the tables need, score Scan Context and ISC on
-//! the scans, then delete the simulated scans. A sequence marked done is not touched again.
+//! label its pairs (for a test sequence also SSC's pairs, and every frame for the retrieval
+//! run), build every graph set the tables need, score Scan Context, ISC and Semantic Scan
+//! Context on the scans, then delete the simulated scans. A sequence marked done is not
+//! touched again.
 
 use super::Progress;
 use super::config::{DataSource, ReproduceConfig};
@@ -10,7 +12,9 @@ use anyhow::Context;
 use semeval::{check_classes, pair_frames};
 use semgraph::dataset::SequenceDir;
 use semgraph::math::Iso3;
-use semgraph::pairs::{PairGeneration, PairSet, sequence_pairs, write_labelled_pairs};
+use semgraph::pairs::{
+    PairGeneration, PairSet, generate_frame_pairs, sequence_pairs, write_labelled_pairs,
+};
 use semsim::{PREDICTIONS_DIR, SequenceOptions, Trajectory, TrajectorySource, simulate_sequence};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -33,7 +37,11 @@ pub struct PreparedSequence {
     pub pairs: PairSet,
     /// Where the pairs came from, for messages.
     pub source: String,
-    /// The frames the pairs use (each has a graph in every set of its role).
+    /// A test sequence's pairs under SSC's protocol (also in `OUT/pairs/ssc/NN.txt`);
+    /// `None` for a training sequence.
+    pub ssc_pairs: Option<PairSet>,
+    /// The frames scored: every frame of a test sequence (its retrieval run), the frames
+    /// the pairs use for a training one; each has a graph in every set of its role.
     pub frames: Vec<usize>,
 }
 
@@ -67,9 +75,11 @@ pub fn published_list(config: &ReproduceConfig, name: &str) -> Option<PathBuf> {
     }
 }
 
-/// The marker written once a sequence's graphs and descriptor scores are complete.
+/// The marker written once a sequence's graphs and descriptor scores are complete (a run
+/// from before the true-loop protocols wrote `NN.done`; its sequences are prepared again,
+/// reusing every file there is).
 fn done_marker(config: &ReproduceConfig, name: &str) -> PathBuf {
-    config.out.join("graphs").join(format!("{name}.done"))
+    config.out.join("graphs").join(format!("{name}.prepared"))
 }
 
 /// Prepares sequence `name` for `role` (see the module documentation).
@@ -105,10 +115,24 @@ pub fn prepare_sequence(
     };
     let poses = dir.camera_poses()?;
     let (pairs, source) = label_sequence(config, name, &poses, &frames)?;
-    if role == Role::Test {
-        check_classes(&source, pairs.positives(), pairs.negatives())?;
-    }
-    frames = pair_frames(&pairs.pairs);
+    let ssc_pairs = match role {
+        Role::Test => {
+            check_classes(&source, pairs.positives(), pairs.negatives())?;
+            Some(label_ssc(config, name, &poses, &frames)?)
+        }
+        Role::Train => {
+            frames = pair_frames(&pairs.pairs);
+            None
+        }
+    };
+    let prepared = PreparedSequence {
+        name: name.to_string(),
+        pairs,
+        source,
+        ssc_pairs,
+        frames,
+    };
+    let frames = &prepared.frames;
     if !done {
         count.store(0, Ordering::Relaxed);
         let sets = GraphSet::needed(role == Role::Test, config.budget.sweeps);
@@ -121,9 +145,9 @@ pub fn prepare_sequence(
             seed: config.seed,
             jobs: config.jobs,
         }
-        .build(&frames, &poses, &|_| tick("graphs", frames.len()))?;
+        .build(frames, &poses, &|_| tick("graphs", frames.len()))?;
         if role == Role::Test {
-            score_descriptors(config, &dir, name, &source, &pairs.pairs, progress)?;
+            score_descriptors(config, &dir, &prepared, progress)?;
         }
         semgraph::write_atomic(&marker, frames.len().to_string().as_bytes())?;
         if config.source.is_simulated() {
@@ -136,12 +160,25 @@ pub fn prepare_sequence(
             }
         }
     }
-    Ok(PreparedSequence {
-        name: name.to_string(),
-        pairs,
-        source,
-        frames,
-    })
+    Ok(prepared)
+}
+
+/// A test sequence's pairs under SSC's protocol over `frames`, drawn with the run's seed;
+/// written to `OUT/pairs/ssc/NN.txt`.
+fn label_ssc(
+    config: &ReproduceConfig,
+    name: &str,
+    poses: &[Iso3],
+    frames: &[usize],
+) -> anyhow::Result<PairSet> {
+    let source = format!("sequence {name} (SSC's pairs)");
+    let generation = PairGeneration::ssc(config.seed);
+    let pairs = generate_frame_pairs(&source, poses, frames, &generation)?;
+    let path = config.out.join("pairs").join("ssc").join(format!("{name}.txt"));
+    if !path.is_file() {
+        write_labelled_pairs(&path, &pairs, &pairs.counts(generation.thresholds, Some(config.seed)))?;
+    }
+    Ok(pairs)
 }
 
 /// The simulator's trajectory source of a simulated run.

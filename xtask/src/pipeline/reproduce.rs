@@ -1,48 +1,55 @@
 //! A reproduction run, the stages in order: check the input, prepare every sequence
-//! (simulate, pairs, graph sets, Scan Context / ISC), train every model, score every
+//! (simulate, pairs, graph sets, Scan Context / ISC / SSC), train every model, score every
 //! network method, drive the odometry and loop-closure runs, then measure and write the
-//! tables, `results.json` and the plots. Every stage reuses what an earlier run left in the
-//! output folder.
+//! tables, `results.json` and the plots. Table 1's methods are measured under three
+//! protocols: the paper's lists (and their revisits only), SSC's pairs and the retrieval
+//! protocol. Every stage reuses what an earlier run left in the output folder.
 
 use super::Progress;
 use super::config::ReproduceConfig;
 use super::graph_sets::{GraphSet, read_graphs};
 use super::log::RunLog;
-use super::measured::{Measured, REVISIT_GAP_FRAMES};
+use super::measured::{Measured, Protocol, REVISIT_GAP_FRAMES};
+use super::measured_retrieval::{RetrievalMeasured, RetrievalSequence};
 use super::models::{OURS, SGPR, model_specs};
 use super::network_scores::{
     NetworkMethod, NetworkSource, load_network, network_methods, score_networks,
 };
 use super::plots::write_plots;
-use super::prepare::{PreparedSequence, Role, prepare_sequence};
+use super::prepare::{PreparedSequence, Role, prepare_sequence, sequence_dir};
 use super::results::{ResultInputs, Results, results};
 use super::scores::scores_or;
 use super::tables::ablation::ablation_table;
 use super::tables::ate::{loop_closure_table, odometry_table};
 use super::tables::geometry::geometry_table;
-use super::tables::max_f1::{per_sequence_table, rows};
+use super::tables::max_f1::{Metric, per_sequence_table, rows};
+use super::tables::retrieval::{retrieval_max_f1_table, retrieval_means_table};
 use super::tables::node_count::node_count_table;
 use super::tables::robustness::robustness_table;
 use super::tables::size_speed::{SIZE_COLUMN, SizeSpeed, size_speed_table};
 use super::train::{model_stem, train_models};
 use super::trajectories::{TrajectoryMeasurement, detection_threshold, measure_trajectories};
 use super::validate::validate;
+use super::descriptors::descriptor_methods;
 use anyhow::Context;
 use burn::tensor::backend::AutodiffBackend;
 use semeval::paper::PaperTables;
+use semeval::ssc_paper::SscTables;
 use semeval::table::Table;
 use semgat::ModelKind;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// Rows of table 1: (the paper's row name, method id).
-const TABLE_1: [(&str, &str); 8] = [
+const TABLE_1: [(&str, &str); 10] = [
     ("Ours", "ours"),
     ("Ours-RN", "ours-rn"),
     ("SGPR", "sgpr"),
     ("SGPR-RN", "sgpr-rn"),
     ("SC", "sc"),
     ("ISC", "isc"),
+    ("SSC", "ssc"),
+    ("SSC-RN", "ssc-rn"),
     ("Ours (released)", "ours-released"),
     ("SGPR (released)", "sgpr-released"),
 ];
@@ -86,6 +93,7 @@ pub fn reproduce<B: AutodiffBackend>(
     // remove the temporary files a killed run left there.
     let _lock = semgraph::lock_output(&config.out)?;
     let paper = PaperTables::embedded()?;
+    let ssc_paper = SscTables::embedded()?;
     let ablation_rows = paper.module_ablation.rows();
     let log = RunLog::new(config.out.join("log.jsonl"));
     let mut seconds = BTreeMap::new();
@@ -135,27 +143,27 @@ pub fn reproduce<B: AutodiffBackend>(
     lap("trajectories")?;
 
     let mut ids: Vec<String> = methods.iter().map(|m| m.id.clone()).collect();
-    for base in ["sc", "isc"] {
-        for suffix in ["", "-rotation", "-occlusion"] {
-            ids.push(format!("{base}{suffix}"));
-        }
-    }
+    ids.extend(descriptor_methods().into_iter().map(|m| m.id));
     let measured = Measured::load(&config.out, &ids, &config.split.test)?;
     let sizes = measure_sizes(config, &tests)?;
     let table_1_rows = rows(&measured, &TABLE_1);
+    let table_1_ids: Vec<String> = table_1_rows.iter().map(|(_, id)| id.clone()).collect();
+    let retrieval = load_retrieval(config, &tests, &table_1_ids)?;
     let kitti = paper.max_f1_semantickitti.grid();
     let main = per_sequence_table(
         "Max F1 per test sequence",
         &measured,
         &table_1_rows,
-        super::measured::Protocol::Standard,
+        Protocol::Standard,
+        Metric::MaxF1,
         Some(&kitti),
     );
     let mut revisits = per_sequence_table(
         "Max F1 per test sequence, revisits only",
         &measured,
         &table_1_rows,
-        super::measured::Protocol::RevisitsOnly,
+        Protocol::RevisitsOnly,
+        Metric::MaxF1,
         None,
     );
     revisits.push_note(format!(
@@ -163,6 +171,32 @@ pub fn reproduce<B: AutodiffBackend>(
          non-revisits. The paper has no such protocol."
     ));
     let mut tables = vec![main.clone(), revisits];
+    for (title, metric, published) in [
+        ("Max F1 per test sequence, SSC's protocol", Metric::MaxF1, &ssc_paper.max_f1),
+        (
+            "Extended precision per test sequence, SSC's protocol",
+            Metric::ExtendedPrecision,
+            &ssc_paper.extended_precision,
+        ),
+    ] {
+        let mut t = per_sequence_table(
+            title,
+            &measured,
+            &table_1_rows,
+            Protocol::Ssc,
+            metric,
+            Some(&published.grid()),
+        );
+        t.push_note(
+            "SSC's protocol: revisits within 3 m more than 50 frames apart, non-revisits \
+             beyond 20 m drawn to 100 times as many. Beside each cell, SSC's published figure \
+             on real SemanticKITTI (Li et al., IROS 2021, Table I; SSC-RN with RangeNet++ \
+             labels).",
+        );
+        tables.push(t);
+    }
+    tables.push(retrieval_max_f1_table(&retrieval, &table_1_rows));
+    tables.push(retrieval_means_table(&retrieval, &table_1_rows));
     for (perturbation, grid, what) in [
         (
             "rotation",
@@ -199,18 +233,18 @@ pub fn reproduce<B: AutodiffBackend>(
         tables.push(loop_closure_table(&trajectories, &paper.loop_closure_ate_m));
     }
 
-    let table_1_ids: Vec<String> = table_1_rows.iter().map(|(_, id)| id.clone()).collect();
     let robustness_bases: Vec<&str> = ROBUSTNESS.iter().map(|(_, b)| *b).collect();
     let results = results(&ResultInputs {
         measured: &measured,
         table_1: &table_1_ids,
+        retrieval: &retrieval,
         robustness: &robustness_bases,
         ablation: &ablation_rows,
         node_counts: &config.budget.node_counts,
         ours: &sizes[0],
         trajectories: &trajectories,
     });
-    write_plots(&config.out, &measured, &table_1_rows)?;
+    write_plots(&config.out, &measured, &retrieval, &table_1_rows)?;
     let json = serde_json::to_string_pretty(&results).context("serialising the results")?;
     semgraph::write_atomic(&config.out.join("results.json"), json.as_bytes())?;
     let markdown = tables_markdown(config, &sequences, &tables);
@@ -223,6 +257,25 @@ pub fn reproduce<B: AutodiffBackend>(
         trajectories,
         seconds,
     })
+}
+
+/// The retrieval runs of `methods` on the test sequences.
+fn load_retrieval(
+    config: &ReproduceConfig,
+    tests: &[&PreparedSequence],
+    methods: &[String],
+) -> anyhow::Result<RetrievalMeasured> {
+    let sequences = tests
+        .iter()
+        .map(|s| {
+            Ok(RetrievalSequence {
+                name: &s.name,
+                frames: &s.frames,
+                poses: sequence_dir(config, &s.name).camera_poses()?,
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    RetrievalMeasured::load(&config.out, methods, &sequences)
 }
 
 /// Size and speed of the paper's model and SGPR, on the first test sequence's graphs.

@@ -1,7 +1,12 @@
 //! `OUT/results.json`: every measured number of the tables under a stable key.
 //!
 //! Keys: `max_f1.<method>.<sequence|mean>` (table 1), `max_f1_revisits.<method>.<sequence|
-//! mean>` (every scored method, and `chance`, revisits only), `robustness.<rotation|
+//! mean>` (every scored method, and `chance`, revisits only), under SSC's protocol
+//! `max_f1_ssc.<method>.<sequence|mean>` and `ep_ssc.<method>.<sequence|mean>` (table 1's
+//! methods, and `chance`), under the retrieval protocol
+//! `retrieval.<method>.<sequence|mean>.<max_f1|recall_at_p100|ep|recall_at_1|recall_at_5|
+//! max_f1_5m|recall_at_1_5m>` (and `retrieval.chance.<sequence|mean>.<max_f1|recall_at_1|
+//! recall_at_5|max_f1_5m|recall_at_1_5m>`, a random candidate), `robustness.<rotation|
 //! occlusion>.<method>.<sequence|mean|CMP>`, `ablation.<row>`, `node_count.<n>`,
 //! `geometry.<bbox|fpfh>`, `model_size_bytes`, `graphs_per_second`, `chance.<sequence>`;
 //! of the trajectory runs `odometry_ate.<system>.<sequence>`,
@@ -10,6 +15,8 @@
 //! Methods are named by their score folders (`ours`, `ours-rn`, `sgpr`, `sc`, `isc`, ...).
 
 use super::measured::{Measured, Protocol};
+use super::measured_retrieval::{RetrievalCell, RetrievalMeasured};
+use super::tables::max_f1::Metric;
 use super::models::{ablation_model, node_count_model};
 use super::tables::geometry;
 use super::tables::size_speed::SizeSpeed;
@@ -20,7 +27,8 @@ use std::collections::BTreeMap;
 /// The results file's content.
 pub type Results = BTreeMap<String, f64>;
 
-/// Per-sequence values and the mean of `method` under `protocol`, as `prefix.<seq>`.
+/// Per-sequence values and the mean of `method`'s max F1 under `protocol`, as
+/// `prefix.<seq>` and `prefix.mean`.
 fn per_sequence(
     results: &mut Results,
     prefix: &str,
@@ -28,13 +36,74 @@ fn per_sequence(
     method: &str,
     protocol: Protocol,
 ) {
+    per_sequence_metric(results, prefix, measured, method, protocol, Metric::MaxF1);
+}
+
+/// [`per_sequence`] of any metric.
+fn per_sequence_metric(
+    results: &mut Results,
+    prefix: &str,
+    measured: &Measured,
+    method: &str,
+    protocol: Protocol,
+    metric: Metric,
+) {
     for s in &measured.sequences {
-        if let Some(v) = measured.max_f1(method, s, protocol) {
-            results.insert(format!("{prefix}.{s}"), v);
+        if let Some(e) = measured.evaluation(method, s, protocol) {
+            results.insert(format!("{prefix}.{s}"), metric.of(e));
         }
     }
-    if let Some(v) = measured.mean_max_f1(method, protocol) {
+    if let Some(v) = measured.mean(method, protocol, |e| metric.of(e)) {
         results.insert(format!("{prefix}.mean"), v);
+    }
+}
+
+/// The retrieval figures of a run, by key.
+const RETRIEVAL_FIGURES: [(&str, fn(&RetrievalCell) -> f64); 7] = [
+    ("max_f1", |c| c.strict.max_f1),
+    ("recall_at_p100", |c| c.strict.recall_at_full_precision),
+    ("ep", |c| c.strict.extended_precision),
+    ("recall_at_1", |c| c.strict.recall_at(1)),
+    ("recall_at_5", |c| c.strict.recall_at(5)),
+    ("max_f1_5m", |c| c.loose.max_f1),
+    ("recall_at_1_5m", |c| c.loose.recall_at(1)),
+];
+
+/// A random candidate's retrieval figures, by key.
+const RETRIEVAL_CHANCE: [(&str, fn(&RetrievalCell) -> f64); 5] = [
+    ("max_f1", |c| c.strict.chance.max_f1),
+    ("recall_at_1", |c| c.strict.chance.recall_at_k[0]),
+    ("recall_at_5", |c| c.strict.chance.recall_at_k[4]),
+    ("max_f1_5m", |c| c.loose.chance.max_f1),
+    ("recall_at_1_5m", |c| c.loose.chance.recall_at_k[0]),
+];
+
+/// The `retrieval.*` keys (see the module documentation).
+fn retrieval_results(r: &mut Results, measured: &RetrievalMeasured, methods: &[String]) {
+    for method in methods {
+        for (key, figure) in RETRIEVAL_FIGURES {
+            for s in &measured.sequences {
+                if let Some(cell) = measured.get(method, s) {
+                    r.insert(format!("retrieval.{method}.{s}.{key}"), figure(cell));
+                }
+            }
+            if let Some(v) = measured.mean(method, figure) {
+                r.insert(format!("retrieval.{method}.mean.{key}"), v);
+            }
+        }
+    }
+    for (key, figure) in RETRIEVAL_CHANCE {
+        let mut values = Vec::new();
+        for s in &measured.sequences {
+            if let Some(cell) = measured.any(s) {
+                r.insert(format!("retrieval.chance.{s}.{key}"), figure(cell));
+                values.push(figure(cell));
+            }
+        }
+        if !values.is_empty() && values.len() == measured.sequences.len() {
+            let mean = values.iter().sum::<f64>() / values.len() as f64;
+            r.insert(format!("retrieval.chance.mean.{key}"), mean);
+        }
     }
 }
 
@@ -44,6 +113,8 @@ pub struct ResultInputs<'a> {
     pub measured: &'a Measured,
     /// Method ids of table 1.
     pub table_1: &'a [String],
+    /// The retrieval runs (of table 1's methods).
+    pub retrieval: &'a RetrievalMeasured,
     /// Method bases of the robustness tables (`ours`, `sgpr`, `sc`, `isc`).
     pub robustness: &'a [&'a str],
     /// The ablation rows.
@@ -74,12 +145,23 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
         let prefix = format!("max_f1_revisits.{method}");
         per_sequence(&mut r, &prefix, m, method, Protocol::RevisitsOnly);
     }
-    for s in &m.sequences {
-        if let Some(v) = m.chance(s, Protocol::Standard) {
-            r.insert(format!("chance.{s}"), v);
+    for method in inputs.table_1 {
+        for (prefix, metric) in [("max_f1_ssc", Metric::MaxF1), ("ep_ssc", Metric::ExtendedPrecision)] {
+            let prefix = format!("{prefix}.{method}");
+            per_sequence_metric(&mut r, &prefix, m, method, Protocol::Ssc, metric);
         }
-        if let Some(v) = m.chance(s, Protocol::RevisitsOnly) {
-            r.insert(format!("max_f1_revisits.chance.{s}"), v);
+    }
+    retrieval_results(&mut r, inputs.retrieval, inputs.table_1);
+    for s in &m.sequences {
+        if let Some(c) = m.chance(s, Protocol::Ssc) {
+            r.insert(format!("max_f1_ssc.chance.{s}"), Metric::MaxF1.of_chance(&c));
+            r.insert(format!("ep_ssc.chance.{s}"), Metric::ExtendedPrecision.of_chance(&c));
+        }
+        if let Some(c) = m.chance(s, Protocol::Standard) {
+            r.insert(format!("chance.{s}"), c.max_f1);
+        }
+        if let Some(c) = m.chance(s, Protocol::RevisitsOnly) {
+            r.insert(format!("max_f1_revisits.chance.{s}"), c.max_f1);
         }
     }
     for perturbation in ["rotation", "occlusion"] {

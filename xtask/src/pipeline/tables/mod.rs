@@ -1,13 +1,15 @@
 //! The paper's place-recognition tables, each from the measurements beside the paper's
-//! numbers, one module per table: max F1 per sequence (both protocols), robustness, the
-//! module ablation, the geometry feature, the node count, model size and speed; and the
-//! odometry and loop-closure ATE tables ([`ate`]).
+//! numbers, one module per table: max F1 per sequence (the paper's, revisits-only and SSC's
+//! protocols), the retrieval protocol's ([`retrieval`]), robustness, the module ablation,
+//! the geometry feature, the node count, model size and speed; and the odometry and
+//! loop-closure ATE tables ([`ate`]).
 
 pub mod ablation;
 pub mod ate;
 pub mod geometry;
 pub mod max_f1;
 pub mod node_count;
+pub mod retrieval;
 pub mod robustness;
 pub mod size_speed;
 

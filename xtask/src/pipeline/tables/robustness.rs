@@ -3,7 +3,7 @@
 //! perturbed mean minus the unperturbed one).
 
 use super::super::measured::{Measured, Protocol};
-use super::max_f1::per_sequence_table;
+use super::max_f1::{Metric, per_sequence_table};
 use semeval::table::{Grid, Table};
 
 /// The robustness table of one perturbation: `rows` are (row name, method id of the
@@ -15,7 +15,14 @@ pub fn robustness_table(
     paper: &Grid,
     base: &Table,
 ) -> Table {
-    let mut t = per_sequence_table(title, measured, rows, Protocol::Standard, Some(paper));
+    let mut t = per_sequence_table(
+        title,
+        measured,
+        rows,
+        Protocol::Standard,
+        Metric::MaxF1,
+        Some(paper),
+    );
     t.push_difference_column("CMP", "mean", base);
     t
 }

@@ -1,0 +1,3 @@
+//! semeval's integration tests, one binary.
+
+mod protocols;
