@@ -68,9 +68,11 @@ impl DescriptorConfig {
     /// The descriptor's own errors.
     pub fn describe(&self, scan: &LabelledScan) -> Result<PlaceDescriptor> {
         Ok(match self {
-            DescriptorConfig::ScanContext(c) => {
-                PlaceDescriptor::ScanContext(ScanContext::new(&scan.scan.xyz, &scan.scan.remission, c)?)
-            }
+            DescriptorConfig::ScanContext(c) => PlaceDescriptor::ScanContext(ScanContext::new(
+                &scan.scan.xyz,
+                &scan.scan.remission,
+                c,
+            )?),
             DescriptorConfig::Semantic { config, classes } => {
                 PlaceDescriptor::Semantic(SemanticScanContext::from_scan(scan, classes, config)?)
             }
@@ -163,7 +165,9 @@ pub fn describe_pair_frames(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Descriptors> {
     options.config.validate()?;
-    check_pair_frames(source, pairs, |frame| missing_input(sequence, frame, options))?;
+    check_pair_frames(source, pairs, |frame| {
+        missing_input(sequence, frame, options)
+    })?;
     describe_checked(sequence, &pair_frames(pairs), options, progress)
 }
 
@@ -181,7 +185,9 @@ pub fn describe_frames(
 ) -> Result<Descriptors> {
     options.config.validate()?;
     let own: Vec<(usize, usize)> = frames.iter().map(|&f| (f, f)).collect();
-    check_pair_frames(source, &own, |frame| missing_input(sequence, frame, options))?;
+    check_pair_frames(source, &own, |frame| {
+        missing_input(sequence, frame, options)
+    })?;
     let mut frames = frames.to_vec();
     frames.sort_unstable();
     frames.dedup();
@@ -189,7 +195,11 @@ pub fn describe_frames(
 }
 
 /// What is missing to describe `frame`, if anything.
-fn missing_input(sequence: &SequenceDir, frame: usize, options: &DescribeOptions) -> Option<String> {
+fn missing_input(
+    sequence: &SequenceDir,
+    frame: usize,
+    options: &DescribeOptions,
+) -> Option<String> {
     let scan = sequence.velodyne(frame);
     if !scan.is_file() {
         return Some(format!("{} does not exist", scan.display()));
@@ -223,7 +233,11 @@ fn describe_checked(
 
 /// The scan of `frame` (with its labels when the descriptor reads them), perturbed as
 /// `options` say.
-fn read_scan(sequence: &SequenceDir, frame: usize, options: &DescribeOptions) -> Result<LabelledScan> {
+fn read_scan(
+    sequence: &SequenceDir,
+    frame: usize,
+    options: &DescribeOptions,
+) -> Result<LabelledScan> {
     let mut labelled = if options.config.needs_labels() {
         sequence.read_frame(frame)?
     } else {
@@ -279,7 +293,10 @@ pub fn retrieve_descriptors(
     let frames: Vec<usize> = descriptors.keys().copied().collect();
     protocol.retrieve(source, &frames, |query, stored| {
         let q = &descriptors[&query];
-        stored.iter().map(|f| q.similarity(&descriptors[f])).collect()
+        stored
+            .iter()
+            .map(|f| q.similarity(&descriptors[f]))
+            .collect()
     })
 }
 
@@ -415,7 +432,8 @@ mod tests {
             semgraph::labels::write_labels(&sequence.labels(frame), &labels).unwrap();
         }
         let options = DescribeOptions::new(DescriptorConfig::semantic_kitti_ssc());
-        let descriptors = describe_frames(&sequence, "00", &[2, 0, 1], &options, &|_, _| {}).unwrap();
+        let descriptors =
+            describe_frames(&sequence, "00", &[2, 0, 1], &options, &|_, _| {}).unwrap();
         assert_eq!(descriptors.keys().copied().collect::<Vec<_>>(), [0, 1, 2]);
         let protocol = RetrievalProtocol {
             min_frame_gap: 1,
@@ -429,10 +447,19 @@ mod tests {
         // Without labels, SSC cannot describe the scan.
         std::fs::remove_file(sequence.labels(1)).unwrap();
         let err = describe_frames(&sequence, "00", &[1], &options, &|_, _| {}).unwrap_err();
-        assert!(err.to_string().contains("000001.label does not exist"), "{err}");
+        assert!(
+            err.to_string().contains("000001.label does not exist"),
+            "{err}"
+        );
         // A Scan Context is not compared with an SSC.
-        let sc = describe_frames(&sequence, "00", &[0], &DescribeOptions::new(ScanContextConfig::scan_context()), &|_, _| {})
-            .unwrap();
+        let sc = describe_frames(
+            &sequence,
+            "00",
+            &[0],
+            &DescribeOptions::new(ScanContextConfig::scan_context()),
+            &|_, _| {},
+        )
+        .unwrap();
         assert!(sc[&0].similarity(&descriptors[&0]).is_err());
     }
 }

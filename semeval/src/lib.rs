@@ -19,9 +19,9 @@ mod plot;
 mod precision_recall;
 pub mod retrieval;
 mod scan_context;
+mod scores_file;
 mod semantic_scan_context;
 pub mod ssc_paper;
-mod scores_file;
 pub mod table;
 
 pub use descriptor_scoring::{
@@ -34,5 +34,5 @@ pub use pair_frames::{FramePair, check_pair_frames, missing_frame, pair_frames};
 pub use plot::{PrFigure, PrSeries};
 pub use precision_recall::{PrCurve, PrPoint};
 pub use scan_context::{Alignment, Channel, ScanContext, ScanContextConfig};
-pub use semantic_scan_context::{PlanarPose, SemanticScanContext, SscConfig, SscGrid, SscMatch};
 pub use scores_file::{SCORES_HEADER, read_scores, scores_from_csv, scores_to_csv, write_scores};
+pub use semantic_scan_context::{PlanarPose, SemanticScanContext, SscConfig, SscGrid, SscMatch};

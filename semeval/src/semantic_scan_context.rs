@@ -65,8 +65,10 @@ pub struct SscGrid {
 
 impl Default for SscGrid {
     /// The paper's settings (section IV-A: `Na = 360`, `Nl = 20`, `Ns = 360`, `Nr = 50`,
-    /// over 50 m as the code's `max_dis`), the code's alignment constants (3 m gate, 100
-    /// iterations, 5 m guard), the yaw refined, points thinned to 10 cm cells.
+    /// over 50 m as the code's `max_dis`), the code's gate and guard (3 m, 5 m), the yaw
+    /// refined, at most 30 iterations (the code's 100 are for its damped translation-only
+    /// steps; rigid steps settle in a few, and scans of two places never do), points thinned
+    /// to 10 cm cells.
     fn default() -> Self {
         SscGrid {
             rings: 50,
@@ -75,7 +77,7 @@ impl Default for SscGrid {
             projection_sectors: 360,
             search_window: 20,
             match_gate: 3.0,
-            iterations: 100,
+            iterations: 30,
             max_translation: 5.0,
             refine_yaw: true,
             cell: 0.1,
@@ -190,6 +192,62 @@ struct Kept {
     priority: u8,
 }
 
+/// Kept points, one array per field, so that moving and binning them runs on whole SIMD
+/// registers.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Points {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    priority: Vec<u8>,
+}
+
+impl Points {
+    fn from_kept(kept: &[Kept]) -> Points {
+        Points {
+            x: kept.iter().map(|k| k.x).collect(),
+            y: kept.iter().map(|k| k.y).collect(),
+            priority: kept.iter().map(|k| k.priority).collect(),
+        }
+    }
+
+    /// Puts every point, moved by `pose`, into its bin of the grid `g`, keeping the highest
+    /// priority.
+    fn bin_into(&self, g: &SscGrid, pose: &PlanarPose, bins: &mut [u8]) {
+        let (sin, cos) = pose.yaw.sin_cos();
+        let [tx, ty] = pose.translation;
+        let ring_scale = g.rings as f32 / g.max_range;
+        let sector_scale = g.sectors as f32 / (2.0 * PI);
+        let max_range_sq = g.max_range * g.max_range;
+        // Clamped as floats, converted to i32 (which SSE converts 4 at a time).
+        let (last_ring, last_sector) = ((g.rings - 1) as f32, (g.sectors - 1) as f32);
+        let sectors = g.sectors as i32;
+        let outside = bins.len() as i32;
+        // Bin indices first, in a loop without branches, then the scattered maxima.
+        let n = self.x.len();
+        let (xs, ys) = (&self.x[..n], &self.y[..n]);
+        let mut index = vec![0i32; n];
+        for k in 0..n {
+            let (x, y) = (xs[k], ys[k]);
+            let (u, v) = (cos * x - sin * y + tx, sin * x + cos * y + ty);
+            let r2 = u * u + v * v;
+            let ring = (r2.sqrt() * ring_scale).min(last_ring) as i32;
+            let sector = ((atan2(v, u) + PI) * sector_scale)
+                .max(0.0)
+                .min(last_sector) as i32;
+            index[k] = if r2 < max_range_sq {
+                ring * sectors + sector
+            } else {
+                outside
+            };
+        }
+        for (&k, &p) in index.iter().zip(&self.priority) {
+            if let Some(bin) = bins.get_mut(k as usize) {
+                *bin = (*bin).max(p);
+            }
+        }
+    }
+}
+
 /// The relative planar pose of an alignment: the second scan moved by it lies on the
 /// first (`p' = R(yaw) p + t`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -218,8 +276,10 @@ pub struct SemanticScanContext {
     bins: Vec<u8>,
     /// One per projection sector.
     projection: Vec<Projected>,
+    /// The projection sectors that hold a point, ascending.
+    occupied: Vec<usize>,
     /// Points that can fall in the grid once moved by at most the translation guard.
-    points: Vec<Kept>,
+    points: Points,
 }
 
 impl SemanticScanContext {
@@ -271,13 +331,21 @@ impl SemanticScanContext {
                 points.push(Kept { x, y, priority });
             }
         }
-        let points = thin(points, g.cell);
+        let points = Points::from_kept(&thin(points, g.cell));
         let mut bins = vec![0u8; g.rings * g.sectors];
-        bin_points(&g, points.iter().map(|k| (k.x, k.y, k.priority)), &mut bins);
+        let still = PlanarPose {
+            yaw: 0.0,
+            translation: [0.0, 0.0],
+        };
+        points.bin_into(&g, &still, &mut bins);
+        let occupied = (0..projection.len())
+            .filter(|&j| projection[j].range > 0.0)
+            .collect();
         Ok(SemanticScanContext {
             grid: g,
             bins,
             projection,
+            occupied,
             points,
         })
     }
@@ -351,10 +419,8 @@ impl SemanticScanContext {
             let [tx, ty] = pose.translation;
             let moved = |b: &Projected| [b.x * cos - b.y * sin + tx, b.x * sin + b.y * cos + ty];
             matches.clear();
-            for (j, a) in self.projection.iter().enumerate() {
-                if a.range <= 0.0 {
-                    continue;
-                }
+            for &j in &self.occupied {
+                let a = &self.projection[j];
                 let mut best: Option<(f32, [f32; 2])> = None;
                 for offset in 0..g.search_window {
                     let b = &other[(j + shift + offset + n - half % n) % n];
@@ -378,7 +444,10 @@ impl SemanticScanContext {
                 damped_mean_step(&matches)
             };
             pose = step.after(pose);
-            if step.translation[0].abs() < 1e-5 && step.translation[1].abs() < 1e-5 && step.yaw.abs() < 1e-6 {
+            if step.translation[0].abs() < 1e-5
+                && step.translation[1].abs() < 1e-5
+                && step.yaw.abs() < 1e-6
+            {
                 break;
             }
         }
@@ -393,14 +462,8 @@ impl SemanticScanContext {
     /// As [`SemanticScanContext::align`].
     pub fn compare(&self, other: &SemanticScanContext) -> Result<SscMatch> {
         let pose = self.align(other)?;
-        let (sin, cos) = pose.yaw.sin_cos();
-        let [tx, ty] = pose.translation;
         let mut moved = vec![0u8; self.bins.len()];
-        let points = other
-            .points
-            .iter()
-            .map(|k| (k.x * cos - k.y * sin + tx, k.x * sin + k.y * cos + ty, k.priority));
-        bin_points(&self.grid, points, &mut moved);
+        other.points.bin_into(&self.grid, &pose, &mut moved);
         let (mut same, mut occupied) = (0usize, 0usize);
         for (&a, &b) in self.bins.iter().zip(&moved) {
             if a != 0 || b != 0 {
@@ -442,7 +505,13 @@ impl PlanarPose {
 /// the least-squares sense (2-D Kabsch: the angle from the centred cross and dot sums).
 fn rigid_step(matches: &[([f32; 2], [f32; 2])]) -> PlanarPose {
     let n = matches.len() as f64;
-    let mean = |k: usize, c: usize| matches.iter().map(|m| f64::from([m.0, m.1][k][c])).sum::<f64>() / n;
+    let mean = |k: usize, c: usize| {
+        matches
+            .iter()
+            .map(|m| f64::from([m.0, m.1][k][c]))
+            .sum::<f64>()
+            / n
+    };
     let (qx, qy, px, py) = (mean(0, 0), mean(0, 1), mean(1, 0), mean(1, 1));
     let (mut dot, mut cross) = (0.0, 0.0);
     for (q, p) in matches {
@@ -456,7 +525,10 @@ fn rigid_step(matches: &[([f32; 2], [f32; 2])]) -> PlanarPose {
     #[allow(clippy::cast_possible_truncation)] // metres and radians of a scan
     PlanarPose {
         yaw: yaw as f32,
-        translation: [(qx - (cos * px - sin * py)) as f32, (qy - (sin * px + cos * py)) as f32],
+        translation: [
+            (qx - (cos * px - sin * py)) as f32,
+            (qy - (sin * px + cos * py)) as f32,
+        ],
     }
 }
 
@@ -464,9 +536,9 @@ fn rigid_step(matches: &[([f32; 2], [f32; 2])]) -> PlanarPose {
 /// one more than their count.
 fn damped_mean_step(matches: &[([f32; 2], [f32; 2])]) -> PlanarPose {
     let count = (matches.len() + 1) as f32;
-    let (sx, sy) = matches
-        .iter()
-        .fold((0.0f32, 0.0f32), |(sx, sy), (q, p)| (sx + q[0] - p[0], sy + q[1] - p[1]));
+    let (sx, sy) = matches.iter().fold((0.0f32, 0.0f32), |(sx, sy), (q, p)| {
+        (sx + q[0] - p[0], sy + q[1] - p[1])
+    });
     PlanarPose {
         yaw: 0.0,
         translation: [sx / count, sy / count],
@@ -476,22 +548,29 @@ fn damped_mean_step(matches: &[([f32; 2], [f32; 2])]) -> PlanarPose {
 /// The sector of a point among `sectors` over 360 degrees, counted from azimuth -180
 /// degrees as the reference code does (`floor((atan2(y, x) + pi) / step)`).
 fn sector_of(x: f32, y: f32, sectors: usize) -> usize {
-    let scaled = (y.atan2(x) + PI) / (2.0 * PI) * sectors as f32;
+    let scaled = (atan2(y, x) + PI) / (2.0 * PI) * sectors as f32;
     (scaled as usize).min(sectors - 1)
 }
 
-/// Puts each point `(x, y, priority)` into its bin, keeping the highest priority.
-fn bin_points(g: &SscGrid, points: impl Iterator<Item = (f32, f32, u8)>, bins: &mut [u8]) {
-    let ring_scale = g.rings as f32 / g.max_range;
-    for (x, y, priority) in points {
-        let range = x.hypot(y);
-        if range >= g.max_range {
-            continue;
-        }
-        let ring = ((range * ring_scale) as usize).min(g.rings - 1);
-        let bin = &mut bins[ring * g.sectors + sector_of(x, y, g.sectors)];
-        *bin = (*bin).max(priority);
-    }
+/// `atan2(y, x)` to within 3e-6 radians (a 1-degree sector is 0.017; a point that close to
+/// a sector border may land on its other side, in every scan alike), without branches so
+/// that it runs on SIMD registers: a minimax polynomial of `atan` on [0, 1] (error 1.7e-6),
+/// then the octant (0 for the origin).
+fn atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    let a = if hi > 0.0 { lo / hi } else { 0.0 };
+    let s = a * a;
+    let mut p = -0.011_721_2;
+    p = p * s + 0.052_653_32;
+    p = p * s - 0.116_432_87;
+    p = p * s + 0.193_543_46;
+    p = p * s - 0.332_623_47;
+    p = p * s + 0.999_977_26;
+    let r = a * p;
+    let r = if ay > ax { PI / 2.0 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
+    if y < 0.0 { -r } else { r }
 }
 
 /// The yaw step between two projections (Eq. 2-3): the shift `i` that minimises
@@ -502,7 +581,11 @@ fn yaw_shift(a: &[Projected], b: &[Projected]) -> usize {
     let rb: Vec<f32> = b.iter().chain(b).map(|p| p.range).collect();
     let mut best = (f32::INFINITY, 0);
     for i in 0..n {
-        let cost: f32 = ra.iter().zip(&rb[i..i + n]).map(|(x, y)| (x - y).abs()).sum();
+        let cost: f32 = ra
+            .iter()
+            .zip(&rb[i..i + n])
+            .map(|(x, y)| (x - y).abs())
+            .sum();
         if cost < best.0 {
             best = (cost, i);
         }
@@ -576,12 +659,22 @@ mod tests {
             }
         }
         for _ in 0..60 {
-            let (u, v) = (rng.random_range(-70.0..90.0), rng.random_range(-10.0f32..10.0));
+            let (u, v) = (
+                rng.random_range(-70.0..90.0),
+                rng.random_range(-10.0f32..10.0),
+            );
             let v = v + 2.0 * v.signum();
             let class = [TRUNK, POLE, SIGN][rng.random_range(0..3)];
             for k in 0..40 {
                 let a = k as f32 * 0.157;
-                world.push(([u + 0.15 * a.cos(), v + 0.15 * a.sin(), -1.5 + 0.1 * k as f32], class));
+                world.push((
+                    [
+                        u + 0.15 * a.cos(),
+                        v + 0.15 * a.sin(),
+                        -1.5 + 0.1 * k as f32,
+                    ],
+                    class,
+                ));
             }
             if class == TRUNK {
                 for _ in 0..400 {
@@ -616,15 +709,33 @@ mod tests {
         let config = SscConfig::semantic_kitti();
         // Range 5.5 m (ring 5 of 1 m rings) at azimuth 90 degrees: sector 270 counted from
         // -180 degrees. A pole beats the road there; a car fills nothing; beyond 50 m is out.
-        let xyz = [[0.0, 5.5, -1.7], [0.0, 5.5, 0.0], [5.5, 0.0, 0.0], [0.0, 51.0, 0.0]];
+        let xyz = [
+            [0.0, 5.5, -1.7],
+            [0.0, 5.5, 0.0],
+            [5.5, 0.0, 0.0],
+            [0.0, 51.0, 0.0],
+        ];
         let classes = [ROAD, POLE, CAR, BUILDING];
         let ssc = SemanticScanContext::new(&xyz, &classes, &config).unwrap();
         assert_eq!(ssc.bin(5, 270), 18);
         assert_eq!(ssc.bin(5, 180), 0);
         assert_eq!(ssc.bins.iter().filter(|&&b| b != 0).count(), 1);
+        // The fast arctangent is within 3e-6 rad everywhere, the axes and the origin too.
+        for k in 0..3600 {
+            let a = (k as f32 * 0.1 - 180.0).to_radians();
+            for r in [0.01f32, 1.0, 49.0] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                assert!((atan2(y, x) - y.atan2(x)).abs() < 3e-6, "{a} {r}");
+            }
+        }
+        assert_eq!(atan2(0.0, 0.0), 0.0);
         // The projection keeps the nearest representative point of a sector.
-        let two = SemanticScanContext::new(&[[0.0, 9.0, 0.0], [0.0, 4.0, 0.0]], &[BUILDING, TRUNK], &config)
-            .unwrap();
+        let two = SemanticScanContext::new(
+            &[[0.0, 9.0, 0.0], [0.0, 4.0, 0.0]],
+            &[BUILDING, TRUNK],
+            &config,
+        )
+        .unwrap();
         assert_eq!(two.projection[270].range, 4.0);
     }
 
@@ -667,10 +778,17 @@ mod tests {
         let config = SscConfig::semantic_kitti();
         let here = describe(&street(0.0, 0.0, 0.0), &config);
         assert_eq!(here.similarity(&here).unwrap(), 1.0);
-        let far = here.similarity(&describe(&street(20.0, 0.0, 0.0), &config)).unwrap();
+        let far = here
+            .similarity(&describe(&street(20.0, 0.0, 0.0), &config))
+            .unwrap();
         for yaw in [23.6f32, 180.0, -97.3] {
-            let turned = here.compare(&describe(&street(0.0, 0.0, yaw), &config)).unwrap();
-            assert!(turned.score > 0.85 && turned.score > far + 0.15, "yaw {yaw}: {turned:?}, far {far}");
+            let turned = here
+                .compare(&describe(&street(0.0, 0.0, yaw), &config))
+                .unwrap();
+            assert!(
+                turned.score > 0.85 && turned.score > far + 0.15,
+                "yaw {yaw}: {turned:?}, far {far}"
+            );
         }
     }
 
@@ -678,8 +796,12 @@ mod tests {
     fn a_scan_shifted_by_a_metre_is_aligned_and_beats_one_20_m_away() {
         let config = SscConfig::semantic_kitti();
         let here = describe(&street(0.0, 0.0, 0.0), &config);
-        let shifted = here.compare(&describe(&street(1.0, 0.0, 0.0), &config)).unwrap();
-        let far = here.compare(&describe(&street(20.0, 0.0, 0.0), &config)).unwrap();
+        let shifted = here
+            .compare(&describe(&street(1.0, 0.0, 0.0), &config))
+            .unwrap();
+        let far = here
+            .compare(&describe(&street(20.0, 0.0, 0.0), &config))
+            .unwrap();
         assert!(shifted.score > far.score + 0.2, "{shifted:?} vs {far:?}");
         // The scan taken 1 m ahead sees the world 1 m behind: moved by +1 m in x.
         let [tx, ty] = shifted.pose.translation;
@@ -688,7 +810,9 @@ mod tests {
         let mut unaligned = config.clone();
         unaligned.grid.iterations = 0;
         let a = describe(&street(0.0, 0.0, 0.0), &unaligned);
-        let raw = a.compare(&describe(&street(1.0, 0.0, 0.0), &unaligned)).unwrap();
+        let raw = a
+            .compare(&describe(&street(1.0, 0.0, 0.0), &unaligned))
+            .unwrap();
         assert!(raw.score < shifted.score, "{raw:?} vs {shifted:?}");
     }
 
@@ -704,7 +828,10 @@ mod tests {
         };
         for (x, yaw) in [(1.5, 10.0), (2.5, 170.0), (25.0, 0.0)] {
             let (a, b) = (score(&exact, x, yaw), score(&thinned, x, yaw));
-            assert!((a - b).abs() < 0.03, "{x} m, {yaw} deg: exact {a}, thinned {b}");
+            assert!(
+                (a - b).abs() < 0.03,
+                "{x} m, {yaw} deg: exact {a}, thinned {b}"
+            );
         }
     }
 
@@ -731,7 +858,12 @@ mod tests {
         // Empty scans: nothing in common, score 0; non-finite points and unknown classes are
         // left out.
         assert_eq!(a.similarity(&a).unwrap(), 0.0);
-        let odd = SemanticScanContext::new(&[[f32::NAN, 1.0, 0.0], [3.0, 0.0, 0.0]], &[POLE, 200], &config).unwrap();
+        let odd = SemanticScanContext::new(
+            &[[f32::NAN, 1.0, 0.0], [3.0, 0.0, 0.0]],
+            &[POLE, 200],
+            &config,
+        )
+        .unwrap();
         assert_eq!(odd.similarity(&odd).unwrap(), 0.0);
     }
 }

@@ -34,9 +34,20 @@ impl SscTables {
         };
         let tables: SscTables =
             serde_json::from_str(SSC_TABLES_JSON).map_err(|e| error(e.to_string()))?;
-        for (name, table) in [("max_f1", &tables.max_f1), ("extended_precision", &tables.extended_precision)] {
-            if let Some((row, v)) = table.rows.iter().find(|(_, v)| v.len() != table.columns.len()) {
-                return Err(error(format!("{name}.{row}: {} values for {} columns", v.len(), table.columns.len())));
+        for (name, table) in [
+            ("max_f1", &tables.max_f1),
+            ("extended_precision", &tables.extended_precision),
+        ] {
+            if let Some((row, v)) = table
+                .rows
+                .iter()
+                .find(|(_, v)| v.len() != table.columns.len())
+            {
+                return Err(error(format!(
+                    "{name}.{row}: {} values for {} columns",
+                    v.len(),
+                    table.columns.len()
+                )));
             }
         }
         Ok(tables)
@@ -57,7 +68,10 @@ mod tests {
                 let (mean, sequences) = values.split_last().unwrap();
                 let computed = sequences.iter().sum::<f64>() / sequences.len() as f64;
                 // Published to three decimals.
-                assert!((computed - mean).abs() <= 0.0011, "{row}: {computed} against {mean}");
+                assert!(
+                    (computed - mean).abs() <= 0.0011,
+                    "{row}: {computed} against {mean}"
+                );
             }
         }
     }

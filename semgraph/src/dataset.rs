@@ -103,7 +103,11 @@ pub fn frame_files(dir: &Path, extension: &str) -> Result<Vec<usize>> {
         let frame = name
             .to_str()
             .and_then(|n| n.strip_suffix(extension)?.strip_suffix('.'))
-            .and_then(|stem| stem.parse::<usize>().ok().filter(|n| format!("{n:06}") == stem));
+            .and_then(|stem| {
+                stem.parse::<usize>()
+                    .ok()
+                    .filter(|n| format!("{n:06}") == stem)
+            });
         frames.extend(frame);
     }
     frames.sort_unstable();

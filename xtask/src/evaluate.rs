@@ -55,6 +55,9 @@ pub struct Args {
     /// The retrieval protocol's gap: frame `i` searches the frames at most `i - gap`.
     #[arg(long, default_value_t = 50)]
     min_frame_gap: usize,
+    /// The retrieval protocol's candidates kept per query (recall@k up to this k).
+    #[arg(long, default_value_t = 5)]
+    top_k: usize,
     /// The sequence's graph folder, `NNNNNN.json` a frame (e.g. `data/graphs/08` as written
     /// by `xtask graphs --out data/graphs`).
     #[arg(long)]
@@ -137,6 +140,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (Protocol::Pairs, None) => bail!("--protocol pairs needs --pairs"),
         (Protocol::Retrieval, _) => Target::Retrieval(RetrievalProtocol {
             min_frame_gap: args.min_frame_gap,
+            top_k: args.top_k,
             ..RetrievalProtocol::default()
         }),
     };

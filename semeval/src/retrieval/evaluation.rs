@@ -1,6 +1,6 @@
 //! How a detector did under the retrieval protocol, beside a random candidate.
 
-use super::protocol::{Retrieved, RetrievalProtocol};
+use super::protocol::{RetrievalProtocol, Retrieved};
 use crate::precision_recall::PrCurve;
 use crate::{Error, Result};
 use semgraph::math::Iso3;
@@ -312,12 +312,19 @@ mod tests {
         assert!(close(e.chance.recall_at_k[4], 1.0));
 
         // At 30 m every query is a revisit query.
-        let wide = RetrievalEvaluation::new("line", &retrieved, &frames, &poses, &protocol.with_radius(30.0))
-            .unwrap();
+        let wide = RetrievalEvaluation::new(
+            "line",
+            &retrieved,
+            &frames,
+            &poses,
+            &protocol.with_radius(30.0),
+        )
+        .unwrap();
         assert_eq!(wide.revisit_queries, 5);
         // A query that is not one (frame 2 has no stored frame 3 back).
-        let err = RetrievalEvaluation::new("line", &[query(2, &[(0, 1.0)])], &frames, &poses, &protocol)
-            .unwrap_err();
+        let err =
+            RetrievalEvaluation::new("line", &[query(2, &[(0, 1.0)])], &frames, &poses, &protocol)
+                .unwrap_err();
         assert!(err.to_string().contains("not a query"), "{err}");
         let none = RetrievalEvaluation::new("line", &retrieved[..1], &frames, &poses, &protocol);
         assert!(matches!(none, Err(Error::OneClass { .. })), "{none:?}");

@@ -13,7 +13,13 @@ pub fn retrieved_to_csv(retrieved: &[Retrieved]) -> String {
     let mut text = format!("{RETRIEVED_HEADER}\n");
     for r in retrieved {
         for (rank, c) in r.candidates.iter().enumerate() {
-            text.push_str(&format!("{},{},{},{}\n", r.query, rank + 1, c.frame, c.score));
+            text.push_str(&format!(
+                "{},{},{},{}\n",
+                r.query,
+                rank + 1,
+                c.frame,
+                c.score
+            ));
         }
     }
     text
@@ -68,7 +74,11 @@ pub fn retrieved_from_csv(path: &Path, text: &str) -> Result<Vec<Retrieved>> {
             s.parse::<usize>()
                 .map_err(|e| parse_error(n + 1, format!("{what} `{s}`: {e}")))
         };
-        let (query, rank, frame) = (number("query", query)?, number("rank", rank)?, number("candidate", frame)?);
+        let (query, rank, frame) = (
+            number("query", query)?,
+            number("rank", rank)?,
+            number("candidate", frame)?,
+        );
         let score: f64 = score
             .parse()
             .map_err(|e| parse_error(n + 1, format!("score `{score}`: {e}")))?;
@@ -90,7 +100,10 @@ pub fn retrieved_from_csv(path: &Path, text: &str) -> Result<Vec<Retrieved>> {
             _ => {
                 return Err(parse_error(
                     n + 1,
-                    format!("query {query}: rank {rank} does not follow its rank {}", rank - 1),
+                    format!(
+                        "query {query}: rank {rank} does not follow its rank {}",
+                        rank - 1
+                    ),
                 ));
             }
         }
@@ -117,17 +130,30 @@ mod tests {
             Retrieved {
                 query: 60,
                 candidates: vec![
-                    Candidate { frame: 3, score: 0.1 + 0.2 },
-                    Candidate { frame: 0, score: 0.25 },
+                    Candidate {
+                        frame: 3,
+                        score: 0.1 + 0.2,
+                    },
+                    Candidate {
+                        frame: 0,
+                        score: 0.25,
+                    },
                 ],
             },
             Retrieved {
                 query: 61,
-                candidates: vec![Candidate { frame: 4, score: -1e-300 }],
+                candidates: vec![Candidate {
+                    frame: 4,
+                    score: -1e-300,
+                }],
             },
         ];
         let text = retrieved_to_csv(&retrieved);
-        assert!(text.starts_with("query,rank,candidate,score\n60,1,3,0.30000000000000004\n60,2,0,0.25\n"));
+        assert!(
+            text.starts_with(
+                "query,rank,candidate,score\n60,1,3,0.30000000000000004\n60,2,0,0.25\n"
+            )
+        );
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("r/00.csv");
         write_retrieved(&path, &retrieved).unwrap();
@@ -139,9 +165,18 @@ mod tests {
                 .unwrap_err()
                 .to_string()
         };
-        assert_eq!(bad("60,2,3,0.5\n"), "00.csv:2: query 60: rank 2 does not follow its rank 1");
-        assert_eq!(bad("60,1,3,0.5\n60,2,4,0.6\n"), "00.csv:3: query 60: rank 2 scores above rank 1");
-        assert_eq!(bad("60,1,x,0.5\n").split(':').take(3).collect::<Vec<_>>(), ["00.csv", "2", " candidate `x`"]);
+        assert_eq!(
+            bad("60,2,3,0.5\n"),
+            "00.csv:2: query 60: rank 2 does not follow its rank 1"
+        );
+        assert_eq!(
+            bad("60,1,3,0.5\n60,2,4,0.6\n"),
+            "00.csv:3: query 60: rank 2 scores above rank 1"
+        );
+        assert_eq!(
+            bad("60,1,x,0.5\n").split(':').take(3).collect::<Vec<_>>(),
+            ["00.csv", "2", " candidate `x`"]
+        );
         assert!(retrieved_from_csv(p, "60,1,3,0.5\n").is_err());
     }
 }

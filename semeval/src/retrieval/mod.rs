@@ -11,5 +11,7 @@ mod file;
 mod protocol;
 
 pub use evaluation::{RetrievalChance, RetrievalEvaluation};
-pub use file::{RETRIEVED_HEADER, read_retrieved, retrieved_from_csv, retrieved_to_csv, write_retrieved};
-pub use protocol::{Candidate, Retrieved, RetrievalProtocol};
+pub use file::{
+    RETRIEVED_HEADER, read_retrieved, retrieved_from_csv, retrieved_to_csv, write_retrieved,
+};
+pub use protocol::{Candidate, RetrievalProtocol, Retrieved};

@@ -78,7 +78,9 @@ impl RetrievalProtocol {
         F: Fn(usize, &[usize]) -> Result<Vec<f64>> + Sync,
     {
         if self.top_k == 0 {
-            return Err(Error::Config("a retrieval keeps at least 1 candidate".into()));
+            return Err(Error::Config(
+                "a retrieval keeps at least 1 candidate".into(),
+            ));
         }
         if frames.windows(2).any(|w| w[0] >= w[1]) {
             return Err(Error::Config(format!(
@@ -122,7 +124,8 @@ fn best(frames: &[usize], scores: &[f64], k: usize) -> Vec<Candidate> {
         .zip(scores)
         .map(|(&frame, &score)| Candidate { frame, score })
         .collect();
-    let order = |a: &Candidate, b: &Candidate| b.score.total_cmp(&a.score).then(a.frame.cmp(&b.frame));
+    let order =
+        |a: &Candidate, b: &Candidate| b.score.total_cmp(&a.score).then(a.frame.cmp(&b.frame));
     if ranked.len() > k {
         ranked.select_nth_unstable_by(k - 1, order);
         ranked.truncate(k);
@@ -158,14 +161,24 @@ mod tests {
             .retrieve("line", &frames, |q, stored| {
                 Ok(stored
                     .iter()
-                    .map(|&j| if q == 4 { 0.5 } else { 1.0 / (1.0 + (q as f64 - 2.0 * j as f64).abs()) })
+                    .map(|&j| {
+                        if q == 4 {
+                            0.5
+                        } else {
+                            1.0 / (1.0 + (q as f64 - 2.0 * j as f64).abs())
+                        }
+                    })
                     .collect())
             })
             .unwrap();
         let queries: Vec<usize> = retrieved.iter().map(|r| r.query).collect();
         assert_eq!(queries, [2, 3, 4]);
         let top = |q: usize| -> Vec<usize> {
-            retrieved[q - 2].candidates.iter().map(|c| c.frame).collect()
+            retrieved[q - 2]
+                .candidates
+                .iter()
+                .map(|c| c.frame)
+                .collect()
         };
         assert_eq!(top(2), [0]);
         assert_eq!(top(3), [1, 0]);
@@ -173,9 +186,18 @@ mod tests {
         let err = protocol
             .retrieve("line", &frames, |_, _| Ok(vec![f64::NAN]))
             .unwrap_err();
-        assert!(matches!(err, Error::NonFiniteScore { i: 2, j: 0, .. }), "{err}");
-        let err = protocol.retrieve("line", &frames, |_, _| Ok(vec![])).unwrap_err();
+        assert!(
+            matches!(err, Error::NonFiniteScore { i: 2, j: 0, .. }),
+            "{err}"
+        );
+        let err = protocol
+            .retrieve("line", &frames, |_, _| Ok(vec![]))
+            .unwrap_err();
         assert!(matches!(err, Error::ScoreCount { .. }), "{err}");
-        assert!(protocol.retrieve("line", &[3, 1], |_, s| Ok(vec![0.0; s.len()])).is_err());
+        assert!(
+            protocol
+                .retrieve("line", &[3, 1], |_, s| Ok(vec![0.0; s.len()]))
+                .is_err()
+        );
     }
 }

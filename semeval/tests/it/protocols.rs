@@ -33,7 +33,12 @@ fn the_ssc_pairs_of_two_laps_are_the_twins_and_a_hundred_times_as_many_negatives
     let poses = two_laps();
     let set = generate_pairs(&poses, &PairGeneration::ssc(1));
     let twins: Vec<(usize, usize)> = (0..100).map(|k| (k, k + 100)).collect();
-    let revisits: Vec<(usize, usize)> = set.pairs.iter().filter(|p| p.positive).map(|p| (p.i, p.j)).collect();
+    let revisits: Vec<(usize, usize)> = set
+        .pairs
+        .iter()
+        .filter(|p| p.positive)
+        .map(|p| (p.i, p.j))
+        .collect();
     assert_eq!(revisits, twins);
     assert_eq!(set.negatives(), 10_000);
     let score = |f: &dyn Fn(usize, usize) -> f64| -> Evaluation {
@@ -52,7 +57,11 @@ fn the_ssc_pairs_of_two_laps_are_the_twins_and_a_hundred_times_as_many_negatives
     // The oracle ranks every revisit first: max F1, recall at precision 1 and EP all 1.
     let perfect = score(&|i, j| oracle(&poses, i, j));
     assert_eq!(
-        (perfect.max_f1, perfect.recall_at_full_precision, perfect.extended_precision),
+        (
+            perfect.max_f1,
+            perfect.recall_at_full_precision,
+            perfect.extended_precision
+        ),
         (1.0, 1.0, 1.0)
     );
     // A constant score: the chance level, p = 1/101, max F1 2p / (1 + p) = 1/51, EP 1/202.
@@ -62,7 +71,13 @@ fn the_ssc_pairs_of_two_laps_are_the_twins_and_a_hundred_times_as_many_negatives
     assert!((constant.extended_precision - 1.0 / 202.0).abs() < 1e-12);
     // The oracle's order reversed for the second half of the twins: half the revisits
     // below every non-revisit. Max F1 at recall 1/2 and precision 1: 2/3.
-    let half = score(&|i, j| if j >= 150 && j - i == 100 { -1.0 } else { oracle(&poses, i, j) });
+    let half = score(&|i, j| {
+        if j >= 150 && j - i == 100 {
+            -1.0
+        } else {
+            oracle(&poses, i, j)
+        }
+    });
     assert!((half.max_f1 - 2.0 / 3.0).abs() < 1e-12, "{half:?}");
     assert!((half.extended_precision - 0.75).abs() < 1e-12);
 }
@@ -74,7 +89,9 @@ fn a_retrieval_run_over_two_laps_has_its_closed_form_metrics() {
     let protocol = RetrievalProtocol::default();
     let run = |f: &(dyn Fn(usize, usize) -> f64 + Sync)| {
         let retrieved = protocol
-            .retrieve("two laps", &frames, |q, stored| Ok(stored.iter().map(|&j| f(q, j)).collect()))
+            .retrieve("two laps", &frames, |q, stored| {
+                Ok(stored.iter().map(|&j| f(q, j)).collect())
+            })
             .unwrap();
         RetrievalEvaluation::new("two laps", &retrieved, &frames, &poses, &protocol).unwrap()
     };
@@ -104,6 +121,12 @@ fn a_retrieval_run_over_two_laps_has_its_closed_form_metrics() {
             0.0
         }
     });
-    assert_eq!((off_by_one.recall_at(1), off_by_one.recall_at(2)), (0.0, 1.0));
-    assert_eq!((off_by_one.max_f1, off_by_one.extended_precision), (0.0, 0.0));
+    assert_eq!(
+        (off_by_one.recall_at(1), off_by_one.recall_at(2)),
+        (0.0, 1.0)
+    );
+    assert_eq!(
+        (off_by_one.max_f1, off_by_one.extended_precision),
+        (0.0, 0.0)
+    );
 }

@@ -96,23 +96,30 @@ pub fn score_descriptors(
     progress: Progress,
 ) -> anyhow::Result<()> {
     for method in descriptor_methods() {
-        score_sequence(&config.out, &method.id, sequence, method.true_loops(), |frames| {
-            let options = DescribeOptions {
-                perturbation: method.set.perturbation(),
-                seed: config.seed,
-                jobs: config.jobs,
-                ..DescribeOptions::new(method.config.clone())
-            };
-            let scans = match method.set {
-                GraphSet::Predicted => dir.clone().with_labels_dir(PREDICTIONS_DIR),
-                _ => dir.clone(),
-            };
-            let stage = format!("{} {}", method.id, sequence.name);
-            let descriptors = describe_frames(&scans, &sequence.source, frames, &options, &|d, t| {
-                progress(&stage, d, t)
-            })?;
-            Ok(DescriptorCache(descriptors))
-        })?;
+        score_sequence(
+            &config.out,
+            &method.id,
+            sequence,
+            method.true_loops(),
+            |frames| {
+                let options = DescribeOptions {
+                    perturbation: method.set.perturbation(),
+                    seed: config.seed,
+                    jobs: config.jobs,
+                    ..DescribeOptions::new(method.config.clone())
+                };
+                let scans = match method.set {
+                    GraphSet::Predicted => dir.clone().with_labels_dir(PREDICTIONS_DIR),
+                    _ => dir.clone(),
+                };
+                let stage = format!("{} {}", method.id, sequence.name);
+                let descriptors =
+                    describe_frames(&scans, &sequence.source, frames, &options, &|d, t| {
+                        progress(&stage, d, t)
+                    })?;
+                Ok(DescriptorCache(descriptors))
+            },
+        )?;
     }
     Ok(())
 }

@@ -11,8 +11,7 @@ use rayon::prelude::*;
 use semeval::retrieval::{RetrievalEvaluation, RetrievalProtocol, Retrieved, write_retrieved};
 use semeval::{
     DescribeOptions, Evaluation, ScoredPair, check_classes, check_pair_frames, describe_frames,
-    describe_pair_frames, pair_frames, retrieve_descriptors, score_descriptor_pairs,
-    write_scores,
+    describe_pair_frames, pair_frames, retrieve_descriptors, score_descriptor_pairs, write_scores,
 };
 use semgat::{CpuBackend, ModelKind};
 use semgraph::SemanticGraph;
@@ -133,7 +132,11 @@ pub fn evaluate(job: &EvaluationJob, progress: Progress) -> anyhow::Result<Evalu
 }
 
 /// [`evaluate`] on a pair list.
-fn evaluate_pairs(job: &EvaluationJob, list_path: &Path, progress: Progress) -> anyhow::Result<Evaluated> {
+fn evaluate_pairs(
+    job: &EvaluationJob,
+    list_path: &Path,
+    progress: Progress,
+) -> anyhow::Result<Evaluated> {
     let source = list_path.display().to_string();
     let list = read_pair_list(list_path)?;
     let (scores, set) = match &job.detector {
@@ -220,14 +223,16 @@ fn evaluate_retrieval(
             let source = sequence.root.display().to_string();
             let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
             let frames = sequence.frames()?;
-            let descriptors = describe_frames(sequence, &source, &frames, options, &|done, total| {
-                progress("describe", done, total)
-            })?;
+            let descriptors =
+                describe_frames(sequence, &source, &frames, options, &|done, total| {
+                    progress("describe", done, total)
+                })?;
             let retrieved = retrieve_descriptors(&source, &descriptors, protocol)?;
             (source, frames, poses, retrieved)
         }
     };
-    let measure = |p: &RetrievalProtocol| RetrievalEvaluation::new(&source, &retrieved, &frames, &poses, p);
+    let measure =
+        |p: &RetrievalProtocol| RetrievalEvaluation::new(&source, &retrieved, &frames, &poses, p);
     let metrics = RetrievalMetrics {
         method: job.name.clone(),
         evaluation: measure(protocol)?,
@@ -237,7 +242,10 @@ fn evaluate_retrieval(
 }
 
 /// The poses that label the pairs: the job's sequence, else those stored in the graphs.
-fn job_poses(job: &EvaluationJob, graphs: &BTreeMap<usize, SemanticGraph>) -> anyhow::Result<Vec<Iso3>> {
+fn job_poses(
+    job: &EvaluationJob,
+    graphs: &BTreeMap<usize, SemanticGraph>,
+) -> anyhow::Result<Vec<Iso3>> {
     match &job.poses {
         Some(sequence) => Ok(sequence.camera_poses()?),
         None => graph_poses(graphs),

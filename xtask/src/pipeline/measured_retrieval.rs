@@ -74,7 +74,9 @@ impl RetrievalMeasured {
                 };
                 let cell = RetrievalCell {
                     loose: evaluate(&protocol.with_radius(LOOSE_RADIUS_M))?,
-                    curve: RetrievalEvaluation::curve(&source, &retrieved, s.frames, &s.poses, &protocol)?,
+                    curve: RetrievalEvaluation::curve(
+                        &source, &retrieved, s.frames, &s.poses, &protocol,
+                    )?,
                     strict,
                 };
                 measured

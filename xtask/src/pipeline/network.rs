@@ -118,7 +118,8 @@ impl<B: Backend> NetworkScorer<'_, B> {
 
     /// The retrieval run of cached graph vectors: every frame of `vectors` queries its
     /// stored frames under `protocol`, scored by the host comparator (one query against
-    /// every stored vector, [`semgat::HostComparator`]); `source` names the sequence.
+    /// every stored vector, [`semgat::HostComparator`]), the query the first of each pair
+    /// (as a SLAM system scores a new scan against its map); `source` names the sequence.
     ///
     /// # Errors
     /// Network errors; those of [`RetrievalProtocol::retrieve`].
@@ -140,7 +141,10 @@ impl<B: Backend> NetworkScorer<'_, B> {
             let mut scores = vec![0.0f32; db.len()];
             host.score_into(&q, &db, &mut scores).map_err(to_eval)?;
             // The stored frames are the first frames of the sequence.
-            Ok(scores[..stored.len()].iter().map(|&s| f64::from(s)).collect())
+            Ok(scores[..stored.len()]
+                .iter()
+                .map(|&s| f64::from(s))
+                .collect())
         })?)
     }
 
@@ -286,6 +290,41 @@ mod tests {
             assert_eq!(cached.len(), direct.scores.len());
             for (c, d) in cached.iter().zip(&direct.scores) {
                 assert!((c - f64::from(*d)).abs() < 1e-5, "{cached:?} vs {direct:?}");
+            }
+        });
+    }
+
+    #[test]
+    fn a_retrieval_run_scores_each_query_first_as_the_pairs_would() {
+        with_paper_scorer(|scorer| {
+            let graphs: BTreeMap<usize, SemanticGraph> =
+                (0..6).map(|f| (f, graph(f as f64 * 1.5))).collect();
+            let frames: Vec<usize> = graphs.keys().copied().collect();
+            let vectors = scorer.encode_frames(&graphs, &frames, &|_, _| {}).unwrap();
+            let protocol = RetrievalProtocol {
+                min_frame_gap: 2,
+                top_k: 3,
+                ..Default::default()
+            };
+            let retrieved = scorer.retrieve_cached(&vectors, "line", &protocol).unwrap();
+            assert_eq!(
+                retrieved.iter().map(|r| r.query).collect::<Vec<_>>(),
+                [2, 3, 4, 5]
+            );
+            for r in &retrieved {
+                let pairs: Vec<LabelledPair> = r
+                    .candidates
+                    .iter()
+                    .map(|c| pair(r.query, c.frame, false))
+                    .collect();
+                let direct = scorer.score_cached_pairs(&vectors, "line", &pairs).unwrap();
+                for (c, d) in r.candidates.iter().zip(direct) {
+                    assert!(
+                        (c.score - d).abs() < 1e-5,
+                        "query {}: {c:?} against {d}",
+                        r.query
+                    );
+                }
             }
         });
     }

@@ -174,9 +174,17 @@ fn label_ssc(
     let source = format!("sequence {name} (SSC's pairs)");
     let generation = PairGeneration::ssc(config.seed);
     let pairs = generate_frame_pairs(&source, poses, frames, &generation)?;
-    let path = config.out.join("pairs").join("ssc").join(format!("{name}.txt"));
+    let path = config
+        .out
+        .join("pairs")
+        .join("ssc")
+        .join(format!("{name}.txt"));
     if !path.is_file() {
-        write_labelled_pairs(&path, &pairs, &pairs.counts(generation.thresholds, Some(config.seed)))?;
+        write_labelled_pairs(
+            &path,
+            &pairs,
+            &pairs.counts(generation.thresholds, Some(config.seed)),
+        )?;
     }
     Ok(pairs)
 }

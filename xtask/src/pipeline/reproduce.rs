@@ -7,6 +7,7 @@
 
 use super::Progress;
 use super::config::ReproduceConfig;
+use super::descriptors::descriptor_methods;
 use super::graph_sets::{GraphSet, read_graphs};
 use super::log::RunLog;
 use super::measured::{Measured, Protocol, REVISIT_GAP_FRAMES};
@@ -23,14 +24,13 @@ use super::tables::ablation::ablation_table;
 use super::tables::ate::{loop_closure_table, odometry_table};
 use super::tables::geometry::geometry_table;
 use super::tables::max_f1::{Metric, per_sequence_table, rows};
-use super::tables::retrieval::{retrieval_max_f1_table, retrieval_means_table};
 use super::tables::node_count::node_count_table;
+use super::tables::retrieval::{retrieval_max_f1_table, retrieval_means_table};
 use super::tables::robustness::robustness_table;
 use super::tables::size_speed::{SIZE_COLUMN, SizeSpeed, size_speed_table};
 use super::train::{model_stem, train_models};
 use super::trajectories::{TrajectoryMeasurement, detection_threshold, measure_trajectories};
 use super::validate::validate;
-use super::descriptors::descriptor_methods;
 use anyhow::Context;
 use burn::tensor::backend::AutodiffBackend;
 use semeval::paper::PaperTables;
@@ -172,7 +172,11 @@ pub fn reproduce<B: AutodiffBackend>(
     ));
     let mut tables = vec![main.clone(), revisits];
     for (title, metric, published) in [
-        ("Max F1 per test sequence, SSC's protocol", Metric::MaxF1, &ssc_paper.max_f1),
+        (
+            "Max F1 per test sequence, SSC's protocol",
+            Metric::MaxF1,
+            &ssc_paper.max_f1,
+        ),
         (
             "Extended precision per test sequence, SSC's protocol",
             Metric::ExtendedPrecision,

@@ -16,9 +16,9 @@
 
 use super::measured::{Measured, Protocol};
 use super::measured_retrieval::{RetrievalCell, RetrievalMeasured};
-use super::tables::max_f1::Metric;
 use super::models::{ablation_model, node_count_model};
 use super::tables::geometry;
+use super::tables::max_f1::Metric;
 use super::tables::size_speed::SizeSpeed;
 use super::trajectories::TrajectoryMeasurement;
 use semeval::paper::AblationRow;
@@ -146,7 +146,10 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
         per_sequence(&mut r, &prefix, m, method, Protocol::RevisitsOnly);
     }
     for method in inputs.table_1 {
-        for (prefix, metric) in [("max_f1_ssc", Metric::MaxF1), ("ep_ssc", Metric::ExtendedPrecision)] {
+        for (prefix, metric) in [
+            ("max_f1_ssc", Metric::MaxF1),
+            ("ep_ssc", Metric::ExtendedPrecision),
+        ] {
             let prefix = format!("{prefix}.{method}");
             per_sequence_metric(&mut r, &prefix, m, method, Protocol::Ssc, metric);
         }
@@ -154,8 +157,14 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
     retrieval_results(&mut r, inputs.retrieval, inputs.table_1);
     for s in &m.sequences {
         if let Some(c) = m.chance(s, Protocol::Ssc) {
-            r.insert(format!("max_f1_ssc.chance.{s}"), Metric::MaxF1.of_chance(&c));
-            r.insert(format!("ep_ssc.chance.{s}"), Metric::ExtendedPrecision.of_chance(&c));
+            r.insert(
+                format!("max_f1_ssc.chance.{s}"),
+                Metric::MaxF1.of_chance(&c),
+            );
+            r.insert(
+                format!("ep_ssc.chance.{s}"),
+                Metric::ExtendedPrecision.of_chance(&c),
+            );
         }
         if let Some(c) = m.chance(s, Protocol::Standard) {
             r.insert(format!("chance.{s}"), c.max_f1);

@@ -90,8 +90,11 @@ pub trait CachedDetector {
     ///
     /// # Errors
     /// The detector's errors.
-    fn retrieve(&self, source: &str, protocol: &RetrievalProtocol)
-    -> anyhow::Result<Vec<Retrieved>>;
+    fn retrieve(
+        &self,
+        source: &str,
+        protocol: &RetrievalProtocol,
+    ) -> anyhow::Result<Vec<Retrieved>>;
 }
 
 /// Writes every missing output of `method` on `sequence`: its published list's scores,
@@ -116,8 +119,8 @@ pub fn score_sequence<D: CachedDetector>(
         .as_ref()
         .filter(|_| true_loops)
         .map(|set| (scores_path(out, PairList::Ssc, method, name), set));
-    let retrieval = (true_loops && sequence.ssc_pairs.is_some())
-        .then(|| retrieval_path(out, method, name));
+    let retrieval =
+        (true_loops && sequence.ssc_pairs.is_some()).then(|| retrieval_path(out, method, name));
     let need_published = !published.is_file();
     let need_ssc = ssc.as_ref().filter(|(path, _)| !path.is_file());
     let need_retrieval = retrieval.as_ref().filter(|path| !path.is_file());
@@ -146,7 +149,11 @@ pub fn score_sequence<D: CachedDetector>(
         write_pairs(&published, &sequence.source, &sequence.pairs.pairs)?;
     }
     if let Some((path, set)) = need_ssc {
-        write_pairs(path, &format!("{} (SSC's pairs)", sequence.source), &set.pairs)?;
+        write_pairs(
+            path,
+            &format!("{} (SSC's pairs)", sequence.source),
+            &set.pairs,
+        )?;
     }
     if let Some(path) = need_retrieval {
         let retrieved = detector.retrieve(name, &RetrievalProtocol::default())?;

@@ -1,6 +1,7 @@
-//! `cargo xtask evaluate` as a user runs it: Scan Context, ISC and a network record on a
-//! small constructed sequence (a street of poles seen from eight places), and the bad inputs
-//! that must fail with the file named and nothing written.
+//! `cargo xtask evaluate` as a user runs it: Scan Context, ISC, Semantic Scan Context and a
+//! network record on a small constructed sequence (a street of poles seen from eight
+//! places), on a pair list and as a retrieval run, and the bad inputs that must fail with
+//! the file named and nothing written.
 
 use crate::common::brute_force_max_f1;
 use burn::prelude::Backend;
@@ -192,9 +193,9 @@ fn metrics(out: &Path) -> serde_json::Value {
 }
 
 #[test]
-fn scan_context_and_isc_score_the_listed_pairs() {
+fn scan_context_isc_and_ssc_score_the_listed_pairs() {
     let f = Fixture::new();
-    for method in ["sc", "isc"] {
+    for method in ["sc", "isc", "ssc"] {
         let out = f.path(method);
         let stdout = ok(&refs(&f.descriptor(method, &f.path("pairs.txt"), &out)));
         assert!(
@@ -225,6 +226,8 @@ fn scan_context_and_isc_score_the_listed_pairs() {
         assert_eq!(m["ambiguous"], 1);
         assert_eq!(m["max_f1"], 1.0, "{m}");
         assert_eq!(m["roc_auc"], 1.0, "{m}");
+        // A perfect ranking: precision 1 at the first threshold, recall 1 at precision 1.
+        assert_eq!(m["ep"], 1.0, "{m}");
         // Chance of 4 revisits in 8 pairs: max F1 2p/(1+p) = 2/3, AP p = 1/2.
         let chance = m["chance"]["max_f1"].as_f64().unwrap();
         assert!((chance - 2.0 / 3.0).abs() < 1e-12);
@@ -233,6 +236,58 @@ fn scan_context_and_isc_score_the_listed_pairs() {
         let again = Evaluation::new("scores.csv", &scored).unwrap();
         assert_eq!(m["threshold"], again.threshold);
     }
+}
+
+#[test]
+fn a_retrieval_run_scores_each_query_against_the_frames_before_it() {
+    let f = Fixture::new();
+    let data = f.path("data");
+    for method in ["sc", "ssc"] {
+        let out = f.path(&format!("retrieval-{method}"));
+        let stdout = ok(&[
+            "evaluate",
+            "--method",
+            method,
+            "--protocol",
+            "retrieval",
+            "--min-frame-gap",
+            "2",
+            "--dataset",
+            s(&data),
+            "--sequence",
+            "00",
+            "--out",
+            s(&out),
+        ]);
+        // Frames 2 to 6 query (each searches the frames at least 2 back); only frame 2 has
+        // a stored frame within 3 m (frame 0, 1 m back), and finds it.
+        assert!(stdout.contains("5 queries, 1 revisit queries"), "{stdout}");
+        let m = metrics(&out);
+        assert_eq!(m["evaluation"]["recall_at_k"][0], 1.0, "{m}");
+        assert_eq!(m["loose"]["protocol"]["radius"], 5.0, "{m}");
+        let retrieved = semeval::retrieval::read_retrieved(&out.join("retrieval.csv")).unwrap();
+        let queries: Vec<usize> = retrieved.iter().map(|r| r.query).collect();
+        assert_eq!(queries, [2, 3, 4, 5, 6]);
+        assert_eq!(retrieved[0].candidates[0].frame, 0);
+    }
+    // A retrieval run without a revisit query has no recall to measure.
+    let err = fails(&[
+        "evaluate",
+        "--method",
+        "sc",
+        "--protocol",
+        "retrieval",
+        "--min-frame-gap",
+        "3",
+        "--dataset",
+        s(&data),
+        "--sequence",
+        "00",
+        "--out",
+        s(&f.path("none")),
+    ]);
+    assert!(err.contains("0 revisits"), "{err}");
+    assert!(!f.path("none").exists());
 }
 
 /// Saves an untrained model of `config` as the record `DIR/NAME.{mpk,json}`.
@@ -279,6 +334,35 @@ fn a_network_record_scores_the_graphs_and_must_hold_the_model_named() {
     let mut sgpr_args = f.network(&graphs, &sgpr, &sgpr_out);
     sgpr_args.extend(["--model".into(), "sgpr".into()]);
     assert!(ok(&refs(&sgpr_args)).starts_with("sgpr: 4 revisits"));
+
+    // The same record as a retrieval run over every graph, the graphs' poses labelling it.
+    let retrieval = f.path("retrieval");
+    ok(&[
+        "evaluate",
+        "--protocol",
+        "retrieval",
+        "--min-frame-gap",
+        "2",
+        "--graphs",
+        s(&graphs),
+        "--checkpoint",
+        s(&record),
+        "--out",
+        s(&retrieval),
+    ]);
+    let m = metrics(&retrieval);
+    assert_eq!(
+        (
+            m["evaluation"]["queries"].as_u64(),
+            m["evaluation"]["revisit_queries"].as_u64()
+        ),
+        (Some(5), Some(1))
+    );
+    let retrieved = semeval::retrieval::read_retrieved(&retrieval.join("retrieval.csv")).unwrap();
+    assert_eq!(
+        (retrieved[0].query, retrieved[0].candidates[0].frame),
+        (2, 0)
+    );
 }
 
 #[test]

@@ -78,6 +78,20 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         "chance.08",
         "model_size_bytes",
         "graphs_per_second",
+        "max_f1_ssc.ours.08",
+        "max_f1_ssc.ssc.mean",
+        "max_f1_ssc.chance.08",
+        "ep_ssc.sc.08",
+        "ep_ssc.chance.08",
+        "max_f1.ssc.08",
+        "max_f1.ssc-rn.08",
+        "retrieval.ours.08.max_f1",
+        "retrieval.sgpr-rn.mean.recall_at_p100",
+        "retrieval.ssc.08.recall_at_1",
+        "retrieval.sc.mean.recall_at_5",
+        "retrieval.isc.08.ep",
+        "retrieval.chance.08.max_f1",
+        "retrieval.chance.mean.recall_at_5",
         "odometry_ate.ours.08",
         "odometry_ate.isc-loam.08",
         "loop_closure_ate.ours.08",
@@ -103,11 +117,34 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         "scores/ours/08.csv",
         "scores/sgpr-rn/08.csv",
         "scores/isc-occlusion/08.csv",
+        "scores/ssc-rn/08.csv",
+        "scores-ssc/ours/08.csv",
+        "scores-ssc/ssc/08.csv",
+        "retrieval/ours-rn/08.csv",
+        "retrieval/sc/08.csv",
+        "pairs/ssc/08.txt",
+        "plots/08-ssc.png",
+        "plots/08-retrieval.svg",
         "models/ours/model.mpk",
         "trajectories/08/ours/optimized.txt",
         "trajectories/08/isc-loam/graph.g2o",
     ] {
         assert!(dir.path().join(file).is_file(), "{file}");
+    }
+    // Under SSC's protocol the revisits are more than 50 frames apart and each has 100
+    // non-revisits: a constant score gets 2/102. Scan Context, which needs no training,
+    // ranks them far above that; so does Semantic Scan Context.
+    let chance = r["max_f1_ssc.chance.08"];
+    assert!((chance - 2.0 / 102.0).abs() < 0.002, "{chance}");
+    for method in ["sc", "ssc"] {
+        let v = r[&format!("max_f1_ssc.{method}.08")];
+        assert!(v > chance + 0.2, "{method}: {v} against chance {chance}");
+        let recall = r[&format!("retrieval.{method}.08.recall_at_1")];
+        let random = r["retrieval.chance.08.recall_at_1"];
+        assert!(
+            recall > random + 0.2,
+            "{method}: recall@1 {recall}, a random candidate {random}"
+        );
     }
     let written: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
@@ -123,6 +160,11 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     assert!(tables.contains("Odometry ATE (m)"), "{tables}");
     assert!(tables.contains("This is the quick run"), "{tables}");
     assert!(tables.contains("| chance |"), "{tables}");
+    assert!(tables.contains("SSC's protocol"), "{tables}");
+    assert!(
+        tables.contains("Retrieval: means over the test sequences"),
+        "{tables}"
+    );
     // The scans were deleted once their graphs and descriptors were made.
     assert!(!dir.path().join("dataset/sequences/08/velodyne").exists());
 
@@ -130,6 +172,7 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     let again = reproduce::<Autodiff<CpuBackend>>(&config, &device, &|_, _, _| {}).unwrap();
     let same = |k: &str| again.results[k] == r[k];
     assert!(same("max_f1.ours.08") && same("max_f1.sc.08") && same("chance.08"));
+    assert!(same("max_f1_ssc.ssc.08") && same("retrieval.ours.08.recall_at_1"));
     assert!(again.seconds["train"] < 1.0, "{:?}", again.seconds);
     assert!(again.seconds["trajectories"] < 1.0, "{:?}", again.seconds);
     // Read back from metrics.json (serde_json's float parsing may move the last bit).

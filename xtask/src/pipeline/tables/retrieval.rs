@@ -7,17 +7,45 @@ use semeval::table::{CHANCE, Column, Table};
 
 /// A column of the means table: its header, the figure of a run, and its chance level
 /// (`None`: a random candidate's is 0 or not defined).
-type Figure = (&'static str, fn(&RetrievalCell) -> f64, Option<fn(&RetrievalCell) -> f64>);
+type Figure = (
+    &'static str,
+    fn(&RetrievalCell) -> f64,
+    Option<fn(&RetrievalCell) -> f64>,
+);
 
 /// The columns of the means table.
 const FIGURES: [Figure; 7] = [
-    ("max F1", |c| c.strict.max_f1, Some(|c| c.strict.chance.max_f1)),
-    ("recall at precision 1", |c| c.strict.recall_at_full_precision, None),
+    (
+        "max F1",
+        |c| c.strict.max_f1,
+        Some(|c| c.strict.chance.max_f1),
+    ),
+    (
+        "recall at precision 1",
+        |c| c.strict.recall_at_full_precision,
+        None,
+    ),
     ("EP", |c| c.strict.extended_precision, None),
-    ("recall@1", |c| c.strict.recall_at(1), Some(|c| c.strict.chance.recall_at_k[0])),
-    ("recall@5", |c| c.strict.recall_at(5), Some(|c| c.strict.chance.recall_at_k[4])),
-    ("max F1, 5 m", |c| c.loose.max_f1, Some(|c| c.loose.chance.max_f1)),
-    ("recall@1, 5 m", |c| c.loose.recall_at(1), Some(|c| c.loose.chance.recall_at_k[0])),
+    (
+        "recall@1",
+        |c| c.strict.recall_at(1),
+        Some(|c| c.strict.chance.recall_at_k[0]),
+    ),
+    (
+        "recall@5",
+        |c| c.strict.recall_at(5),
+        Some(|c| c.strict.chance.recall_at_k[4]),
+    ),
+    (
+        "max F1, 5 m",
+        |c| c.loose.max_f1,
+        Some(|c| c.loose.chance.max_f1),
+    ),
+    (
+        "recall@1, 5 m",
+        |c| c.loose.recall_at(1),
+        Some(|c| c.loose.chance.recall_at_k[0]),
+    ),
 ];
 
 /// Max F1 per test sequence and mean of the retrieval runs of `rows` (row name, method id),
@@ -51,10 +79,7 @@ pub fn retrieval_max_f1_table(measured: &RetrievalMeasured, rows: &[(String, Str
 /// Every retrieval figure of `rows`, each the mean over the test sequences, with a random
 /// candidate's row.
 pub fn retrieval_means_table(measured: &RetrievalMeasured, rows: &[(String, String)]) -> Table {
-    let mut t = Table::new(
-        "Retrieval: means over the test sequences",
-        "method",
-    );
+    let mut t = Table::new("Retrieval: means over the test sequences", "method");
     for (name, _, _) in FIGURES {
         t.push_column(Column::plain(name));
     }
