@@ -26,8 +26,9 @@ pub enum DescriptorConfig {
     Semantic {
         /// The descriptor's settings.
         config: SscConfig,
-        /// The map from raw label ids to the learning classes `config` is indexed by.
-        classes: ClassMap,
+        /// The map from raw label ids to the learning classes `config` is indexed by (boxed:
+        /// a class map is large beside the other variant's settings).
+        classes: Box<ClassMap>,
     },
 }
 
@@ -42,7 +43,7 @@ impl DescriptorConfig {
     pub fn semantic_kitti_ssc() -> DescriptorConfig {
         DescriptorConfig::Semantic {
             config: SscConfig::semantic_kitti(),
-            classes: ClassMap::semantic_kitti(),
+            classes: Box::new(ClassMap::semantic_kitti()),
         }
     }
 

@@ -29,6 +29,7 @@ mod model;
 mod norm;
 mod pooling;
 pub mod training;
+pub mod vsg;
 
 pub use attention::{SelfAttention, SelfAttentionConfig};
 pub use branch::{Branch, BranchConfig, Conv, GraphLayer, Kernels};

@@ -211,6 +211,18 @@ impl PairGeneration {
     }
 }
 
+impl PairGeneration {
+    /// True revisits as SSC's protocol takes them (more than 50 frames apart, within 3 m)
+    /// and as many non-revisits beyond 20 m, drawn with `seed`: training pairs for loops a
+    /// SLAM system needs.
+    pub fn revisits(seed: u64) -> PairGeneration {
+        PairGeneration {
+            negatives_per_positive: 1.0,
+            ..PairGeneration::ssc(seed)
+        }
+    }
+}
+
 impl Default for PairGeneration {
     fn default() -> Self {
         PairGeneration {

@@ -198,3 +198,17 @@ pub fn random_graphs(count: usize, nodes: usize, seed: u64) -> Vec<SemanticGraph
         })
         .collect()
 }
+
+/// `count` seeded vectors of `size` values, each in [-0.5, 0.5): stand-ins for graph vectors
+/// in throughput measurements.
+///
+/// ```
+/// let v = semgraph::synthetic::random_vectors(3, 32, 1);
+/// assert!(v.len() == 3 && v.iter().all(|x| x.len() == 32 && x.iter().all(|c| c.abs() <= 0.5)));
+/// ```
+pub fn random_vectors(count: usize, size: usize, seed: u64) -> Vec<Vec<f32>> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| (0..size).map(|_| rng.random_range(-0.5..0.5)).collect())
+        .collect()
+}

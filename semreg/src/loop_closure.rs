@@ -27,6 +27,15 @@ pub trait LoopScorer {
     /// # Errors
     /// [`crate::Error::Scorer`] when scoring fails.
     fn score(&mut self, query: usize, candidates: &[usize]) -> Result<Vec<f32>>;
+
+    /// The pose of keyframe `query` in keyframe `candidate`'s sensor frame, when the last
+    /// [`LoopScorer::score`] of `query` measured it (e.g. by matching the two scans); the
+    /// verification's registration starts there instead of at the pose graph's estimate,
+    /// which drift may have carried far off. `None` (the default): the pose graph's.
+    fn initial_guess(&self, query: usize, candidate: usize) -> Option<Iso3> {
+        let _ = (query, candidate);
+        None
+    }
 }
 
 /// Settings of loop detection and verification.

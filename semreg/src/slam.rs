@@ -240,7 +240,10 @@ impl<'s> Slam<'s> {
             let relative = poses[matched].inverse() * poses[n];
             submap.extend(&self.keyframes[n].features.transformed(&relative));
         }
-        let initial = poses[matched].inverse() * poses[query];
+        let initial = self
+            .scorer
+            .initial_guess(query, matched)
+            .unwrap_or_else(|| poses[matched].inverse() * poses[query]);
         let registration = match register(
             &self.keyframes[query].features,
             &Target::new(&submap),

@@ -51,6 +51,9 @@ pub enum Row {
     Simulate,
     /// Peak resident memory while training with 36k pairs in memory.
     TrainMemory,
+    /// Milliseconds of one VSG query against 4,500 stored scans, verification included,
+    /// one core.
+    RetrievalQuery,
 }
 
 /// What a row measures and what the project aims for.
@@ -66,7 +69,7 @@ struct Spec {
     lower_is_better: bool,
 }
 
-const SPECS: [Spec; 6] = [
+const SPECS: [Spec; 7] = [
     Spec {
         row: Row::Train,
         key: "train_pairs_per_s",
@@ -116,6 +119,16 @@ const SPECS: [Spec; 6] = [
         target: 15.0,
         aim: Some(25.0),
         lower_is_better: false,
+    },
+    Spec {
+        row: Row::RetrievalQuery,
+        key: "retrieval_query_ms",
+        figure: "VSG query vs 4,500 stored scans, best 25 verified",
+        unit: "ms",
+        one_thread: true,
+        target: 10.0,
+        aim: Some(5.0),
+        lower_is_better: true,
     },
     Spec {
         row: Row::TrainMemory,

@@ -7,6 +7,7 @@ use crate::progress::StageBars;
 use anyhow::{Context, bail};
 use semeval::retrieval::RetrievalProtocol;
 use semeval::{DescribeOptions, DescriptorConfig, ScanContextConfig};
+use semgat::vsg::VsgConfig;
 use semgraph::dataset::SequenceDir;
 use std::path::PathBuf;
 use xtask::pipeline::{Detector, Evaluated, EvaluationJob, Target, evaluate, write_evaluation};
@@ -22,6 +23,9 @@ enum Method {
     Isc,
     /// Semantic Scan Context on the scans and their labels (`--labels`).
     Ssc,
+    /// VSG, the true-loop detector, on the graphs (`--graphs`) with the network of a record
+    /// (`--checkpoint`, e.g. a run's `models/vsg-network/model.mpk`).
+    Vsg,
 }
 
 /// What is measured.
@@ -117,6 +121,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 seed: args.seed,
             };
             (name, detector)
+        }
+        Method::Vsg => {
+            let (Some(checkpoint), Some(graphs)) = (args.checkpoint, args.graphs) else {
+                bail!("--method vsg needs --checkpoint and --graphs");
+            };
+            let detector = Detector::Vsg {
+                checkpoint,
+                graphs,
+                seed: args.seed,
+                config: VsgConfig::semantic_kitti(),
+            };
+            ("vsg".to_string(), detector)
         }
         Method::Sc | Method::Isc | Method::Ssc => {
             let Some(sequence) = sequence.clone() else {

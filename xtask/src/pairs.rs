@@ -33,6 +33,9 @@ pub enum Protocol {
     /// SSC's (`lilin-hitcrt/SSC`): revisits more than 50 frames apart, 100 non-revisits
     /// each (as `--min-frame-gap 51 --negatives-per-positive 100`).
     Ssc,
+    /// True revisits, more than 50 frames apart, and as many non-revisits: what VSG's
+    /// network trains on (as `--min-frame-gap 51`).
+    Revisits,
 }
 
 /// How a pair list is generated when none is given.
@@ -56,6 +59,7 @@ impl GenerationArgs {
     fn generation(self, seed: u64) -> PairGeneration {
         match self.protocol {
             Protocol::Ssc => PairGeneration::ssc(seed),
+            Protocol::Revisits => PairGeneration::revisits(seed),
             Protocol::SgPr => PairGeneration {
                 thresholds: PairThresholds::default(),
                 negatives_per_positive: self.negatives_per_positive,

@@ -7,11 +7,15 @@ use anyhow::Context;
 use clap::ValueEnum;
 use semeval::ScanContextConfig;
 use semgat::ModelKind;
+use semgat::vsg::VsgConfig;
 use semreg::{LoopScorer, SlamConfig, run_slam};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use xtask::pipeline::slam_output::{write_json, write_slam_result};
-use xtask::pipeline::{DescriptorScorer, GraphScorer};
+use xtask::pipeline::trajectories::FALSE_LOOP_M;
+use xtask::pipeline::{
+    DescriptorScorer, GraphScorer, VSG_SCORE_THRESHOLD, VsgScorer, vsg_loop_search,
+};
 
 /// What scores loop candidates.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -24,6 +28,11 @@ enum Scorer {
     Isc,
     /// Scan Context, no network.
     Sc,
+    /// VSG, the true-loop detector: candidates anywhere on the map ranked by the
+    /// landmark-distance signature, the best verified by graph matching, with the network
+    /// of `--checkpoint` (a record of the paper's model, e.g. a run's
+    /// `models/vsg-network/model.mpk`).
+    Vsg,
 }
 
 /// Flags of `cargo xtask slam`.
@@ -47,7 +56,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     keyframe_every: usize,
     /// Each of the top candidates must score at least this (default: 0.999 for a
-    /// network's probability, 0.5 for a descriptor's similarity).
+    /// network's probability, 0.5 for a descriptor's similarity, 0.33 for VSG).
     #[arg(long)]
     score_threshold: Option<f32>,
     /// Seed of candidate and node sampling.
@@ -72,6 +81,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.loops.score_threshold = threshold;
     } else if matches!(args.scorer, Scorer::Isc | Scorer::Sc) {
         config.loops.score_threshold = DescriptorScorer::SCORE_THRESHOLD;
+    } else if args.scorer == Scorer::Vsg {
+        config.loops.score_threshold = VSG_SCORE_THRESHOLD;
+    }
+    if args.scorer == Scorer::Vsg {
+        vsg_loop_search(&mut config.loops);
     }
     config.loops.seed = args.seed;
     let progress = bar(frames.len(), &format!("slam {}", reg.sequence));
@@ -97,6 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "frames": frames.len(),
         "keyframes": result.keyframe_frames.len(),
         "loops": result.loops.len(),
+        "false_loops": ate.false_loops(FALSE_LOOP_M),
         "seconds": run.busy.as_secs_f64(),
         "scans_per_second": hz,
         "low_confidence_frames": result.low_confidence.len(),
@@ -137,6 +152,16 @@ fn loop_scorer(
             return Ok(Box::new(DescriptorScorer::new(
                 ScanContextConfig::scan_context(),
             )));
+        }
+        Scorer::Vsg => {
+            let Some(checkpoint) = checkpoint else {
+                anyhow::bail!("--scorer vsg needs --checkpoint: a record of its network");
+            };
+            let stem = checkpoint.with_extension("");
+            let scorer =
+                VsgScorer::<semgat::CpuBackend>::load(&stem, VsgConfig::semantic_kitti(), seed)
+                    .with_context(|| format!("loading {}", checkpoint.display()))?;
+            return Ok(Box::new(scorer));
         }
         Scorer::Slc => (ModelKind::Slc, "slc_fusion_best.pth"),
         Scorer::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),

@@ -7,3 +7,4 @@ mod gradients;
 mod parity;
 mod training;
 mod variants;
+mod vsg;

@@ -5,6 +5,7 @@ use anyhow::Context;
 use burn::backend::Autodiff;
 use burn::prelude::*;
 use semgat::training::{GraphPairs, Run, TrainingConfig};
+use semgat::vsg::{VsgConfig, VsgIndex};
 use semgat::{CpuBackend, ModelConfig};
 use semgraph::synthetic::{random_inputs, suburban_scan};
 use semgraph::{GraphConfig, build_graph};
@@ -21,7 +22,31 @@ pub fn measure(row: Row, quick: bool) -> anyhow::Result<f64> {
         Row::GraphBuild => graph_build_ms(quick),
         Row::Simulate => sim_scans_per_s(quick),
         Row::TrainMemory => train_peak_rss_bytes(quick),
+        Row::RetrievalQuery => retrieval_query_ms(quick),
     }
+}
+
+/// One VSG query (signature ranking, the best 25 verified, the fused scores) against 4,500
+/// stored scans of 40 nodes (seeded random graphs; 450 quick), the paper's untrained model
+/// as the network.
+fn retrieval_query_ms(quick: bool) -> anyhow::Result<f64> {
+    let (stored, reps) = if quick { (450, 3) } else { (4_500, 21) };
+    let device = Default::default();
+    let model = ModelConfig::paper().init::<CpuBackend>(&device);
+    let graphs = semgraph::synthetic::random_graphs(stored + 1, 40, 3);
+    let vectors = semgraph::synthetic::random_vectors(stored + 1, 32, 4);
+    let index = VsgIndex::new(
+        &model,
+        VsgConfig::semantic_kitti(),
+        graphs,
+        &vectors,
+        &device,
+    )?;
+    let seconds = median_seconds(reps, || {
+        black_box(index.query(stored, stored)?);
+        Ok(())
+    })?;
+    Ok(seconds * 1e3)
 }
 
 /// Runs `work` once untimed, then `reps` times, and returns the median seconds of a run.

@@ -6,6 +6,8 @@
 
 use super::Progress;
 use super::network::{NetworkScorer, load_model};
+use super::scores::CachedDetector;
+use super::vsg_scores::VsgCache;
 use anyhow::{Context, bail};
 use rayon::prelude::*;
 use semeval::retrieval::{RetrievalEvaluation, RetrievalProtocol, Retrieved, write_retrieved};
@@ -13,6 +15,7 @@ use semeval::{
     DescribeOptions, Evaluation, ScoredPair, check_classes, check_pair_frames, describe_frames,
     describe_pair_frames, pair_frames, retrieve_descriptors, score_descriptor_pairs, write_scores,
 };
+use semgat::vsg::VsgConfig;
 use semgat::{CpuBackend, ModelKind};
 use semgraph::SemanticGraph;
 use semgraph::dataset::SequenceDir;
@@ -39,6 +42,17 @@ pub enum Detector {
         graphs: PathBuf,
         /// Seed of the node sampling of graphs larger than the model's input.
         seed: u64,
+    },
+    /// VSG, the true-loop detector, on the sequence's graphs with the network of a record.
+    Vsg {
+        /// The project's record of VSG's network (`stem.mpk`).
+        checkpoint: PathBuf,
+        /// The sequence's graph folder, `NNNNNN.json` a frame.
+        graphs: PathBuf,
+        /// Seed of the node sampling of graphs larger than the network's input.
+        seed: u64,
+        /// The detector's settings.
+        config: VsgConfig,
     },
     /// Scan Context, ISC or Semantic Scan Context on the sequence's scans.
     Descriptor {
@@ -161,6 +175,29 @@ fn evaluate_pairs(
             })?;
             (scores, set)
         }
+        Detector::Vsg {
+            checkpoint,
+            graphs,
+            seed,
+            config,
+        } => {
+            let device = Default::default();
+            let (model, model_config) = load_model::<CpuBackend>(checkpoint, None, &device)?;
+            let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
+            let set = label(&source, &list, &job_poses(job, &graphs)?)?;
+            let scorer = NetworkScorer {
+                model: &model,
+                config: &model_config,
+                seed: *seed,
+                device: &device,
+            };
+            let frames = pair_frames(&set.pairs);
+            let cache =
+                VsgCache::new(&scorer, config.clone(), &graphs, &frames, &|done, total| {
+                    progress("encode", done, total)
+                })?;
+            (cache.score_pairs(&source, &set.pairs)?, set)
+        }
         Detector::Descriptor { options, sequence } => {
             let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
             let set = label(&source, &list, &poses)?;
@@ -217,6 +254,33 @@ fn evaluate_retrieval(
                 progress("encode", done, total)
             })?;
             let retrieved = scorer.retrieve_cached(&vectors, &source, protocol)?;
+            (source, frames, poses, retrieved)
+        }
+        Detector::Vsg {
+            checkpoint,
+            graphs: dir,
+            seed,
+            config,
+        } => {
+            let source = dir.display().to_string();
+            let device = Default::default();
+            let (model, model_config) = load_model::<CpuBackend>(checkpoint, None, &device)?;
+            let frames = semgraph::batch::graph_frames(dir)
+                .with_context(|| format!("listing the graphs of {source}"))?;
+            let own: Vec<(usize, usize)> = frames.iter().map(|&f| (f, f)).collect();
+            let graphs = read_frame_graphs(&source, &own, dir, progress)?;
+            let poses = job_poses(job, &graphs)?;
+            let scorer = NetworkScorer {
+                model: &model,
+                config: &model_config,
+                seed: *seed,
+                device: &device,
+            };
+            let cache =
+                VsgCache::new(&scorer, config.clone(), &graphs, &frames, &|done, total| {
+                    progress("encode", done, total)
+                })?;
+            let retrieved = cache.retrieve(&source, protocol)?;
             (source, frames, poses, retrieved)
         }
         Detector::Descriptor { options, sequence } => {

@@ -32,6 +32,8 @@ pub mod tables;
 pub mod train;
 pub mod trajectories;
 pub mod validate;
+pub mod vsg_scorer;
+pub mod vsg_scores;
 
 pub use budget::{Budget, TrajectoryBudget};
 pub use config::{DataSource, ReleasedCheckpoint, ReproduceConfig, Split};
@@ -46,6 +48,7 @@ pub use network::{NetworkScorer, frame_input, load_model};
 pub use reproduce::{Reproduction, reproduce, shared_released};
 pub use simulated_scans::SimulatedScans;
 pub use train::validation_metric;
+pub use vsg_scorer::{VSG_SCORE_THRESHOLD, VsgScorer, vsg_loop_search};
 
 /// Progress of a stage: `(stage, done, total)`.
 pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);

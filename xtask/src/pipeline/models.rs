@@ -13,6 +13,18 @@ pub const OURS: &str = "ours";
 pub const SGPR: &str = "sgpr";
 /// The paper's model with FPFH node descriptors.
 pub const FPFH: &str = "fpfh";
+/// The paper's model trained on true revisits: VSG's network.
+pub const VSG_NETWORK: &str = "vsg-network";
+
+/// The pairs a model trains and is validated on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum TrainingPairs {
+    /// The sequences' lists, made as SG_PR's (each frame with itself and its neighbours).
+    Lists,
+    /// True revisits: frames more than 50 apart within 3 m, as many non-revisits beyond
+    /// 20 m (`OUT/pairs/revisits/NN.txt`).
+    Revisits,
+}
 
 /// One model of the tables.
 #[derive(Clone, Debug)]
@@ -23,6 +35,8 @@ pub struct ModelSpec {
     pub config: ModelConfig,
     /// The graphs it trains and is scored on.
     pub graphs: GraphSet,
+    /// The pairs it trains on.
+    pub pairs: TrainingPairs,
 }
 
 /// The name of the model of an ablation row.
@@ -62,10 +76,15 @@ pub fn model_specs(budget: &Budget, ablation: &[AblationRow]) -> Vec<ModelSpec> 
         name,
         config,
         graphs,
+        pairs: TrainingPairs::Lists,
     };
     let mut specs = vec![
         spec(OURS.into(), ModelConfig::paper(), GraphSet::Clean),
         spec(SGPR.into(), ModelConfig::sgpr(), GraphSet::Clean),
+        ModelSpec {
+            pairs: TrainingPairs::Revisits,
+            ..spec(VSG_NETWORK.into(), ModelConfig::paper(), GraphSet::Clean)
+        },
     ];
     if budget.sweeps {
         for row in ablation {
@@ -87,10 +106,10 @@ pub fn model_specs(budget: &Budget, ablation: &[AblationRow]) -> Vec<ModelSpec> 
     specs
 }
 
-/// The model that stands for `spec`: the first of `specs` with the same configuration and
-/// graphs (a model is trained once however many table cells name it).
+/// The model that stands for `spec`: the first of `specs` with the same configuration,
+/// graphs and training pairs (a model is trained once however many table cells name it).
 pub fn trained_as<'a>(specs: &'a [ModelSpec], spec: &ModelSpec) -> &'a ModelSpec {
-    let key = |s: &ModelSpec| (s.config.to_string(), s.graphs);
+    let key = |s: &ModelSpec| (s.config.to_string(), s.graphs, s.pairs);
     specs
         .iter()
         .find(|s| key(s) == key(spec))
@@ -110,13 +129,14 @@ mod tests {
             .iter()
             .map(|s| trained_as(&specs, s).name.as_str())
             .collect();
-        assert_eq!(trained_as(&specs, &specs[2 + 4]).name, OURS);
+        assert_eq!(trained_as(&specs, &specs[3 + 4]).name, OURS);
+        assert_eq!(trained_as(&specs, &specs[2]).name, VSG_NETWORK);
         assert_eq!(
             trained_as(&specs, &specs.last().unwrap().clone()).name,
             "nodes-90"
         );
-        // ours, sgpr, 7 ablation rows, fpfh, 8 node counts (50 is ours).
-        assert_eq!(trained.len(), 18, "{trained:?}");
+        // ours, sgpr, vsg-network, 7 ablation rows, fpfh, 8 node counts (50 is ours).
+        assert_eq!(trained.len(), 19, "{trained:?}");
         let sgpr_row = ablation_config(&rows[0]);
         assert_eq!(sgpr_row.encoder.conv, Conv::EdgeConv);
         assert_eq!(sgpr_row.encoder.geometry, None);

@@ -7,7 +7,7 @@ use super::Progress;
 use super::config::{ReleasedCheckpoint, ReproduceConfig};
 use super::graph_sets::{GraphSet, read_graphs};
 use super::log::RunLog;
-use super::models::{ModelSpec, OURS, SGPR, trained_as};
+use super::models::{ModelSpec, OURS, SGPR, TrainingPairs, trained_as};
 use super::network::{NetworkScorer, load_model};
 use super::prepare::PreparedSequence;
 use super::scores::{CachedDetector, method_id, score_sequence};
@@ -52,7 +52,8 @@ pub fn released_id(kind: ModelKind) -> String {
 
 /// Every network method of the tables: the paper's model and SGPR on the clean, predicted,
 /// rotated and occluded graphs, the released checkpoints on the clean graphs, and every other
-/// model of `specs` on its own graphs.
+/// model of `specs` on its own graphs (a model trained on true revisits also under the
+/// true-loop protocols).
 pub fn network_methods(specs: &[ModelSpec], released: &[ReleasedCheckpoint]) -> Vec<NetworkMethod> {
     let mut methods = Vec::new();
     for base in [OURS, SGPR] {
@@ -83,7 +84,7 @@ pub fn network_methods(specs: &[ModelSpec], released: &[ReleasedCheckpoint]) -> 
             id: spec.name.clone(),
             source: NetworkSource::Trained(trained_as(specs, spec).name.clone()),
             graphs: spec.graphs,
-            true_loops: false,
+            true_loops: spec.pairs == TrainingPairs::Revisits,
         });
     }
     methods

@@ -28,9 +28,15 @@ use super::tables::node_count::node_count_table;
 use super::tables::retrieval::{retrieval_max_f1_table, retrieval_means_table};
 use super::tables::robustness::robustness_table;
 use super::tables::size_speed::{SIZE_COLUMN, SizeSpeed, size_speed_table};
+use super::tables::vsg::{VSG_ABLATION, vsg_ablation_table};
 use super::train::{model_stem, train_models};
-use super::trajectories::{TrajectoryMeasurement, detection_threshold, measure_trajectories};
+use super::trajectories::{
+    Thresholds, TrajectoryMeasurement, detection_threshold, measure_trajectories,
+};
 use super::validate::validate;
+use super::vsg_scores::{
+    SIGNATURE_ONLY, score_signatures, score_vsg, vsg_detection_threshold, vsg_methods,
+};
 use anyhow::Context;
 use burn::tensor::backend::AutodiffBackend;
 use semeval::paper::PaperTables;
@@ -41,7 +47,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// Rows of table 1: (the paper's row name, method id).
-const TABLE_1: [(&str, &str); 10] = [
+const TABLE_1: [(&str, &str); 12] = [
     ("Ours", "ours"),
     ("Ours-RN", "ours-rn"),
     ("SGPR", "sgpr"),
@@ -50,6 +56,8 @@ const TABLE_1: [(&str, &str); 10] = [
     ("ISC", "isc"),
     ("SSC", "ssc"),
     ("SSC-RN", "ssc-rn"),
+    ("VSG", "vsg"),
+    ("VSG-RN", "vsg-rn"),
     ("Ours (released)", "ours-released"),
     ("SGPR (released)", "sgpr-released"),
 ];
@@ -126,6 +134,9 @@ pub fn reproduce<B: AutodiffBackend>(
     let tests: Vec<&PreparedSequence> = config.split.test.iter().map(|s| &sequences[s]).collect();
     let methods = network_methods(&specs, &config.released);
     score_networks(config, &methods, &tests, &log, progress)?;
+    let vsg = vsg_methods();
+    score_vsg(config, &vsg, &tests, &log, progress)?;
+    score_signatures(config, &tests, &log)?;
     lap("score")?;
 
     let trajectories = if config.budget.trajectories.sequences.is_empty() {
@@ -138,17 +149,30 @@ pub fn reproduce<B: AutodiffBackend>(
         let (scored, _) = scores_or(&config.out, OURS, &validation.name, || {
             anyhow::bail!("the validation scores of {OURS} were not written")
         })?;
-        measure_trajectories(config, detection_threshold(&scored), &log, progress)?
+        let thresholds = Thresholds {
+            ours: detection_threshold(&scored),
+            vsg: vsg_detection_threshold(config, validation)?,
+        };
+        measure_trajectories(config, thresholds, &log, progress)?
     };
     lap("trajectories")?;
 
     let mut ids: Vec<String> = methods.iter().map(|m| m.id.clone()).collect();
     ids.extend(descriptor_methods().into_iter().map(|m| m.id));
+    ids.extend(vsg.iter().map(|m| m.id.clone()));
+    ids.push(SIGNATURE_ONLY.to_string());
     let measured = Measured::load(&config.out, &ids, &config.split.test)?;
     let sizes = measure_sizes(config, &tests)?;
     let table_1_rows = rows(&measured, &TABLE_1);
     let table_1_ids: Vec<String> = table_1_rows.iter().map(|(_, id)| id.clone()).collect();
-    let retrieval = load_retrieval(config, &tests, &table_1_ids)?;
+    // Table 1's methods and the true-loop detector's ablation, under the true-loop protocols.
+    let mut true_loop_ids = table_1_ids.clone();
+    for (_, id) in VSG_ABLATION {
+        if !true_loop_ids.iter().any(|m| m == id) {
+            true_loop_ids.push(id.to_string());
+        }
+    }
+    let retrieval = load_retrieval(config, &tests, &true_loop_ids)?;
     let kitti = paper.max_f1_semantickitti.grid();
     let main = per_sequence_table(
         "Max F1 per test sequence",
@@ -201,6 +225,7 @@ pub fn reproduce<B: AutodiffBackend>(
     }
     tables.push(retrieval_max_f1_table(&retrieval, &table_1_rows));
     tables.push(retrieval_means_table(&retrieval, &table_1_rows));
+    tables.push(vsg_ablation_table(&measured, &retrieval));
     for (perturbation, grid, what) in [
         (
             "rotation",
@@ -241,6 +266,7 @@ pub fn reproduce<B: AutodiffBackend>(
     let results = results(&ResultInputs {
         measured: &measured,
         table_1: &table_1_ids,
+        true_loops: &true_loop_ids,
         retrieval: &retrieval,
         robustness: &robustness_bases,
         ablation: &ablation_rows,

@@ -3,15 +3,17 @@
 //! Keys: `max_f1.<method>.<sequence|mean>` (table 1), `max_f1_revisits.<method>.<sequence|
 //! mean>` (every scored method, and `chance`, revisits only), under SSC's protocol
 //! `max_f1_ssc.<method>.<sequence|mean>` and `ep_ssc.<method>.<sequence|mean>` (table 1's
-//! methods, and `chance`), under the retrieval protocol
+//! methods and the true-loop detector's ablation: `vsg`, `vsg-network`, `signature-only`,
+//! `verify-only`, `vsg-network-ranking`, `vsg-lists`; and `chance`), under the retrieval protocol
 //! `retrieval.<method>.<sequence|mean>.<max_f1|recall_at_p100|ep|recall_at_1|recall_at_5|
 //! max_f1_5m|recall_at_1_5m>` (and `retrieval.chance.<sequence|mean>.<max_f1|recall_at_1|
 //! recall_at_5|max_f1_5m|recall_at_1_5m>`, a random candidate), `robustness.<rotation|
 //! occlusion>.<method>.<sequence|mean|CMP>`, `ablation.<row>`, `node_count.<n>`,
 //! `geometry.<bbox|fpfh>`, `model_size_bytes`, `graphs_per_second`, `chance.<sequence>`;
 //! of the trajectory runs `odometry_ate.<system>.<sequence>`,
-//! `loop_closure_ate.<system>.<sequence>`, `loops.<system>.<sequence>` and
-//! `scans_per_second.<system>.<sequence>` (systems `isc-loam`, `ours`).
+//! `loop_closure_ate.<system>.<sequence>`, `loops.<system>.<sequence>`,
+//! `false_loops.<system>.<sequence>` and `scans_per_second.<system>.<sequence>` (systems
+//! `isc-loam`, `ours`, `vsg`).
 //! Methods are named by their score folders (`ours`, `ours-rn`, `sgpr`, `sc`, `isc`, ...).
 
 use super::measured::{Measured, Protocol};
@@ -58,8 +60,11 @@ fn per_sequence_metric(
     }
 }
 
+/// A figure of a retrieval run, by its key.
+type RetrievalFigure = (&'static str, fn(&RetrievalCell) -> f64);
+
 /// The retrieval figures of a run, by key.
-const RETRIEVAL_FIGURES: [(&str, fn(&RetrievalCell) -> f64); 7] = [
+const RETRIEVAL_FIGURES: [RetrievalFigure; 7] = [
     ("max_f1", |c| c.strict.max_f1),
     ("recall_at_p100", |c| c.strict.recall_at_full_precision),
     ("ep", |c| c.strict.extended_precision),
@@ -70,7 +75,7 @@ const RETRIEVAL_FIGURES: [(&str, fn(&RetrievalCell) -> f64); 7] = [
 ];
 
 /// A random candidate's retrieval figures, by key.
-const RETRIEVAL_CHANCE: [(&str, fn(&RetrievalCell) -> f64); 5] = [
+const RETRIEVAL_CHANCE: [RetrievalFigure; 5] = [
     ("max_f1", |c| c.strict.chance.max_f1),
     ("recall_at_1", |c| c.strict.chance.recall_at_k[0]),
     ("recall_at_5", |c| c.strict.chance.recall_at_k[4]),
@@ -113,7 +118,10 @@ pub struct ResultInputs<'a> {
     pub measured: &'a Measured,
     /// Method ids of table 1.
     pub table_1: &'a [String],
-    /// The retrieval runs (of table 1's methods).
+    /// Method ids under the true-loop protocols: table 1's and the true-loop detector's
+    /// ablation.
+    pub true_loops: &'a [String],
+    /// The retrieval runs (of those methods).
     pub retrieval: &'a RetrievalMeasured,
     /// Method bases of the robustness tables (`ours`, `sgpr`, `sc`, `isc`).
     pub robustness: &'a [&'a str],
@@ -145,7 +153,7 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
         let prefix = format!("max_f1_revisits.{method}");
         per_sequence(&mut r, &prefix, m, method, Protocol::RevisitsOnly);
     }
-    for method in inputs.table_1 {
+    for method in inputs.true_loops {
         for (prefix, metric) in [
             ("max_f1_ssc", Metric::MaxF1),
             ("ep_ssc", Metric::ExtendedPrecision),
@@ -154,7 +162,7 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
             per_sequence_metric(&mut r, &prefix, m, method, Protocol::Ssc, metric);
         }
     }
-    retrieval_results(&mut r, inputs.retrieval, inputs.table_1);
+    retrieval_results(&mut r, inputs.retrieval, inputs.true_loops);
     for s in &m.sequences {
         if let Some(c) = m.chance(s, Protocol::Ssc) {
             r.insert(
@@ -208,6 +216,7 @@ pub fn results(inputs: &ResultInputs<'_>) -> Results {
         r.insert(key("odometry_ate"), t.ate_odometry);
         r.insert(key("loop_closure_ate"), t.ate_loop_closure);
         r.insert(key("loops"), t.loops as f64);
+        r.insert(key("false_loops"), t.false_loops as f64);
         r.insert(key("scans_per_second"), t.scans_per_second);
     }
     r

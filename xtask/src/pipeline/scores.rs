@@ -18,6 +18,9 @@ pub enum PairList {
     Published,
     /// SSC's protocol: revisits more than 50 frames apart, 100 non-revisits each.
     Ssc,
+    /// A training or validation sequence's true revisits, as many non-revisits
+    /// (`OUT/pairs/revisits/NN.txt`).
+    Revisits,
 }
 
 impl PairList {
@@ -26,6 +29,7 @@ impl PairList {
         match self {
             PairList::Published => "scores",
             PairList::Ssc => "scores-ssc",
+            PairList::Revisits => "scores-revisits",
         }
     }
 }

@@ -11,13 +11,26 @@ use serde::Serialize;
 use serde_json::json;
 use std::path::Path;
 
-/// The ATE of a run's two trajectories (`None` without ground truth).
-#[derive(Clone, Copy, Debug)]
+/// The ATE of a run's two trajectories and the ground-truth distance of its loops (`None`
+/// without ground truth).
+#[derive(Clone, Debug)]
 pub struct SlamAte {
     /// Of the odometry.
     pub odometry: Option<AteReport>,
     /// Of the loop-closed trajectory.
     pub optimized: Option<AteReport>,
+    /// Per accepted loop, the distance of its two frames' ground-truth positions (metres).
+    pub loop_distances: Option<Vec<f64>>,
+}
+
+impl SlamAte {
+    /// Accepted loops whose frames are more than `limit` metres apart in the ground truth
+    /// (0 without ground truth).
+    pub fn false_loops(&self, limit: f64) -> usize {
+        self.loop_distances
+            .as_ref()
+            .map_or(0, |d| d.iter().filter(|&&d| d > limit).count())
+    }
 }
 
 /// Writes `odometry.txt`, `optimized.txt`, `graph.g2o` and `loops.json` of `result` into
@@ -35,6 +48,22 @@ pub fn write_slam_result(
     write_trajectory(&dir.join("odometry.txt"), &odometry)?;
     write_trajectory(&dir.join("optimized.txt"), &optimized)?;
     semreg::g2o::write_g2o(&dir.join("graph.g2o"), &result.graph)?;
+    let loop_distances = truth.camera.as_ref().map(|camera| {
+        let position = |frame: usize| {
+            let k = result.frames.iter().position(|&f| f == frame)?;
+            Some(camera.get(k)?.translation.vector)
+        };
+        result
+            .loops
+            .iter()
+            .map(
+                |l| match (position(l.query_frame), position(l.match_frame)) {
+                    (Some(a), Some(b)) => (a - b).norm(),
+                    _ => f64::INFINITY,
+                },
+            )
+            .collect::<Vec<f64>>()
+    });
     let loops: Vec<_> = result
         .loops
         .iter()
@@ -47,6 +76,7 @@ pub fn write_slam_result(
                 "fitness": l.fitness,
                 "relative_pose": pose_json(&l.relative),
                 "final_weight": result.loop_weights.get(k),
+                "truth_distance_m": loop_distances.as_ref().and_then(|d| d.get(k)),
             })
         })
         .collect();
@@ -54,6 +84,7 @@ pub fn write_slam_result(
     Ok(SlamAte {
         odometry: truth.ate(&odometry)?,
         optimized: truth.ate(&optimized)?,
+        loop_distances,
     })
 }
 

@@ -7,8 +7,8 @@ use super::Progress;
 use super::config::ReproduceConfig;
 use super::graph_sets::GraphSet;
 use super::log::RunLog;
-use super::models::{ModelSpec, trained_as};
-use super::prepare::PreparedSequence;
+use super::models::{ModelSpec, TrainingPairs, trained_as};
+use super::prepare::{PreparedSequence, sequence_dir};
 use anyhow::{Context, bail};
 use burn::tensor::backend::AutodiffBackend;
 use semeval::PrCurve;
@@ -16,7 +16,7 @@ use semgat::checkpoint;
 use semgat::training::{
     GraphPairs, Progress as TrainingProgress, Run, Validation, ValidationSet, train,
 };
-use semgraph::pairs::LabelledPair;
+use semgraph::pairs::{LabelledPair, PairGeneration, generate_frame_pairs, write_labelled_pairs};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -35,10 +35,10 @@ pub fn validation_metric(scores: &[f64], labels: &[bool]) -> Validation {
     }
 }
 
-/// What a saved model was trained with: its configuration, the settings, the split and
-/// the pairs' budget (`settings.json` beside the model).
+/// What a saved model was trained with: its configuration, the settings, the split, the
+/// pairs' budget and, when not the lists, its pairs (`settings.json` beside the model).
 fn training_identity(config: &ReproduceConfig, spec: &ModelSpec) -> String {
-    serde_json::json!({
+    let mut identity = serde_json::json!({
         "model": spec.config.to_string(),
         "graphs": spec.graphs.dir_name(),
         "training": config.budget.training.clone().with_seed(config.seed).to_string(),
@@ -46,8 +46,11 @@ fn training_identity(config: &ReproduceConfig, spec: &ModelSpec) -> String {
         "validation": config.split.validation,
         "pairs_per_sequence": config.budget.pairs_per_sequence,
         "stride": config.budget.stride,
-    })
-    .to_string()
+    });
+    if spec.pairs == TrainingPairs::Revisits {
+        identity["pairs"] = "revisits".into();
+    }
+    identity.to_string()
 }
 
 /// The training and validation pairs of one graph set.
@@ -68,7 +71,7 @@ pub fn train_models<B: AutodiffBackend>(
     log: &RunLog,
     progress: Progress,
 ) -> anyhow::Result<()> {
-    let mut pair_sets: BTreeMap<GraphSet, PairSets> = BTreeMap::new();
+    let mut pair_sets: BTreeMap<(GraphSet, TrainingPairs), PairSets> = BTreeMap::new();
     let to_train: Vec<&ModelSpec> = specs
         .iter()
         .filter(|s| trained_as(specs, s).name == s.name)
@@ -95,10 +98,10 @@ pub fn train_models<B: AutodiffBackend>(
             log.record("train", &spec.name, 0.0, true, serde_json::Value::Null)?;
             continue;
         }
-        let sets = match pair_sets.entry(spec.graphs) {
+        let sets = match pair_sets.entry((spec.graphs, spec.pairs)) {
             std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
             std::collections::btree_map::Entry::Vacant(e) => {
-                e.insert(pair_sets_of(config, spec.graphs, sequences)?)
+                e.insert(pair_sets_of(config, spec.graphs, spec.pairs, sequences)?)
             }
         };
         let sets = &*sets;
@@ -137,10 +140,11 @@ pub fn train_models<B: AutodiffBackend>(
 }
 
 /// The training pairs of the training sequences (at most the budget's number per sequence)
-/// and the validation sequence's pairs, with their graphs of `set`.
+/// and the validation sequence's pairs, of the kind `kind`, with their graphs of `set`.
 fn pair_sets_of(
     config: &ReproduceConfig,
     set: GraphSet,
+    kind: TrainingPairs,
     sequences: &BTreeMap<String, PreparedSequence>,
 ) -> anyhow::Result<PairSets> {
     let graphs = set.dir(&config.out.join("graphs"));
@@ -148,9 +152,13 @@ fn pair_sets_of(
         let s = sequences
             .get(name)
             .with_context(|| format!("sequence {name} was not prepared"))?;
-        let kept = subsample(&s.pairs.pairs, limit, config.seed);
+        let (listed, source) = match kind {
+            TrainingPairs::Lists => (s.pairs.pairs.clone(), s.source.clone()),
+            TrainingPairs::Revisits => revisit_pairs(config, s)?,
+        };
+        let kept = subsample(&listed, limit, config.seed);
         pairs
-            .add_sequence(&graphs, name, &kept, &s.source)
+            .add_sequence(&graphs, name, &kept, &source)
             .with_context(|| format!("the {} graphs of sequence {name}", set.dir_name()))
     };
     let mut training = GraphPairs::new();
@@ -163,6 +171,33 @@ fn pair_sets_of(
         training,
         validation,
     })
+}
+
+/// The true revisits of a prepared sequence's frames (more than 50 frames apart, within
+/// 3 m) and as many non-revisits, drawn with the run's seed; written to
+/// `OUT/pairs/revisits/NN.txt`. Returns them and their name.
+///
+/// # Errors
+/// The poses' reader's errors; a frame without a pose.
+pub(super) fn revisit_pairs(
+    config: &ReproduceConfig,
+    sequence: &PreparedSequence,
+) -> anyhow::Result<(Vec<LabelledPair>, String)> {
+    let name = &sequence.name;
+    let source = format!("sequence {name} (true revisits)");
+    let poses = sequence_dir(config, name).camera_poses()?;
+    let generation = PairGeneration::revisits(config.seed);
+    let set = generate_frame_pairs(&source, &poses, &sequence.frames, &generation)?;
+    let path = config
+        .out
+        .join("pairs")
+        .join("revisits")
+        .join(format!("{name}.txt"));
+    if !path.is_file() {
+        let counts = set.counts(generation.thresholds, Some(config.seed));
+        write_labelled_pairs(&path, &set, &counts)?;
+    }
+    Ok((set.pairs, source))
 }
 
 /// At most `limit` of `pairs`, drawn with `seed` (in list order).

@@ -1,12 +1,15 @@
 //! The trajectory stage of a reproduction run, for the paper's odometry and loop-closure ATE
-//! tables. Each sequence of the budget is driven from its first frame through the two
-//! systems the paper compares, fed the same scans: the F-LOAM-like registration (semantics
-//! off) with Intensity Scan Context as loop detector ("ISC-LOAM"), and the semantic
-//! registration with the run's trained model as detector ("ours", at the threshold of
-//! [`detection_threshold`]). The odometry table compares their odometry, the loop-closure
-//! table their loop-closed trajectories. The scans are simulated (or read) once and handed
-//! to each system's own thread. A sequence's trajectories, loops, graphs and `metrics.json`
-//! stay in `OUT/trajectories/NN/` and are reused by a run with the same frame limit.
+//! tables. Each sequence of the budget is driven from its first frame through three
+//! systems, fed the same scans: the two the paper compares, the F-LOAM-like registration
+//! (semantics off) with Intensity Scan Context as loop detector ("ISC-LOAM"), and the
+//! semantic registration with the run's trained model as detector ("ours", at the threshold
+//! of [`detection_threshold`]); and the semantic registration with the true-loop detector
+//! VSG ("vsg": candidates anywhere on the map, the best verified, the registration started
+//! from the verified match). The odometry table compares their odometry, the loop-closure
+//! table their loop-closed trajectories and their false loops (frames more than 5 m apart
+//! in the ground truth). The scans are simulated (or read) once and handed to each system's
+//! own thread. A sequence's trajectories, loops, graphs and `metrics.json` stay in
+//! `OUT/trajectories/NN/` and are reused by a run with the same frame limit and systems.
 
 use super::Progress;
 use super::config::{DataSource, ReproduceConfig};
@@ -14,13 +17,15 @@ use super::descriptor_scorer::DescriptorScorer;
 use super::graph_scorer::GraphScorer;
 use super::ground_truth::GroundTruth;
 use super::log::RunLog;
-use super::models::OURS;
+use super::models::{OURS, VSG_NETWORK};
 use super::prepare::{Role, simulation_options, trajectory_source};
 use super::simulated_scans::SimulatedScans;
 use super::slam_output::{write_json, write_slam_result};
 use super::train::model_stem;
+use super::vsg_scorer::{VsgScorer, vsg_loop_search};
 use anyhow::Context;
 use semeval::{Evaluation, ScanContextConfig, ScoredPair};
+use semgat::vsg::VsgConfig;
 use semgat::{CpuBackend, ModelKind};
 use semgraph::dataset::SequenceDir;
 use semgraph::{ClassMap, LabelledScan};
@@ -38,26 +43,41 @@ use std::time::Instant;
 /// Scans the producer may run ahead of a system.
 const PREFETCH: usize = 2;
 
-/// The two systems of the ATE tables.
+/// The systems of the ATE tables.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum System {
     /// The registration without semantics, Intensity Scan Context detection.
     IscLoam,
     /// The semantic registration, the paper's model (trained by the run) as detector.
     Ours,
+    /// The semantic registration, VSG as detector.
+    Vsg,
 }
 
 impl System {
-    /// Both, in table order.
-    pub const ALL: [System; 2] = [System::IscLoam, System::Ours];
+    /// All, in table order.
+    pub const ALL: [System; 3] = [System::IscLoam, System::Ours, System::Vsg];
 
     /// The id in file names and `results.json`.
     pub fn id(self) -> &'static str {
         match self {
             System::IscLoam => "isc-loam",
             System::Ours => "ours",
+            System::Vsg => "vsg",
         }
     }
+}
+
+/// A loop whose frames are farther apart than this in the ground truth is false (metres).
+pub const FALSE_LOOP_M: f64 = 5.0;
+
+/// The detection thresholds of the systems that learn theirs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thresholds {
+    /// The paper's model's ([`detection_threshold`]).
+    pub ours: f32,
+    /// VSG's: the threshold of its max F1 on the validation sequence's true revisits.
+    pub vsg: f32,
 }
 
 /// What one system measured on one sequence.
@@ -75,6 +95,9 @@ pub struct TrajectoryMeasurement {
     pub ate_odometry: f64,
     /// ATE of the loop-closed trajectory.
     pub ate_loop_closure: f64,
+    /// Accepted loops whose frames are more than [`FALSE_LOOP_M`] apart in the ground truth.
+    #[serde(default)]
+    pub false_loops: usize,
     /// The score each of the top candidates had to reach to be verified.
     pub score_threshold: f32,
     /// Frames per second of the system's own work (odometry, detection, verification,
@@ -91,7 +114,7 @@ pub struct TrajectoryMeasurement {
 /// without ground truth.
 pub fn measure_trajectories(
     config: &ReproduceConfig,
-    ours_threshold: f32,
+    thresholds: Thresholds,
     log: &RunLog,
     progress: Progress,
 ) -> anyhow::Result<Vec<TrajectoryMeasurement>> {
@@ -101,9 +124,13 @@ pub fn measure_trajectories(
         let started = Instant::now();
         let path = sequence_out(config, name).join("metrics.json");
         let (measured, reused) = match read_metrics(&path)? {
-            Some(done) if done.frame_limit == frame_limit => (done.systems, true),
+            Some(done)
+                if done.frame_limit == frame_limit && done.systems.len() == System::ALL.len() =>
+            {
+                (done.systems, true)
+            }
             _ => {
-                let systems = drive_sequence(config, name, ours_threshold, progress)
+                let systems = drive_sequence(config, name, thresholds, progress)
                     .with_context(|| format!("driving sequence {name}"))?;
                 let done = SequenceMetrics {
                     frame_limit,
@@ -130,8 +157,9 @@ fn sequence_out(config: &ReproduceConfig, name: &str) -> PathBuf {
     config.out.join("trajectories").join(name)
 }
 
-/// `OUT/trajectories/NN/metrics.json`: both systems' measurements and the frame limit they
-/// were driven with (a run with another limit drives the sequence again).
+/// `OUT/trajectories/NN/metrics.json`: the systems' measurements and the frame limit they
+/// were driven with (a run with another limit, or from before a system was added, drives
+/// the sequence again).
 #[derive(Serialize, Deserialize)]
 struct SequenceMetrics {
     frame_limit: Option<usize>,
@@ -150,11 +178,11 @@ fn read_metrics(path: &Path) -> anyhow::Result<Option<SequenceMetrics>> {
 }
 
 /// The scans of sequence `name` (read, or simulated as the run's prepare stage simulates
-/// it, at every frame) through both systems.
+/// it, at every frame) through every system.
 fn drive_sequence(
     config: &ReproduceConfig,
     name: &str,
-    ours_threshold: f32,
+    thresholds: Thresholds,
     progress: Progress,
 ) -> anyhow::Result<Vec<TrajectoryMeasurement>> {
     let frames = config.budget.trajectories.frames.map(|n| 0..n);
@@ -163,7 +191,7 @@ fn drive_sequence(
             let dir = SequenceDir::new(root, name);
             let scans = DatasetScans::new(dir.clone(), frames, true)?;
             let truth = GroundTruth::of_dataset(&dir, scans.frames())?;
-            drive(config, name, &scans, &truth, ours_threshold, progress)
+            drive(config, name, &scans, &truth, thresholds, progress)
         }
         source => {
             let trajectory = Trajectory::load(&trajectory_source(source), name)?;
@@ -172,7 +200,7 @@ fn drive_sequence(
             options.frames = frames;
             let scans = SimulatedScans::new(&trajectory, &options)?;
             let truth = scans.ground_truth();
-            drive(config, name, &scans, truth, ours_threshold, progress)
+            drive(config, name, &scans, truth, thresholds, progress)
         }
     }
 }
@@ -193,7 +221,7 @@ fn drive<S: ScanSource + Sync>(
     name: &str,
     scans: &S,
     truth: &GroundTruth,
-    ours_threshold: f32,
+    thresholds: Thresholds,
     progress: Progress,
 ) -> anyhow::Result<Vec<TrajectoryMeasurement>> {
     let frames = scans.frames();
@@ -205,7 +233,7 @@ fn drive<S: ScanSource + Sync>(
             let (sender, receiver) = std::sync::mpsc::sync_channel::<ScanMessage>(PREFETCH);
             senders.push(sender);
             workers.push(scope.spawn(move || {
-                run_system(config, system, ours_threshold, receiver)
+                run_system(config, system, thresholds, receiver)
                     .with_context(|| format!("{} at sequence {name}", system.id()))
             }));
         }
@@ -246,6 +274,7 @@ fn drive<S: ScanSource + Sync>(
                 system: f.system.id().to_string(),
                 frames: f.run.result.frames.len(),
                 loops: f.run.result.loops.len(),
+                false_loops: ate.false_loops(FALSE_LOOP_M),
                 score_threshold: f.threshold,
                 ate_odometry: rmse(ate.odometry)?,
                 ate_loop_closure: rmse(ate.optimized)?,
@@ -259,9 +288,11 @@ fn drive<S: ScanSource + Sync>(
 fn run_system(
     config: &ReproduceConfig,
     system: System,
-    ours_threshold: f32,
+    thresholds: Thresholds,
     received: Receiver<ScanMessage>,
 ) -> anyhow::Result<Finished> {
+    let semantic =
+        || ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default());
     let (mut scorer, policy, threshold): (Box<dyn LoopScorer>, ClassPolicy, f32) = match system {
         System::IscLoam => (
             Box::new(DescriptorScorer::new(ScanContextConfig::intensity())),
@@ -272,14 +303,23 @@ fn run_system(
             let stem = model_stem(config, OURS);
             let scorer = GraphScorer::<CpuBackend>::load(ModelKind::Slc, &stem, config.seed)
                 .with_context(|| format!("loading {}", stem.display()))?;
-            let semantic =
-                ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default())?;
-            (Box::new(scorer), semantic, ours_threshold)
+            (Box::new(scorer), semantic()?, thresholds.ours)
+        }
+        System::Vsg => {
+            let stem = model_stem(config, VSG_NETWORK);
+            let scorer =
+                VsgScorer::<CpuBackend>::load(&stem, VsgConfig::semantic_kitti(), config.seed)
+                    .with_context(|| format!("loading {}", stem.display()))?;
+            (Box::new(scorer), semantic()?, thresholds.vsg)
         }
     };
+    let mut slam = slam_config(config, threshold)?;
+    if system == System::Vsg {
+        vsg_loop_search(&mut slam.loops);
+    }
     let run = run_slam_on(
         received.into_iter().map(Ok),
-        slam_config(config, threshold)?,
+        slam,
         policy,
         scorer.as_mut(),
         &mut |_| {},

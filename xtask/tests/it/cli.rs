@@ -144,6 +144,7 @@ fn bench_quick_writes_every_figure() {
         "graph_build_ms",
         "sim_scans_per_s",
         "train_peak_rss_bytes",
+        "retrieval_query_ms",
     ] {
         let value = json[key].as_f64().unwrap_or(f64::NAN);
         assert!(value.is_finite() && value > 0.0, "{key} = {value}");
@@ -153,7 +154,7 @@ fn bench_quick_writes_every_figure() {
     assert_eq!(json["quick"], serde_json::Value::Bool(true));
     // The one-core rows ran on one thread; the table shows each row's threads and target.
     let rows = json["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 6);
+    assert_eq!(rows.len(), 7);
     for row in rows {
         let one_core = !matches!(
             row["key"].as_str(),

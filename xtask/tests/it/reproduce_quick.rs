@@ -92,6 +92,12 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         "retrieval.isc.08.ep",
         "retrieval.chance.08.max_f1",
         "retrieval.chance.mean.recall_at_5",
+        "max_f1_ssc.vsg.08",
+        "retrieval.vsg.08.recall_at_1",
+        "retrieval.verify-only.mean.max_f1",
+        "max_f1_ssc.signature-only.08",
+        "false_loops.vsg.08",
+        "loop_closure_ate.vsg.08",
         "odometry_ate.ours.08",
         "odometry_ate.isc-loam.08",
         "loop_closure_ate.ours.08",
@@ -128,6 +134,10 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         "models/ours/model.mpk",
         "trajectories/08/ours/optimized.txt",
         "trajectories/08/isc-loam/graph.g2o",
+        "trajectories/08/vsg/loops.json",
+        "models/vsg-network/model.mpk",
+        "pairs/revisits/01.txt",
+        "scores-revisits/vsg/11.csv",
     ] {
         assert!(dir.path().join(file).is_file(), "{file}");
     }
@@ -136,7 +146,7 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
     // ranks them far above that; so does Semantic Scan Context.
     let chance = r["max_f1_ssc.chance.08"];
     assert!((chance - 2.0 / 102.0).abs() < 0.002, "{chance}");
-    for method in ["sc", "ssc"] {
+    for method in ["sc", "ssc", "vsg"] {
         let v = r[&format!("max_f1_ssc.{method}.08")];
         assert!(v > chance + 0.2, "{method}: {v} against chance {chance}");
         let recall = r[&format!("retrieval.{method}.08.recall_at_1")];
@@ -150,8 +160,8 @@ fn a_miniature_reproduction_beats_chance_on_held_out_places_and_resumes() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("results.json")).unwrap())
             .unwrap();
     assert_eq!(written["chance.08"], r["chance.08"]);
-    // Both systems tracked the 40 frames (about 30 m): a lost odometry drifts metres off.
-    assert_eq!(run.trajectories.len(), 2);
+    // Every system tracked the 40 frames (about 30 m): a lost odometry drifts metres off.
+    assert_eq!(run.trajectories.len(), 3);
     for t in &run.trajectories {
         assert_eq!(t.frames, 40, "{t:?}");
         assert!(t.ate_odometry < 0.2, "{t:?}");

@@ -2,7 +2,7 @@
 //! metres) per driven sequence and the speed of each system, beside the paper's (real
 //! KITTI, whole sequences, an i7-7700HQ).
 
-use super::super::trajectories::{System, TrajectoryMeasurement};
+use super::super::trajectories::{FALSE_LOOP_M, System, TrajectoryMeasurement};
 use semeval::paper::PaperTable;
 use semeval::table::{Column, Table};
 
@@ -21,6 +21,7 @@ pub fn odometry_table(measured: &[TrajectoryMeasurement], paper: &PaperTable) ->
         &[
             ("F-LOAM-like (semantics off)", "F-LOAM", System::IscLoam),
             ("Ours", "Ours-odometry", System::Ours),
+            ("VSG (semantic odometry)", "Ours-odometry", System::Vsg),
         ],
         |m| m.ate_odometry,
     );
@@ -44,6 +45,7 @@ pub fn loop_closure_table(measured: &[TrajectoryMeasurement], paper: &PaperTable
                 System::IscLoam,
             ),
             ("Ours", "Ours", System::Ours),
+            ("VSG", "Ours", System::Vsg),
         ],
         |m| m.ate_loop_closure,
     );
@@ -54,20 +56,27 @@ pub fn loop_closure_table(measured: &[TrajectoryMeasurement], paper: &PaperTable
                 measured
                     .iter()
                     .find(|m| &m.sequence == s && m.system == system.id())
-                    .map_or("-".to_string(), |m| m.loops.to_string())
+                    .map_or("-".to_string(), |m| {
+                        format!("{} ({} false)", m.loops, m.false_loops)
+                    })
             };
-            format!("{s} {} / {}", count(System::IscLoam), count(System::Ours))
+            let counts: Vec<String> = System::ALL.iter().map(|&system| count(system)).collect();
+            format!("{s} {}", counts.join(" / "))
         })
         .collect();
     t.push_note(format!(
-        "Loops accepted (ISC-LOAM-like / ours): {}. Ours detects with the paper's model \
-         trained by this run (its top 3 candidates at {} or more: the threshold of its max F1 \
-         on the validation sequence, at most the published 0.999); ISC with \
-         Intensity Scan Context (similarity {} or more); both verify a candidate by the same \
-         registration and fitness test.",
+        "Loops accepted (ISC-LOAM-like / ours / VSG), with those whose frames are more than \
+         {FALSE_LOOP_M} m apart in the ground truth (false): {}. Ours detects with the \
+         paper's model trained by this run (its top 3 candidates at {} or more: the threshold \
+         of its max F1 on the validation sequence, at most the published 0.999); ISC with \
+         Intensity Scan Context (similarity {} or more); VSG among every keyframe more than \
+         20 m of travel back (its best candidate at {} or more: the threshold of its max F1 \
+         on the validation sequence's true revisits), the registration started from its \
+         match; all verify a candidate by the same registration and fitness test.",
         loops.join(", "),
         threshold(measured, System::Ours),
         threshold(measured, System::IscLoam),
+        threshold(measured, System::Vsg),
     ));
     t
 }

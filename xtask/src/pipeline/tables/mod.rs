@@ -12,6 +12,7 @@ pub mod node_count;
 pub mod retrieval;
 pub mod robustness;
 pub mod size_speed;
+pub mod vsg;
 
 use super::measured::{Measured, Protocol};
 use semeval::table::{Column, Table};
