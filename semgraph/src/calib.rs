@@ -3,18 +3,19 @@
 
 use crate::io::{read_text, write_atomic};
 use crate::math::Iso3;
-use crate::poses::{parse_numbers, pose_from_row, pose_to_row};
+use crate::poses::{parse_pose, pose_to_row};
 use crate::{Error, Result};
 use std::path::Path;
 
 /// Parses the `Tr:` line (LiDAR to camera) of a calib file's text; other lines are ignored.
 ///
 /// # Errors
-/// [`Error::Parse`] when there is no `Tr:` line or it does not hold 12 numbers.
+/// [`Error::Parse`] when there is no `Tr:` line, it does not hold 12 numbers, or its
+/// rotation block is not a rotation.
 pub fn calib_from_str(path: &Path, text: &str) -> Result<Iso3> {
     for (i, line) in text.lines().enumerate() {
         if let Some(rest) = line.trim_start().strip_prefix("Tr:") {
-            return Ok(pose_from_row(&parse_numbers::<12>(path, i + 1, rest)?));
+            return parse_pose(path, i + 1, rest);
         }
     }
     Err(Error::parse(path, 0, "no `Tr:` line"))

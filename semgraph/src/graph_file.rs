@@ -44,7 +44,9 @@ impl GraphFile {
     ///
     /// # Errors
     /// [`Error::Json`] naming `path` on mismatched lengths, negative or too large classes,
-    /// out-of-range edges, or a pose that is not 12 finite numbers.
+    /// out-of-range edges, a value that is not a finite `f32` (what the networks read), an
+    /// inverted box (`lo > hi`), or a pose that is not 12 finite numbers of a rotation and a
+    /// translation.
     pub fn into_graph(self, path: &Path) -> Result<SemanticGraph> {
         let n = self.nodes.len();
         let check_len = |what: &str, len: usize| {
@@ -74,42 +76,68 @@ impl GraphFile {
                 ),
             ));
         }
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        // The networks read f32: a value is checked after the cast (1e39 is a finite f64).
+        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
         let mut nodes = Vec::with_capacity(n);
         for i in 0..n {
             let class = u8::try_from(self.nodes[i])
                 .map_err(|_| Error::json(path, format!("node {i} has class {}", self.nodes[i])))?;
-            let c = self.centers[i];
+            let c = self.centers[i].map(|v| v as f32);
             let b = self
                 .bboxes
                 .as_ref()
-                .map_or([c[0], c[0], c[1], c[1], c[2], c[2]], |b| b[i]);
-            if !finite(&c) || !finite(&b) {
+                .map_or([c[0], c[0], c[1], c[1], c[2], c[2]], |b| {
+                    b[i].map(|v| v as f32)
+                });
+            let descriptor = self.descriptors.as_ref().map(|d| d[i].clone());
+            if !finite(&c) || !finite(&b) || !descriptor.as_deref().is_none_or(finite) {
                 return Err(Error::json(
                     path,
-                    format!("node {i} has a non-finite coordinate"),
+                    format!(
+                        "node {i} has a value that is not a finite 32-bit float (NaN, \
+                         infinite, or beyond ±3.4e38)"
+                    ),
+                ));
+            }
+            if let Some(axis) = (0..3).find(|&k| b[2 * k] > b[2 * k + 1]) {
+                let name = ["x", "y", "z"][axis];
+                return Err(Error::json(
+                    path,
+                    format!(
+                        "node {i} has an inverted box: {name}_lo {} > {name}_hi {}",
+                        b[2 * axis],
+                        b[2 * axis + 1]
+                    ),
                 ));
             }
             nodes.push(Node {
                 class,
-                centroid: Point3::new(c[0] as f32, c[1] as f32, c[2] as f32),
-                bbox: Node::bbox_from_channels(b.map(|v| v as f32)),
+                centroid: Point3::new(c[0], c[1], c[2]),
+                bbox: Node::bbox_from_channels(b),
                 point_count: self.point_counts.as_ref().map_or(0, |c| c[i]),
-                descriptor: self.descriptors.as_ref().map(|d| d[i].clone()),
+                descriptor,
             });
         }
         let edges = self
             .edges
             .iter()
             .zip(&self.weights)
-            .map(|(&[a, b], &w)| {
+            .enumerate()
+            .map(|(k, (&[a, b], &w))| {
                 let in_range =
                     |x: i64| usize::try_from(x).ok().filter(|&x| x < n).map(|x| x as u32);
+                let weight = w as f32;
+                if !weight.is_finite() {
+                    return Err(Error::json(
+                        path,
+                        format!("edge {k} has a weight that is not a finite 32-bit float"),
+                    ));
+                }
                 match (in_range(a), in_range(b)) {
                     (Some(a), Some(b)) => Ok(Edge {
                         from: a.min(b),
                         to: a.max(b),
-                        weight: w as f32,
+                        weight,
                     }),
                     _ => Err(Error::json(
                         path,
@@ -125,14 +153,17 @@ impl GraphFile {
                     .as_slice()
                     .try_into()
                     .ok()
-                    .filter(|r: &[f64; 12]| finite(r))
+                    .filter(|r: &[f64; 12]| r.iter().all(|v| v.is_finite()))
                     .ok_or_else(|| {
                         Error::json(
                             path,
                             format!("pose has {} values, expected 12 finite", p.len()),
                         )
                     })?;
-                Some(pose_from_row(&row))
+                Some(
+                    pose_from_row(&row)
+                        .map_err(|reason| Error::json(path, format!("pose: {reason}")))?,
+                )
             }
         };
         Ok(SemanticGraph { nodes, edges, pose })
@@ -291,6 +322,26 @@ mod tests {
             (
                 r#"{"nodes": [], "centers": [], "pose": [1, 2]}"#,
                 "pose has 2 values",
+            ),
+            (
+                r#"{"nodes": [0, 1], "centers": [[0,0,0], [1e39,0,0]]}"#,
+                "node 1 has a value that is not a finite 32-bit float",
+            ),
+            (
+                r#"{"nodes": [0], "centers": [[0,0,0]], "descriptors": [[1e39]]}"#,
+                "node 0 has a value that is not a finite 32-bit float",
+            ),
+            (
+                r#"{"nodes": [0, 0], "centers": [[0,0,0], [0,0,0]], "edges": [[0, 1]], "weights": [-1e40]}"#,
+                "edge 0 has a weight that is not a finite 32-bit float",
+            ),
+            (
+                r#"{"nodes": [0], "centers": [[0,0,0]], "bboxes": [[0, 1, 2, 1, 0, 1]]}"#,
+                "node 0 has an inverted box: y_lo 2 > y_hi 1",
+            ),
+            (
+                r#"{"nodes": [], "centers": [], "pose": [0,0,0,1, 0,0,0,2, 0,0,0,3]}"#,
+                "pose: the rotation block is not a rotation",
             ),
         ] {
             let err = graph_from_json_str(Path::new("bad/000001.json"), text)

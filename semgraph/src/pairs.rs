@@ -108,11 +108,12 @@ impl PairSet {
     }
 }
 
-/// Parses a pair list (one `i j` frame pair a line, extra columns ignored).
+/// Parses a pair list: one `i j` frame pair a line; further columns (the label and the
+/// distance of a list written by `xtask pairs`) must be numbers, and are not read.
 ///
 /// # Errors
 /// [`Error::Parse`] naming the file and line when a line does not start with two frame
-/// numbers.
+/// numbers, or a further column is not a number (`2 3 x`).
 pub fn pair_list_from_str(path: &Path, text: &str) -> Result<Vec<(usize, usize)>> {
     let mut pairs = Vec::new();
     for (n, line) in text.lines().enumerate() {
@@ -120,17 +121,23 @@ pub fn pair_list_from_str(path: &Path, text: &str) -> Result<Vec<(usize, usize)>
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let mut fields = line.split_whitespace().map(str::parse::<usize>);
-        match (fields.next(), fields.next()) {
-            (Some(Ok(i)), Some(Ok(j))) => pairs.push((i, j)),
-            _ => {
-                return Err(Error::parse(
-                    path,
-                    n + 1,
-                    format!("expected two frame numbers, found `{line}`"),
-                ));
-            }
+        let mut fields = line.split_whitespace();
+        let mut frame = || fields.next().and_then(|f| f.parse::<usize>().ok());
+        let (Some(i), Some(j)) = (frame(), frame()) else {
+            return Err(Error::parse(
+                path,
+                n + 1,
+                format!("expected two frame numbers, found `{line}`"),
+            ));
+        };
+        if let Some(extra) = fields.find(|f| !f.parse::<f64>().is_ok_and(f64::is_finite)) {
+            return Err(Error::parse(
+                path,
+                n + 1,
+                format!("`{extra}` after the frame pair is not a number"),
+            ));
         }
+        pairs.push((i, j));
     }
     Ok(pairs)
 }
@@ -373,6 +380,21 @@ mod tests {
         (0..n)
             .map(|k| Iso3::translation(k as f64 * step, 100.0, 0.0))
             .collect()
+    }
+
+    #[test]
+    fn trailing_columns_must_be_numbers() {
+        let path = Path::new("list.txt");
+        let pairs = pair_list_from_str(path, "0 1\n2 3 1 2.5\n# note\n").unwrap();
+        assert_eq!(pairs, vec![(0, 1), (2, 3)]);
+        let err = pair_list_from_str(path, "0 1\n2 3 x\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("list.txt:2:") && err.contains("`x`"),
+            "{err}"
+        );
+        assert!(pair_list_from_str(path, "2 3 NaN\n").is_err());
     }
 
     #[test]

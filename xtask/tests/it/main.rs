@@ -4,6 +4,7 @@ mod broken_inputs;
 mod cli;
 mod common;
 mod evaluate;
+mod hardening;
 mod kill_resume;
 mod killed;
 mod odometry;

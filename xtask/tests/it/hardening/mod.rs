@@ -1,0 +1,96 @@
+//! Regression tests of issue 28 ("Hardening, round 2"): the defects found by trying about
+//! 150 malformed inputs, a file per defect, each starting with what it guards. Every case
+//! fails on c0863e5 (a panic, a hang, a success, or output left behind) and passes now;
+//! FUZZING.md's broken-input table lists them with their messages.
+
+mod f32_range;
+mod rotations;
+
+use crate::common::{files_under, write_dataset, xtask_fails};
+use std::path::{Path, PathBuf};
+
+/// A scratch folder with a good 3-frame sequence `00` at `data/` (frames 10 m apart).
+struct Scratch {
+    dir: tempfile::TempDir,
+}
+
+impl Scratch {
+    fn new() -> Scratch {
+        let dir = tempfile::tempdir().unwrap();
+        write_dataset(&dir.path().join("data"), "00", 3);
+        Scratch { dir }
+    }
+
+    /// A path in the scratch folder, as a string.
+    fn at(&self, name: &str) -> String {
+        s(&self.path(name))
+    }
+
+    /// A path in the scratch folder.
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// The sequence `00` of the dataset.
+    fn sequence(&self) -> semgraph::dataset::SequenceDir {
+        semgraph::dataset::SequenceDir::new(&self.path("data"), "00")
+    }
+
+    /// Writes `bytes` to `name` in the scratch folder; returns its path.
+    fn file(&self, name: &str, bytes: impl AsRef<[u8]>) -> String {
+        let path = self.path(name);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, bytes).unwrap();
+        s(&path)
+    }
+}
+
+fn s(p: &Path) -> String {
+    p.to_str().expect("temp paths are UTF-8").to_string()
+}
+
+fn args(words: &[&str]) -> Vec<String> {
+    words.iter().map(|w| w.to_string()).collect()
+}
+
+/// Runs xtask with `args`, expecting success; returns its output.
+fn succeeds(args: &[String]) -> std::process::Output {
+    crate::common::xtask(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// Runs `args`, expecting a refusal (not a panic) whose stderr holds every one of
+/// `expected`, and nothing written at `out` (no file under it); returns the exit code.
+fn refused(args: &[String], expected: &[&str], out: &Path) -> i32 {
+    let (code, err) = xtask_fails(args);
+    for e in expected {
+        assert!(err.contains(e), "{args:?}: `{e}` not in:\n{err}");
+    }
+    let left: Vec<PathBuf> = files_under(out)
+        .into_iter()
+        .filter(|f| !f.ends_with(semgraph::LOCK_FILE))
+        .collect();
+    assert!(left.is_empty(), "{args:?} left {left:?}");
+    assert!(
+        out.is_dir() || !out.exists(),
+        "{args:?} wrote {}",
+        out.display()
+    );
+    code
+}
+
+/// Runs `args`, expecting clap to refuse the value of `flag` (exit code 2, the flag named).
+fn flag_refused(args: &[String], flag: &str, out: &Path) {
+    let code = refused(args, &[flag, "invalid value"], out);
+    assert_eq!(code, 2, "{args:?}: a parse-time refusal exits with 2");
+}
+
+/// The released checkpoint `name` of `../shared`, or `None` (with a message) without it.
+fn shared_checkpoint(name: &str) -> Option<PathBuf> {
+    semgraph::shared::shared_path_or_skip(&format!("reference/checkpoints/{name}"))
+}
+
+/// A `score` pairs file of one pair of small graphs, the first with `graph_1`'s JSON fields.
+fn pairs_json(graph_1: &str) -> String {
+    let good = r#""nodes": [0, 5], "centers": [[1, 2, 3], [4, 5, 6]], "edges": [[0, 1]], "weights": [0.5]"#;
+    format!(r#"{{"pairs": [{{"graph_1": {{{graph_1}}}, "graph_2": {{{good}}}}}]}}"#)
+}
