@@ -293,6 +293,26 @@ mod tests {
     }
 
     #[test]
+    fn a_cluster_tolerance_too_small_for_the_cell_keys_is_refused() {
+        for tolerance in [1e-10, 1e-4, 0.0, -0.5] {
+            let mut file = ClassMap::semantic_kitti().file;
+            file.node_classes[3].cluster.tolerance = tolerance;
+            let text = serde_json::to_string(&file).unwrap();
+            let err = ClassMap::from_json_str(Path::new("map.json"), &text)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("map.json") && err.contains("sidewalk: cluster tolerance"),
+                "{err}"
+            );
+        }
+        let mut file = ClassMap::semantic_kitti().file;
+        file.node_classes[3].cluster.tolerance = crate::MIN_CLUSTER_TOLERANCE;
+        let text = serde_json::to_string(&file).unwrap();
+        assert!(ClassMap::from_json_str(Path::new("map.json"), &text).is_ok());
+    }
+
+    #[test]
     fn malformed_maps_are_rejected_with_the_file_name() {
         let err = ClassMap::from_json_str(Path::new("my_map.json"), "{\"name\": 3").unwrap_err();
         assert!(err.to_string().contains("my_map.json"), "{err}");

@@ -22,12 +22,18 @@ pub struct ClusterParams {
     pub max_points: usize,
 }
 
+/// The smallest cluster tolerance, in metres. Points are binned into cells of side
+/// `tolerance / sqrt(3)` with `i32` keys: at 1 mm the keys stay exact for coordinates within
+/// ±1,200 km, while a tolerance of 1e-10 m saturates them 0.1 mm from the sensor, and the
+/// clusters collapse.
+pub const MIN_CLUSTER_TOLERANCE: f32 = 1e-3;
+
 impl ClusterParams {
     /// Checks that the parameters make sense.
     pub(crate) fn validate(&self) -> Result<(), String> {
-        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+        if !(self.tolerance.is_finite() && self.tolerance >= MIN_CLUSTER_TOLERANCE) {
             return Err(format!(
-                "cluster tolerance {} must be positive",
+                "cluster tolerance {} m must be a finite number of at least {MIN_CLUSTER_TOLERANCE} m",
                 self.tolerance
             ));
         }

@@ -23,6 +23,14 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// An input path is not a regular file (a FIFO, a device, a folder, ...).
+    #[error("{path}: {kind}, not a regular file")]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is instead (`a FIFO`, `a folder`, ...).
+        kind: &'static str,
+    },
     /// A binary file's size does not fit its record size.
     #[error("{path}: size {len} bytes is not a multiple of {record} bytes")]
     BinarySize {

@@ -1,8 +1,8 @@
 //! File helpers shared by the readers and writers.
 
 use crate::{Error, Result};
-use std::io::Write;
-use std::path::Path;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Writes `bytes` to `path` atomically: to a temporary file beside it, then renamed.
@@ -34,14 +34,57 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// Opens `path` for reading once it is known to be a regular file (or a link to one): the
+/// one way every reader of the crate opens its input. A FIFO would block the open until a
+/// writer came, and a device would never end.
+///
+/// # Errors
+/// [`Error::Io`] naming the file; [`Error::NotAFile`] naming it and what it is instead.
+pub(crate) fn open_regular(path: &Path) -> Result<std::fs::File> {
+    let kind = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .file_type();
+    if !kind.is_file() {
+        return Err(Error::NotAFile {
+            path: path.into(),
+            kind: kind_name(kind),
+        });
+    }
+    std::fs::File::open(path).map_err(|e| Error::io(path, e))
+}
+
+/// What a file that is not a regular file is, in words.
+fn kind_name(kind: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_dir() {
+        "a folder"
+    } else if kind.is_fifo() {
+        "a FIFO"
+    } else if kind.is_socket() {
+        "a socket"
+    } else if kind.is_char_device() || kind.is_block_device() {
+        "a device"
+    } else {
+        "a special file"
+    }
+}
+
 /// Reads a whole file, naming it in the error.
 pub(crate) fn read(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| Error::io(path, e))
+    let mut bytes = Vec::new();
+    open_regular(path)?
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    Ok(bytes)
 }
 
 /// Reads a whole text file, naming it in the error.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+    let mut text = String::new();
+    open_regular(path)?
+        .read_to_string(&mut text)
+        .map_err(|e| Error::io(path, e))?;
+    Ok(text)
 }
 
 /// Splits `bytes` into little-endian 4-byte words, checking that whole records of
@@ -149,6 +192,25 @@ mod tests {
         ] {
             assert_eq!(is_temporary(name.as_ref()), stale, "{name}");
         }
+    }
+
+    #[test]
+    fn a_fifo_is_refused_without_being_opened() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("000000.bin");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("skipping: mkfifo is not available");
+            return;
+        }
+        // Opening it would wait for a writer for ever; the check comes first.
+        let err = read(&fifo).unwrap_err().to_string();
+        assert!(
+            err.contains("000000.bin") && err.contains("a FIFO, not a regular file"),
+            "{err}"
+        );
+        let err = read_text(dir.path()).unwrap_err().to_string();
+        assert!(err.contains("a folder, not a regular file"), "{err}");
     }
 
     #[test]

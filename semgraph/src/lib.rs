@@ -36,7 +36,7 @@ pub mod synthetic;
 pub mod voxel;
 
 pub use classes::{ClassMap, NodeClassSpec, Segmentation};
-pub use cluster::{ClusterParams, euclidean_clusters};
+pub use cluster::{ClusterParams, MIN_CLUSTER_TOLERANCE, euclidean_clusters};
 pub use error::{Error, Result};
 pub use fpfh::{FPFH_LEN, FPFH_VOXEL, fpfh_descriptor};
 pub use graph::{Edge, Node, SemanticGraph};

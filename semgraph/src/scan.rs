@@ -116,9 +116,10 @@ impl Scan {
     /// the scan's arrays: 16 bytes of memory a point.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::BinarySize`] or [`Error::ScanTooLarge`], naming the file.
+    /// [`Error::Io`], [`Error::NotAFile`] (a FIFO, a folder), [`Error::BinarySize`] or
+    /// [`Error::ScanTooLarge`], naming the file.
     pub fn read(path: &Path) -> Result<Scan> {
-        let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let mut file = crate::io::open_regular(path)?;
         let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
         let points = point_count(path, len)?;
         let mut scan = Scan::with_capacity(points);
@@ -175,7 +176,8 @@ impl LabelledScan {
     /// the label file does not have exactly one label per point.
     pub fn read(bin: &Path, label: &Path) -> Result<LabelledScan> {
         let scan = Scan::read(bin)?;
-        let size = std::fs::metadata(label)
+        let size = crate::io::open_regular(label)?
+            .metadata()
             .map_err(|e| Error::io(label, e))?
             .len();
         if !size.is_multiple_of(4) {

@@ -3,8 +3,10 @@
 //! fails on c0863e5 (a panic, a hang, a success, or output left behind) and passes now;
 //! FUZZING.md's broken-input table lists them with their messages.
 
+mod cluster_tolerance;
 mod f32_range;
 mod rotations;
+mod special_files;
 
 use crate::common::{files_under, write_dataset, xtask_fails};
 use std::path::{Path, PathBuf};
