@@ -289,27 +289,39 @@ pub fn save<B: Backend>(model: &Model<B>, config: &ModelConfig, stem: &Path) -> 
     Ok(record)
 }
 
+/// Parses a model configuration (the JSON of `stem.json`, or an ablation's `--model` file)
+/// and checks it ([`ModelConfig::check`]); `path` names the file in errors.
+///
+/// # Errors
+/// [`Error::Json`] naming the file: malformed JSON, or a setting out of range.
+pub fn config_from_json_str(path: &Path, text: &str) -> Result<ModelConfig> {
+    let json_error = |reason: String| Error::Json {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let config: ModelConfig = serde_json::from_str(text).map_err(|e| json_error(e.to_string()))?;
+    config.check().map_err(|e| json_error(e.to_string()))?;
+    Ok(config)
+}
+
 /// Reads the model configuration saved beside a record (`stem.json`).
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Json`] naming the file.
+/// [`Error::Io`] / [`Error::Json`] naming the file (see [`config_from_json_str`]).
 pub fn load_config(stem: &Path) -> Result<ModelConfig> {
     let (_, json) = record_paths(stem);
     let text = std::fs::read_to_string(&json).map_err(|source| Error::Io {
         path: json.clone(),
         source,
     })?;
-    serde_json::from_str(&text).map_err(|e| Error::Json {
-        path: json.clone(),
-        reason: e.to_string(),
-    })
+    config_from_json_str(&json, &text)
 }
 
 /// Loads a model saved by [`save`] from `stem.mpk` and `stem.json`.
 ///
 /// # Errors
 /// [`Error::Io`] / [`Error::Json`] for the config, [`Error::Io`] / [`Error::Record`] for the
-/// record.
+/// record, [`Error::Tensor`] naming a parameter whose values are not all finite.
 pub fn load<B: Backend>(stem: &Path, device: &B::Device) -> Result<(Model<B>, ModelConfig)> {
     let config = load_config(stem)?;
     let (record, _) = record_paths(stem);

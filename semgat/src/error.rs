@@ -85,6 +85,14 @@ pub enum Error {
         /// The value and what is wrong with it.
         reason: String,
     },
+    /// A model configuration's setting is out of its range (see [`crate::ModelConfig::check`]).
+    #[error("model setting `{setting}` is {reason}")]
+    ModelSetting {
+        /// The setting's path in the configuration (`encoder.node_num`).
+        setting: String,
+        /// The value and what is wrong with it.
+        reason: String,
+    },
     /// A set of pairs to train or validate on is empty.
     #[error("no {set} pairs")]
     NoPairs {

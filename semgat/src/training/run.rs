@@ -89,6 +89,7 @@ impl<B: AutodiffBackend> Trained<B> {
 /// of an uninterrupted one. `observer` sees every step and epoch.
 ///
 /// # Errors
+/// [`Error::ModelSetting`] for a model configuration out of range ([`ModelConfig::check`]),
 /// [`Error::Setting`] for settings out of range, [`Error::NoPairs`] for an empty training or
 /// validation set, [`Error::Input`] when the graphs do not fit the model, [`Error::Resume`]
 /// when the folder's checkpoint is of another model, settings or data (or a fresh run would
@@ -99,6 +100,7 @@ pub fn train<B: AutodiffBackend>(
     device: &B::Device,
     observer: &mut dyn FnMut(&Progress),
 ) -> Result<Trained<B>> {
+    run.model.check()?;
     run.training.check()?;
     check_pairs(run.pairs, run.model, "training")?;
     if let Some(v) = &run.validation {

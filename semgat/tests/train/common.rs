@@ -17,7 +17,7 @@ pub fn small_model() -> ModelConfig {
             .with_k(5)
             .with_hidden(vec![16])
             .with_vector_size(16),
-        ComparatorConfig::paper(),
+        ComparatorConfig::paper().with_vector_size(16),
     )
 }
 

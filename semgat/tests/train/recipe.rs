@@ -5,7 +5,7 @@
 use crate::common::{Train, small_model, small_model_with, weights};
 use crate::places::{node, pairs, places};
 use semgat::training::{GraphPair, GraphPairs, Run, TrainingConfig, draw_pair, train};
-use semgat::{EncoderConfig, Geometry, ModelConfig};
+use semgat::{ComparatorConfig, EncoderConfig, Geometry, ModelConfig};
 use semgraph::SemanticGraph;
 
 /// One pair of a 30-node graph with itself.
@@ -105,7 +105,7 @@ fn every_model_of_the_tables_trains_through_one_path() {
     trains_one_epoch(
         &ModelConfig::new(
             EncoderConfig::paper().with_node_num(10).with_k(5),
-            small_model().comparator,
+            ComparatorConfig::paper(),
         ),
         &set,
     );

@@ -3,16 +3,19 @@
 //! with an error naming the file, so that no output is left half-made.
 
 use super::config::{DataSource, ReproduceConfig};
+use super::models::model_specs;
 use super::network_scores::{NetworkSource, load_network};
 use super::prepare::{published_list, sequence_dir};
 use anyhow::{Context, bail};
 use semeval::check_pair_frames;
+use semeval::paper::PaperTables;
 use semgraph::pairs::read_pair_list;
 
 /// Checks `config` (see the module documentation).
 ///
 /// # Errors
-/// Training settings out of range (`--epochs 0`); no test sequence; a dataset sequence
+/// Training settings out of range (`--epochs 0`); a model configuration out of range (a
+/// node count of 0, see [`semgat::ModelConfig::check`]); no test sequence; a dataset sequence
 /// (of the split or the trajectory runs) without `labels/`, `velodyne/` or poses; a
 /// published pair list that is empty or names a frame without a scan; a released checkpoint
 /// that does not hold its model.
@@ -22,6 +25,12 @@ pub fn validate(config: &ReproduceConfig) -> anyhow::Result<()> {
         .training
         .check()
         .context("the training settings")?;
+    let ablation_rows = PaperTables::embedded()?.module_ablation.rows();
+    for spec in model_specs(&config.budget, &ablation_rows) {
+        spec.config
+            .check()
+            .with_context(|| format!("the model `{}`", spec.name))?;
+    }
     if config.split.test.is_empty() {
         bail!("the test set is empty: give at least one test sequence");
     }

@@ -92,6 +92,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = args.node_num {
         model.encoder.node_num = n;
     }
+    if let Err(e) = model.check() {
+        let flag = match (&e, args.node_num) {
+            (semgat::Error::ModelSetting { setting, .. }, Some(_))
+                if setting == "encoder.node_num" =>
+            {
+                "--node-num".to_string()
+            }
+            _ => format!("--model {}", args.model),
+        };
+        return Err(anyhow::Error::new(e).context(flag));
+    }
     let mut training = recipe.training().with_seed(args.seed);
     training.epochs = args.epochs.unwrap_or(training.epochs);
     training.batch_size = args.batch_size.unwrap_or(training.batch_size);
@@ -147,8 +158,8 @@ fn model_config(name: &str) -> anyhow::Result<ModelConfig> {
         file => {
             let text = std::fs::read_to_string(file)
                 .with_context(|| format!("--model {file}: not `slc`, `sgpr` or a readable file"))?;
-            serde_json::from_str(&text)
-                .with_context(|| format!("--model {file}: not a semgat ModelConfig JSON"))?
+            semgat::checkpoint::config_from_json_str(file.as_ref(), &text)
+                .with_context(|| format!("--model {file}: not a valid semgat ModelConfig JSON"))?
         }
     })
 }

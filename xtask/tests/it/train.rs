@@ -34,7 +34,7 @@ impl Fixture {
                 .with_k(2)
                 .with_hidden(vec![8])
                 .with_vector_size(8),
-            ComparatorConfig::paper(),
+            ComparatorConfig::paper().with_vector_size(8),
         );
         std::fs::write(root.join("small.json"), model.to_string()).unwrap();
         Fixture { _dir: dir, root }

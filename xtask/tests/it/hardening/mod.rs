@@ -5,6 +5,7 @@
 
 mod cluster_tolerance;
 mod f32_range;
+mod model_sizes;
 mod rotations;
 mod special_files;
 
