@@ -135,12 +135,16 @@ pub fn torch_key(kind: ModelKind, param: &str) -> String {
 
 /// Loads a released PyTorch checkpoint (`slc_fusion_best.pth` or `sgpr_model.pth`) into a
 /// model of configuration `config`, mapping the checkpoint's key names onto the model.
+/// Every record of the archive is checked against its CRC-32 first (burn-store's reader
+/// checks `data.pkl`'s but reads the tensor records in ranges, unchecked), and every loaded
+/// value must be finite.
 ///
 /// # Errors
 /// [`Error::Io`] when the file cannot be opened, [`Error::CheckpointFormat`] when it is not a
-/// readable PyTorch file (not a zip, truncated, bad pickle), [`Error::Shape`] naming the key
-/// whose shape differs, [`Error::MissingKey`] naming a key the model needs and the file
-/// lacks, [`Error::UnexpectedKey`] naming a key the model has no place for.
+/// readable PyTorch file (not a zip, truncated, a record failing its CRC, bad pickle),
+/// [`Error::Shape`] naming the key whose shape differs, [`Error::MissingKey`] naming a key
+/// the model needs and the file lacks, [`Error::UnexpectedKey`] naming a key the model has
+/// no place for, [`Error::Tensor`] naming a key whose values are not all finite.
 pub fn load_pytorch<B: Backend>(
     kind: ModelKind,
     path: &Path,
@@ -151,6 +155,7 @@ pub fn load_pytorch<B: Backend>(
         path: path.to_path_buf(),
         source,
     })?;
+    check_archive(path)?;
     let mut store = PytorchStore::from_file(path)
         .allow_partial(true)
         .validate(false)
@@ -218,7 +223,70 @@ pub fn load_pytorch<B: Backend>(
             key: to_key(unused),
         });
     }
+    check_finite(&model, path, to_key)?;
     Ok(model)
+}
+
+/// Reads every record of the zip archive at `path` to its end, which checks it against the
+/// CRC-32 of its header.
+///
+/// # Errors
+/// [`Error::CheckpointFormat`] naming the record that fails (or the archive, when it is not
+/// a zip); [`Error::Io`] when the file cannot be opened.
+fn check_archive(path: &Path) -> Result<()> {
+    let format_error = |reason: String| Error::CheckpointFormat {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut archive = zip::ZipArchive::new(std::io::BufReader::new(file))
+        .map_err(|e| format_error(format!("not a zip archive: {e}")))?;
+    for i in 0..archive.len() {
+        let mut record = archive
+            .by_index(i)
+            .map_err(|e| format_error(format!("record {i}: {e}")))?;
+        let name = record.name().to_string();
+        std::io::copy(&mut record, &mut std::io::sink()).map_err(|e| {
+            format_error(format!(
+                "record `{name}` is damaged (it fails its CRC-32 or cannot be read): {e}"
+            ))
+        })?;
+    }
+    Ok(())
+}
+
+/// Checks that every float tensor of `model` (parameters and batch-norm statistics) is
+/// finite; `key` names a parameter path as the file names it.
+///
+/// # Errors
+/// [`Error::Tensor`] naming the file and the first tensor holding a NaN or an infinity.
+fn check_finite<B: Backend>(
+    model: &Model<B>,
+    path: &Path,
+    key: impl Fn(&str) -> String,
+) -> Result<()> {
+    for tensor in model.collect(None, None, false) {
+        let data = tensor.to_data().map_err(|e| Error::Tensor {
+            path: path.to_path_buf(),
+            key: key(&tensor.full_path()),
+            reason: format!("{e:?}"),
+        })?;
+        let finite = match data.convert::<f32>().as_slice::<f32>() {
+            Ok(values) => values.iter().all(|v| v.is_finite()),
+            Err(_) => true, // not a float tensor
+        };
+        if !finite {
+            return Err(Error::Tensor {
+                path: path.to_path_buf(),
+                key: key(&tensor.full_path()),
+                reason: "holds a value that is not finite (NaN or infinite)".into(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The record and config file names of a model saved under `stem`.
@@ -328,6 +396,7 @@ pub fn load<B: Backend>(stem: &Path, device: &B::Device) -> Result<(Model<B>, Mo
     let model = config
         .init::<B>(device)
         .load_record(read_record::<B, _>(&record, device)?);
+    check_finite(&model, &record, str::to_string)?;
     Ok((model, config))
 }
 

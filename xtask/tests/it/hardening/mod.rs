@@ -6,6 +6,7 @@
 mod cluster_tolerance;
 mod f32_range;
 mod model_sizes;
+mod pth_integrity;
 mod rotations;
 mod special_files;
 
