@@ -48,6 +48,7 @@ pub fn build_sequence_graphs(
     jobs: usize,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<BatchReport> {
+    crate::dataset::check_sequence_name(name)?;
     let _lock = crate::lock_output(out)?;
     let frames = sequence.frames()?;
     let poses = sequence.camera_poses()?;

@@ -91,6 +91,37 @@ impl SequenceDir {
     }
 }
 
+/// Checks that `name` can name a sequence: one path component of ASCII letters, digits,
+/// `_` and `-` (`00`, `08`, KITTI-360's `2013_05_28_drive_0000_sync`), at most 64
+/// characters. A sequence name becomes a folder under an output (`OUT/sequences/NN`,
+/// `OUT/NN`): `..`, `/abs/path` or an empty name would write outside it, or into it.
+///
+/// # Errors
+/// [`Error::Invalid`] naming the sequence and what is wrong with the name.
+///
+/// ```
+/// use semgraph::dataset::check_sequence_name;
+/// assert!(check_sequence_name("08").is_ok());
+/// assert!(check_sequence_name("../../x").is_err());
+/// assert!(check_sequence_name("").is_err());
+/// ```
+pub fn check_sequence_name(name: &str) -> Result<()> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+    let reason = if name.is_empty() {
+        "is empty"
+    } else if name.len() > 64 {
+        "is longer than 64 characters"
+    } else if !name.chars().all(allowed) {
+        "holds a character other than a letter, a digit, `_` or `-` (a sequence is one folder)"
+    } else {
+        return Ok(());
+    };
+    Err(Error::invalid(
+        format!("sequence `{name}`"),
+        format!("the name {reason}"),
+    ))
+}
+
 /// The frame numbers of the files `NNNNNN.<extension>` in `dir` (six digits or more, as
 /// SemanticKITTI names scans, labels and graphs), ascending; other files are not frames.
 ///
@@ -103,7 +134,11 @@ pub fn frame_files(dir: &Path, extension: &str) -> Result<Vec<usize>> {
         let frame = name
             .to_str()
             .and_then(|n| n.strip_suffix(extension)?.strip_suffix('.'))
-            .and_then(|stem| stem.parse::<usize>().ok().filter(|n| format!("{n:06}") == stem));
+            .and_then(|stem| {
+                stem.parse::<usize>()
+                    .ok()
+                    .filter(|n| format!("{n:06}") == stem)
+            });
         frames.extend(frame);
     }
     frames.sort_unstable();
@@ -113,6 +148,34 @@ pub fn frame_files(dir: &Path, extension: &str) -> Result<Vec<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_sequence_name_is_one_folder_of_letters_and_digits() {
+        for good in [
+            "00",
+            "08",
+            "kitti360_03",
+            "2013_05_28_drive_0000_sync",
+            "a-b",
+        ] {
+            assert!(check_sequence_name(good).is_ok(), "{good}");
+        }
+        for bad in [
+            "",
+            "/abs/path",
+            "../../x",
+            "..",
+            ".",
+            "0 0",
+            "a/b",
+            "00\n",
+            "é",
+        ] {
+            let err = check_sequence_name(bad).unwrap_err().to_string();
+            assert!(err.starts_with(&format!("sequence `{bad}`")), "{err}");
+        }
+        assert!(check_sequence_name(&"9".repeat(65)).is_err());
+    }
 
     #[test]
     fn only_files_named_as_velodyne_names_them_are_frames() {

@@ -16,12 +16,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    // Unique to the process and the call, so that threads writing one path never share it.
-    static CALLS: AtomicU64 = AtomicU64::new(0);
-    let call = CALLS.fetch_add(1, Ordering::Relaxed);
-    let mut tmp_name = path.file_name().unwrap_or_default().to_os_string();
-    tmp_name.push(format!(".{}-{call}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
+    let tmp = temporary_path(path);
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(bytes)?;
@@ -32,6 +27,141 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
+}
+
+/// A temporary path beside `path`: `NAME.PID-CALL.tmp`, unique to the process and the call,
+/// so that threads writing one path never share it.
+fn temporary_path(path: &Path) -> PathBuf {
+    static CALLS: AtomicU64 = AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, Ordering::Relaxed);
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(format!(".{}-{call}.tmp", std::process::id()));
+    path.with_file_name(name)
+}
+
+/// Writes a command's output files together, into `dir` (created if missing): `write`
+/// writes them into an empty temporary folder inside `dir` (any writer, at the paths it is
+/// given), and only when it succeeds are they moved into `dir`, replacing the files of the
+/// same names. When `write` fails, or a file cannot be moved, `dir` is left as it was (a
+/// folder this call created is removed again): a command's outputs appear together or not
+/// at all, and an old run's files never sit beside a new run's.
+///
+/// # Errors
+/// `write`'s error; [`Error::Io`] naming the folder or a file that cannot be moved;
+/// [`Error::Invalid`] when `write` made a subfolder (only files are moved) or a folder
+/// stands where an output file goes.
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let out = dir.path().join("run");
+/// let failed: semgraph::Result<()> = semgraph::write_folder_atomic(&out, |staging| {
+///     semgraph::write_atomic(&staging.join("a.txt"), b"first")?;
+///     Err(semgraph::Error::Invalid { context: "b.txt".into(), reason: "failed".into() })
+/// });
+/// assert!(failed.is_err() && !out.exists());
+/// semgraph::write_folder_atomic(&out, |staging| semgraph::write_atomic(&staging.join("a.txt"), b"1"))
+///     .unwrap();
+/// assert_eq!(std::fs::read(out.join("a.txt")).unwrap(), b"1");
+/// ```
+pub fn write_folder_atomic<T, E: From<Error>>(
+    dir: &Path,
+    write: impl FnOnce(&Path) -> Result<T, E>,
+) -> Result<T, E> {
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut staging = Staging {
+        path: temporary_path(&dir.join("output")),
+        created: created.then(|| dir.to_path_buf()),
+    };
+    std::fs::create_dir(&staging.path).map_err(|e| Error::io(&staging.path, e))?;
+    let value = write(&staging.path)?;
+    staging.publish(dir)?;
+    Ok(value)
+}
+
+/// The temporary folder of [`write_folder_atomic`]; removed when dropped, with the output
+/// folder when this call created it and nothing was published.
+struct Staging {
+    path: PathBuf,
+    created: Option<PathBuf>,
+}
+
+impl Staging {
+    /// Moves every staged file into `dir`; on any failure, puts back what was moved.
+    fn publish(&mut self, dir: &Path) -> Result<()> {
+        let mut names = Vec::new();
+        for entry in std::fs::read_dir(&self.path).map_err(|e| Error::io(&self.path, e))? {
+            let entry = entry.map_err(|e| Error::io(&self.path, e))?;
+            let kind = entry.file_type().map_err(|e| Error::io(entry.path(), e))?;
+            let target = dir.join(entry.file_name());
+            if !kind.is_file() {
+                return Err(Error::invalid(
+                    target.display().to_string(),
+                    "an output that is not a file (only files are moved into the folder)",
+                ));
+            }
+            if target.is_dir() {
+                return Err(Error::invalid(
+                    target.display().to_string(),
+                    "a folder stands where this output file goes",
+                ));
+            }
+            names.push(entry.file_name());
+        }
+        names.sort();
+        // (target, where the file it replaced was put aside)
+        let mut moved: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
+        for name in names {
+            let target = dir.join(&name);
+            if let Err(e) = move_aside_and_in(&self.path.join(&name), &target, &mut moved) {
+                for (target, previous) in moved.into_iter().rev() {
+                    let _ = std::fs::remove_file(&target);
+                    if let Some(previous) = previous {
+                        let _ = std::fs::rename(previous, &target);
+                    }
+                }
+                return Err(e);
+            }
+        }
+        for previous in moved.into_iter().filter_map(|(_, previous)| previous) {
+            let _ = std::fs::remove_file(previous);
+        }
+        self.created = None;
+        Ok(())
+    }
+}
+
+/// Moves `from` to `target`, first putting an existing `target` aside; records the move.
+fn move_aside_and_in(
+    from: &Path,
+    target: &Path,
+    moved: &mut Vec<(PathBuf, Option<PathBuf>)>,
+) -> Result<()> {
+    let previous = match std::fs::symlink_metadata(target) {
+        Ok(_) => {
+            let aside = temporary_path(target);
+            std::fs::rename(target, &aside).map_err(|e| Error::io(target, e))?;
+            Some(aside)
+        }
+        Err(_) => None,
+    };
+    if let Err(e) = std::fs::rename(from, target) {
+        if let Some(previous) = previous {
+            let _ = std::fs::rename(previous, target);
+        }
+        return Err(Error::io(target, e));
+    }
+    moved.push((target.to_path_buf(), previous));
+    Ok(())
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+        if let Some(dir) = &self.created {
+            let _ = std::fs::remove_dir(dir); // only when empty
+        }
+    }
 }
 
 /// Opens `path` for reading once it is known to be a regular file (or a link to one): the
@@ -117,8 +247,9 @@ pub struct OutputLock {
 }
 
 /// Claims `dir` (created if missing) for one run, so that two runs writing into the same
-/// folder cannot interleave their files. Once claimed, the temporary files that killed runs
-/// left behind ([`write_atomic`]'s `NAME.PID-CALL.tmp`, anywhere under `dir`) are removed.
+/// folder cannot interleave their files. Once claimed, the temporary files and folders that
+/// killed runs left behind ([`write_atomic`]'s and [`write_folder_atomic`]'s
+/// `NAME.PID-CALL.tmp`, anywhere under `dir`) are removed.
 ///
 /// # Errors
 /// [`Error::Io`] naming the lock file when it cannot be created, [`Error::Invalid`] naming
@@ -164,7 +295,10 @@ fn remove_stale_temporaries(dir: &Path) -> Result<()> {
         let entry = entry.map_err(|e| Error::io(dir, e))?;
         let path = entry.path();
         let kind = entry.file_type().map_err(|e| Error::io(&path, e))?;
-        if kind.is_dir() {
+        if kind.is_dir() && is_temporary(&entry.file_name()) {
+            // A killed run's staging folder (see `write_folder_atomic`).
+            std::fs::remove_dir_all(&path).map_err(|e| Error::io(&path, e))?;
+        } else if kind.is_dir() {
             remove_stale_temporaries(&path)?;
         } else if kind.is_file() && is_temporary(&entry.file_name()) {
             std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
@@ -192,6 +326,60 @@ mod tests {
         ] {
             assert_eq!(is_temporary(name.as_ref()), stale, "{name}");
         }
+    }
+
+    #[test]
+    fn a_folder_write_that_fails_leaves_the_old_outputs_alone() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run");
+        let write = |text: &'static str, fail: bool| {
+            write_folder_atomic(&out, |staging| {
+                write_atomic(&staging.join("odometry.txt"), text.as_bytes())?;
+                if fail {
+                    return Err(Error::invalid("metrics", "failed"));
+                }
+                write_atomic(&staging.join("metrics.json"), text.as_bytes())
+            })
+        };
+        write("old", false).unwrap();
+        write("new", true).unwrap_err();
+        for name in ["odometry.txt", "metrics.json"] {
+            assert_eq!(std::fs::read_to_string(out.join(name)).unwrap(), "old");
+        }
+        // A folder where an output file goes: refused before anything is moved.
+        std::fs::remove_file(out.join("metrics.json")).unwrap();
+        std::fs::create_dir(out.join("metrics.json")).unwrap();
+        let err = write("new", false).unwrap_err().to_string();
+        assert!(
+            err.contains("metrics.json") && err.contains("a folder"),
+            "{err}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(out.join("odometry.txt")).unwrap(),
+            "old"
+        );
+        std::fs::remove_dir(out.join("metrics.json")).unwrap();
+        write("new", false).unwrap();
+        let mut names: Vec<_> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["metrics.json", "odometry.txt"]);
+        assert_eq!(
+            std::fs::read_to_string(out.join("metrics.json")).unwrap(),
+            "new"
+        );
+    }
+
+    #[test]
+    fn a_killed_runs_staging_folder_is_removed_by_the_next_claim() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        std::fs::create_dir_all(out.join("output.4242-3.tmp")).unwrap();
+        std::fs::write(out.join("output.4242-3.tmp/metrics.json"), "{}").unwrap();
+        let _claim = lock_output(&out).unwrap();
+        assert!(!out.join("output.4242-3.tmp").exists());
     }
 
     #[test]

@@ -42,6 +42,6 @@ pub use fpfh::{FPFH_LEN, FPFH_VOXEL, fpfh_descriptor};
 pub use graph::{Edge, Node, SemanticGraph};
 pub use graph_builder::{Descriptor, GraphConfig, build_graph};
 pub use input::{BBOX_CHANNELS, CENTROID_CHANNELS, InputConfig, ModelInput};
-pub use io::{LOCK_FILE, OutputLock, lock_output, write_atomic};
+pub use io::{LOCK_FILE, OutputLock, lock_output, write_atomic, write_folder_atomic};
 pub use labels::Label;
 pub use scan::{LabelledScan, Scan};

@@ -68,17 +68,24 @@ pub const MAX_BEV_SIDE: usize = 16_384;
 /// ```
 ///
 /// # Errors
-/// [`Error::Config`] for a side above [`MAX_BEV_SIDE`] pixels, or when the PNG encoder refuses
-/// the image.
+/// [`Error::Config`] for a side of 0 or above [`MAX_BEV_SIDE`] pixels, an extent that is
+/// not a finite number above 0, or when the PNG encoder refuses the image.
 pub fn render_bev(xyz: &[[f32; 3]], labels: &[Label], options: &BevOptions) -> Result<Vec<u8>> {
-    let size = options.size.max(1);
-    if size > MAX_BEV_SIDE {
+    let size = options.size;
+    if !(1..=MAX_BEV_SIDE).contains(&size) {
         return Err(Error::config(
             "bird's-eye view",
-            format!("{size} pixels a side, at most {MAX_BEV_SIDE}"),
+            format!("{size} pixels a side, must be 1 to {MAX_BEV_SIDE}"),
         ));
     }
-    let scale = size as f32 / (2.0 * options.half_extent.max(1e-3));
+    let extent = options.half_extent;
+    if !(extent.is_finite() && extent > 0.0) {
+        return Err(Error::config(
+            "bird's-eye view",
+            format!("an extent of {extent} m, must be a finite number above 0"),
+        ));
+    }
+    let scale = size as f32 / (2.0 * extent);
     let mut palette: Vec<[u8; 3]> = vec![[0, 0, 0]];
     let mut index_of = std::collections::HashMap::new();
     let mut pixels = vec![0u8; size * size];

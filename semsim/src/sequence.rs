@@ -115,6 +115,7 @@ pub fn simulate_sequence(
     options: &SequenceOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SequenceReport> {
+    semgraph::dataset::check_sequence_name(&options.sequence)?;
     let simulator = FrameSimulator::new(trajectory, options)?;
     let dir = SequenceDir::new(&options.out, &options.sequence);
     let _lock = semgraph::lock_output(&dir.root)?;

@@ -154,7 +154,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let evaluated = evaluate(&job, &|s, d, t| bars.update(s, d, t));
     bars.finish();
     let evaluated = evaluated.with_context(|| format!("evaluating {what}"))?;
-    write_evaluation(&args.out, &evaluated)?;
+    semgraph::write_folder_atomic(&args.out, |dir| write_evaluation(dir, &evaluated))?;
     match &evaluated {
         Evaluated::Pairs { metrics: m, .. } => {
             let e = &m.evaluation;

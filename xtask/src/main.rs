@@ -3,6 +3,7 @@
 
 mod bench;
 mod evaluate;
+mod flag_values;
 mod graphs;
 mod model_arg;
 mod odometry;

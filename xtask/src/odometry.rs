@@ -3,9 +3,11 @@
 
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
+use anyhow::bail;
+use semgraph::write_folder_atomic;
 use semreg::run_odometry;
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use xtask::pipeline::slam_output::write_json;
 use xtask::pipeline::write_trajectory;
 
@@ -20,8 +22,11 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// Runs the command.
+/// Runs the command. The pose file and its metrics are written together, or not at all.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let Some(name) = args.out.file_name().and_then(|n| n.to_str()) else {
+        bail!("--out {}: not a file name", args.out.display());
+    };
     let reg = &args.registration;
     let input = reg.input(!reg.no_semantics)?;
     let frames = input.scans.frames().to_vec();
@@ -34,7 +39,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
     progress.finish_and_clear();
     let poses = input.truth.to_camera_frame(&run.poses);
-    write_trajectory(&args.out, &poses)?;
     let ate = input.truth.ate(&poses)?;
     let hz = run.scans_per_second();
     let low_confidence = run.low_confidence.len();
@@ -43,12 +47,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         "semantic"
     };
-    println!(
-        "{variant} odometry of {} frames: {hz:.1} scans/s (one thread), {low_confidence} low-confidence, ATE {} -> {}",
-        frames.len(),
-        ate.map_or("n/a".into(), |a| format!("{:.3} m", a.rmse)),
-        args.out.display()
-    );
     let metrics = json!({
         "sequence": reg.sequence,
         "simulated": reg.simulate,
@@ -60,6 +58,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "low_confidence_frames": low_confidence,
         "ate": ate,
     });
-    let path = PathBuf::from(format!("{}.json", args.out.display()));
-    write_json(&path, &metrics)
+    let folder = args.out.parent().filter(|p| !p.as_os_str().is_empty());
+    write_folder_atomic(folder.unwrap_or(Path::new(".")), |staging| {
+        write_trajectory(&staging.join(name), &poses)?;
+        write_json(&staging.join(format!("{name}.json")), &metrics)
+    })?;
+    println!(
+        "{variant} odometry of {} frames: {hz:.1} scans/s (one thread), {low_confidence} low-confidence, ATE {} -> {}",
+        frames.len(),
+        ate.map_or("n/a".into(), |a| format!("{:.3} m", a.rmse)),
+        args.out.display()
+    );
+    Ok(())
 }

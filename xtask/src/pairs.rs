@@ -42,7 +42,7 @@ pub struct GenerationArgs {
     #[arg(long, value_enum, default_value = "sg-pr")]
     protocol: Protocol,
     /// Negatives per positive in a generated list.
-    #[arg(long, default_value_t = 1.0, conflicts_with = "protocol")]
+    #[arg(long, default_value_t = 1.0, conflicts_with = "protocol", value_parser = crate::flag_values::positive_f64)]
     negatives_per_positive: f64,
     /// In a generated list, leave out revisits of frames fewer than this apart (0: keep
     /// all, as SG_PR's lists, which pair each frame with itself); non-revisits are drawn at

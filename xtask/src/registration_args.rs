@@ -1,7 +1,8 @@
 //! Flags shared by the odometry and SLAM commands: where the scans come from (a dataset
 //! folder or the simulator), frames, labels, sensor, semantics.
 
-use crate::simulate::{load_trajectory, parse_range, set_phenomena};
+use crate::flag_values::{check_frames_within, frame_range, sequence_name};
+use crate::simulate::{load_trajectory, set_phenomena};
 use anyhow::{Context, bail};
 use semgraph::ClassMap;
 use semgraph::dataset::SequenceDir;
@@ -10,7 +11,7 @@ use semreg::{
 };
 use semsim::{LidarConfig, SequenceOptions, WorldConfig};
 use std::ops::Range;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use xtask::pipeline::{GroundTruth, SimulatedScans};
 
 /// `(--dataset DIR | --simulate [--kitti DIR]) --sequence NN [--frames A..B] ...`.
@@ -24,7 +25,7 @@ pub struct RegistrationArgs {
     )]
     pub dataset: Option<PathBuf>,
     /// Sequence, e.g. `08`.
-    #[arg(long)]
+    #[arg(long, value_parser = sequence_name)]
     pub sequence: String,
     /// Simulate each scan when it is needed, as `cargo xtask simulate` would write it,
     /// instead of reading a dataset (nothing is written: a whole sequence needs no disk).
@@ -43,8 +44,9 @@ pub struct RegistrationArgs {
     /// With `--simulate`: the phenomena to model (as `simulate --phenomena`).
     #[arg(long, default_value = "all", requires = "simulate")]
     pub phenomena: String,
-    /// Frames to process, `A..B` (end exclusive); default all.
-    #[arg(long, value_parser = parse_range)]
+    /// Frames to process, `A..B` (end exclusive), within the sequence, at least two;
+    /// default all.
+    #[arg(long, value_parser = frame_range)]
     pub frames: Option<Range<usize>>,
     /// Label folder inside the sequence (`labels`, or e.g. `predictions`); the simulator
     /// gives ground-truth labels.
@@ -130,20 +132,38 @@ impl RegistrationArgs {
 
     /// The scans (from the dataset, or simulated) and their ground truth. `need_labels`:
     /// every dataset frame must have a label file.
+    ///
+    /// # Errors
+    /// `--frames` past the data, fewer than two frames to register (a trajectory of one
+    /// pose has no ATE), and the readers' errors.
     pub fn input(&self, need_labels: bool) -> anyhow::Result<Input> {
-        match &self.dataset {
-            Some(dataset) => {
-                let sequence =
-                    SequenceDir::new(dataset, &self.sequence).with_labels_dir(&self.labels_dir);
-                let scans = DatasetScans::new(sequence.clone(), self.frames.clone(), need_labels)?;
-                let truth = GroundTruth::of_dataset(&sequence, scans.frames())?;
-                Ok(Input {
-                    scans: Box::new(scans),
-                    truth,
-                })
-            }
-            None => self.simulated(),
+        let input = match &self.dataset {
+            Some(dataset) => self.dataset_input(dataset, need_labels)?,
+            None => self.simulated()?,
+        };
+        let frames = input.scans.frames().len();
+        if frames < 2 {
+            let what = match &self.frames {
+                Some(r) => format!("--frames {}..{}", r.start, r.end),
+                None => format!("sequence {}", self.sequence),
+            };
+            bail!("{what}: {frames} frame to register; a trajectory needs at least 2");
         }
+        Ok(input)
+    }
+
+    /// The scans of `--dataset` and their ground truth.
+    fn dataset_input(&self, dataset: &Path, need_labels: bool) -> anyhow::Result<Input> {
+        let sequence = SequenceDir::new(dataset, &self.sequence).with_labels_dir(&self.labels_dir);
+        let available = sequence.frames()?.last().map_or(0, |f| f + 1);
+        let velodyne = sequence.root.join("velodyne").display().to_string();
+        check_frames_within(&self.frames, available, &velodyne)?;
+        let scans = DatasetScans::new(sequence.clone(), self.frames.clone(), need_labels)?;
+        let truth = GroundTruth::of_dataset(&sequence, scans.frames())?;
+        Ok(Input {
+            scans: Box::new(scans),
+            truth,
+        })
     }
 
     fn simulated(&self) -> anyhow::Result<Input> {
@@ -154,6 +174,7 @@ impl RegistrationArgs {
             );
         }
         let trajectory = load_trajectory(&self.trajectory, self.kitti.clone(), &self.sequence)?;
+        check_frames_within(&self.frames, trajectory.len(), &trajectory.name)?;
         let mut options = SequenceOptions {
             frames: self.frames.clone(),
             world: WorldConfig {

@@ -1,5 +1,6 @@
 //! `cargo xtask render`: a bird's-eye PNG of one labelled scan.
 
+use crate::flag_values::{one_to, positive_f32};
 use crate::sequence_args::SequenceArgs;
 use anyhow::Context;
 use semsim::{BevOptions, render_bev};
@@ -19,11 +20,11 @@ pub struct Args {
     /// Label folder inside the sequence (`labels`, or e.g. `predictions`).
     #[arg(long, default_value = "labels")]
     labels_dir: String,
-    /// Image side in pixels.
-    #[arg(long, default_value_t = 800)]
+    /// Image side in pixels, 1 to 16384.
+    #[arg(long, default_value_t = 800, value_parser = one_to(semsim::MAX_BEV_SIDE))]
     size: usize,
-    /// Metres shown on each side of the sensor.
-    #[arg(long, default_value_t = 50.0)]
+    /// Metres shown on each side of the sensor (above 0).
+    #[arg(long, default_value_t = 50.0, value_parser = positive_f32)]
     extent: f32,
 }
 

@@ -1,5 +1,6 @@
 //! `cargo xtask reproduce`: every place-recognition table of the paper, measured.
 
+use crate::flag_values::{at_least_one, at_least_two, node_count};
 use crate::progress::StageBars;
 use anyhow::Context;
 use burn::backend::Autodiff;
@@ -31,10 +32,10 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Training epochs of every model (default: the budget's).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     epochs: Option<usize>,
     /// Simulate every S-th frame (default: the budget's).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     stride: Option<usize>,
     /// Training sequences (default: the run's split).
     #[arg(long, value_delimiter = ',')]
@@ -46,17 +47,18 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     test_sequences: Option<Vec<String>>,
     /// Training pairs kept per training sequence at most (default: the budget's).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     pairs_per_sequence: Option<usize>,
     /// Node counts of the node-count table (default: the budget's; `none` for no such models).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = node_count)]
     node_counts: Option<Vec<String>>,
     /// Sequences of the odometry and loop-closure ATE tables (default: the budget's; `none`
     /// for no such tables).
     #[arg(long, value_delimiter = ',')]
     trajectory_sequences: Option<Vec<String>>,
-    /// Frames driven of each of those sequences from the first (default: the budget's).
-    #[arg(long)]
+    /// Frames driven of each of those sequences from the first, at least 2 (default: the
+    /// budget's).
+    #[arg(long, value_parser = at_least_two)]
     trajectory_frames: Option<usize>,
     /// Leave out the module-ablation and geometry-feature models.
     #[arg(long)]

@@ -10,7 +10,7 @@ pub struct SequenceArgs {
     #[arg(long)]
     pub dataset: PathBuf,
     /// Sequence, e.g. `08`.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::flag_values::sequence_name)]
     pub sequence: String,
 }
 

@@ -1,5 +1,6 @@
 //! `cargo xtask simulate`: a synthetic SemanticKITTI sequence along a KITTI trajectory.
 
+use crate::flag_values::{at_least_one, check_frames_within, frame_range, sequence_name};
 use crate::progress::bar;
 use anyhow::{Context, bail};
 use semsim::{
@@ -13,16 +14,17 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     /// Sequence, e.g. `00` (its KITTI poses, or a generated loop).
-    #[arg(long)]
+    #[arg(long, value_parser = sequence_name)]
     sequence: String,
     /// Dataset root to write; the sequence goes to `OUT/sequences/NN`.
     #[arg(long)]
     out: PathBuf,
     /// Simulate every S-th frame.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     stride: usize,
-    /// Frames to consider, `A..B` (end exclusive), before the stride.
-    #[arg(long, value_parser = parse_range)]
+    /// Frames to consider, `A..B` (end exclusive), before the stride; within the
+    /// trajectory.
+    #[arg(long, value_parser = frame_range)]
     frames: Option<Range<usize>>,
     /// Seed of the world and the sensor noise (give each sequence its own, so that no two
     /// sequences share a place).
@@ -50,19 +52,6 @@ pub struct Args {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
-}
-
-/// Parses `A..B`.
-pub fn parse_range(text: &str) -> Result<Range<usize>, String> {
-    let (a, b) = text
-        .split_once("..")
-        .ok_or_else(|| format!("`{text}` is not A..B"))?;
-    let a: usize = a.trim().parse().map_err(|e| format!("`{a}`: {e}"))?;
-    let b: usize = b.trim().parse().map_err(|e| format!("`{b}`: {e}"))?;
-    if b <= a {
-        return Err(format!("empty range {a}..{b}"));
-    }
-    Ok(a..b)
 }
 
 /// The trajectory of `sequence`: `kitti` (the ground truth in `kitti`, default
@@ -107,8 +96,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let lidar = LidarConfig::from_name_or_file(&args.lidar)
         .with_context(|| format!("--lidar {}", args.lidar))?;
     let trajectory = load_trajectory(&args.trajectory, args.kitti.clone(), &args.sequence)?;
+    check_frames_within(&args.frames, trajectory.len(), &trajectory.name)?;
     let mut options = SequenceOptions {
-        stride: args.stride.max(1),
+        stride: args.stride,
         frames: args.frames.clone(),
         world: WorldConfig {
             seed: args.seed,

@@ -1,12 +1,14 @@
 //! `cargo xtask slam`: odometry, loop closure with the paper's network and pose-graph
 //! optimisation of a sequence; trajectories, loops, the g2o graph and the ATE of both.
 
+use crate::flag_values::{at_least_one, unit_interval};
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
 use anyhow::Context;
 use clap::ValueEnum;
 use semeval::ScanContextConfig;
 use semgat::ModelKind;
+use semgraph::write_folder_atomic;
 use semreg::{LoopScorer, SlamConfig, run_slam};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -44,18 +46,18 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "slc")]
     scorer: Scorer,
     /// Every n-th frame is a keyframe (graph node, encoded, queried).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     keyframe_every: usize,
-    /// Each of the top candidates must score at least this (default: 0.999 for a
+    /// Each of the top candidates must score at least this, 0 to 1 (default: 0.999 for a
     /// network's probability, 0.5 for a descriptor's similarity).
-    #[arg(long)]
+    #[arg(long, value_parser = unit_interval)]
     score_threshold: Option<f32>,
     /// Seed of candidate and node sampling.
     #[arg(long, default_value_t = 0)]
     seed: u64,
 }
 
-/// Runs the command.
+/// Runs the command. The folder's files are written together, or none of them.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let reg = &args.registration;
     // The scorer builds semantic graphs: labels are needed even with --no-semantics.
@@ -65,7 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut scorer = loop_scorer(args.scorer, args.checkpoint.as_deref(), args.seed)?;
     let mut config = SlamConfig {
         odometry: reg.odometry_config()?,
-        keyframe_every: args.keyframe_every.max(1),
+        keyframe_every: args.keyframe_every,
         ..SlamConfig::default()
     };
     if let Some(threshold) = args.score_threshold {
@@ -74,6 +76,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.loops.score_threshold = DescriptorScorer::SCORE_THRESHOLD;
     }
     config.loops.seed = args.seed;
+    let threshold = config.loops.score_threshold;
     let progress = bar(frames.len(), &format!("slam {}", reg.sequence));
     let run = run_slam(
         input.scans.as_ref(),
@@ -86,9 +89,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let hz = run.scans_per_second();
     let result = run.result;
 
-    let ate = write_slam_result(&args.out, &result, truth)?;
-    let (ate_odometry, ate_optimized) = (ate.odometry, ate.optimized);
-    let metrics = json!({
+    let ate = write_folder_atomic(&args.out, |dir| {
+        let ate = write_slam_result(dir, &result, truth)?;
+        let metrics = json!({
         "sequence": reg.sequence,
         "simulated": reg.simulate,
         "scorer": args.scorer.to_possible_value().map(|v| v.get_name().to_owned()),
@@ -100,11 +103,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "seconds": run.busy.as_secs_f64(),
         "scans_per_second": hz,
         "low_confidence_frames": result.low_confidence.len(),
-        "ate_odometry": ate_odometry,
-        "ate_optimized": ate_optimized,
+        "score_threshold": threshold,
+        "ate_odometry": ate.odometry,
+        "ate_optimized": ate.optimized,
         "optimization": result.report,
-    });
-    write_json(&args.out.join("metrics.json"), &metrics)?;
+        });
+        write_json(&dir.join("metrics.json"), &metrics)?;
+        anyhow::Ok(ate)
+    })?;
+    let (ate_odometry, ate_optimized) = (ate.odometry, ate.optimized);
     let fmt = |a: &Option<semeval::ate::AteReport>| {
         a.map_or("n/a".into(), |a| format!("{:.3} m", a.rmse))
     };

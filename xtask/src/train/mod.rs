@@ -3,6 +3,7 @@
 mod display;
 mod summary;
 
+use crate::flag_values::sequence_name;
 use crate::pairs::{GenerationArgs, sequence_pairs};
 use anyhow::{Context, bail};
 use burn::backend::Autodiff;
@@ -46,10 +47,10 @@ pub struct Args {
     #[arg(long)]
     resume: bool,
     /// Sequences to train on.
-    #[arg(long, value_delimiter = ',', default_value = "01,03,04,09,10")]
+    #[arg(long, value_delimiter = ',', default_value = "01,03,04,09,10", value_parser = sequence_name)]
     train_sequences: Vec<String>,
     /// Held-out sequence validated after every epoch (the best epoch is kept).
-    #[arg(long, default_value = "08")]
+    #[arg(long, default_value = "08", value_parser = sequence_name)]
     validation_sequence: String,
     /// Folder of published pair lists `DIR/NN.txt` (e.g. `../shared/kitti/pair_lists`),
     /// labelled with the dataset's poses; without it, pairs are generated from the poses.

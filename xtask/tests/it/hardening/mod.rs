@@ -5,9 +5,12 @@
 
 mod cluster_tolerance;
 mod f32_range;
+mod flag_ranges;
 mod model_sizes;
+mod partial_outputs;
 mod pth_integrity;
 mod rotations;
+mod sequence_names;
 mod special_files;
 
 use crate::common::{files_under, write_dataset, xtask_fails};
