@@ -3,8 +3,10 @@
 use crate::dataset::SequenceDir;
 use crate::graph_builder::{GraphConfig, build_graph};
 use crate::graph_file::write_graph;
+use crate::settings::{check_or_record, file_fingerprint};
 use crate::{Error, Result};
 use rayon::prelude::*;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// What [`build_sequence_graphs`] did.
@@ -16,6 +18,56 @@ pub struct BatchReport {
     pub skipped: usize,
     /// Points dropped for non-finite coordinates, over all frames written.
     pub dropped_non_finite: usize,
+}
+
+/// Name of the settings record of a graph folder, `OUT/NN/semgraph.json`.
+pub const GRAPH_SETTINGS_FILE: &str = "semgraph.json";
+
+/// What a sequence's graph folder was built from and with: its settings record (see
+/// [`crate::settings`]).
+#[derive(Serialize)]
+struct GraphFolderSettings<'a> {
+    /// The sequence folder the scans come from, absolute.
+    scans: PathBuf,
+    /// Its label folder.
+    labels: &'a str,
+    /// A fingerprint of its `poses.txt` (the poses stored in the graphs).
+    poses: Option<String>,
+    /// A fingerprint of its `semsim.json`, when it was simulated (seed, sensor, phenomena).
+    simulation: Option<String>,
+    /// The graph builder's settings.
+    graph: &'a GraphConfig,
+    /// What else shaped the graphs (a perturbation of the scans and its seed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    variant: Option<&'a str>,
+}
+
+/// Checks the settings record of the graph folder `dir` (`dir/semgraph.json`) against
+/// graphs of `sequence` built with `config` and `variant` (what else shapes them, such as a
+/// perturbation of the scans and its seed; `None` for plain graphs), or writes the record
+/// when the folder has none (see [`crate::settings::check_or_record`]). The check of every
+/// run that adds graphs to a folder: [`build_sequence_graphs`] and a reproduction's graph
+/// sets.
+///
+/// # Errors
+/// [`Error::OtherSettings`] naming the record and the first setting that differs;
+/// [`Error::Io`] when the sequence folder or a fingerprinted file cannot be read, or the
+/// record cannot be written.
+pub fn check_graph_folder(
+    dir: &Path,
+    sequence: &SequenceDir,
+    config: &GraphConfig,
+    variant: Option<&str>,
+) -> Result<()> {
+    let settings = GraphFolderSettings {
+        scans: std::fs::canonicalize(&sequence.root).map_err(|e| Error::io(&sequence.root, e))?,
+        labels: &sequence.labels_dir,
+        poses: file_fingerprint(&sequence.poses())?,
+        simulation: file_fingerprint(&sequence.root.join("semsim.json"))?,
+        graph: config,
+        variant,
+    };
+    check_or_record(&dir.join(GRAPH_SETTINGS_FILE), &settings)
 }
 
 /// The graph file of a frame: `OUT/NN/NNNNNN.json`.
@@ -33,13 +85,19 @@ pub fn graph_frames(dir: &Path) -> Result<Vec<usize>> {
 
 /// Builds and writes one JSON graph per scan of a sequence into `OUT/NN/NNNNNN.json`, on
 /// `jobs` threads (0: all cores). Frames whose file exists are skipped (files are written
-/// atomically, so an existing file is complete). The run holds `out`'s lock
+/// atomically, so an existing file is complete), provided the folder was built from the
+/// same sequence with the same settings: `OUT/NN/semgraph.json` records them (the scans'
+/// folder, fingerprints of its poses and simulation settings, the class map, the edge
+/// distance, the descriptor), and a run with others is refused. The run holds `out`'s lock
 /// ([`crate::lock_output`]): a second run into the same folder is refused while it works.
 /// `progress` is called once per frame.
 ///
 /// # Errors
-/// The first error of any frame (reading the scan, labels, poses, or writing), naming the
-/// file; [`Error::Invalid`] naming `out` when another run holds it.
+/// [`Error::Invalid`] for a sequence name that is not one folder
+/// ([`crate::dataset::check_sequence_name`]) or naming `out` when another run holds it;
+/// [`Error::OtherSettings`] naming the record when the folder was built with other
+/// settings; the first error of any frame (reading the scan, labels, poses, or writing),
+/// naming the file.
 pub fn build_sequence_graphs(
     sequence: &SequenceDir,
     name: &str,
@@ -62,6 +120,7 @@ pub fn build_sequence_graphs(
             ),
         ));
     }
+    check_graph_folder(&out.join(name), sequence, config, None)?;
     let tally = for_each_frame(&frames, jobs, progress, |frame| {
         let path = graph_path(out, name, frame);
         if path.exists() {

@@ -78,6 +78,13 @@ pub struct ClassMap {
     dynamic_raw: Vec<bool>,
 }
 
+impl Serialize for ClassMap {
+    /// The map in the format [`ClassMap::from_file`] reads.
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.file.serialize(serializer)
+    }
+}
+
 impl ClassMap {
     /// The SemanticKITTI map: raw labels -> 20 learning classes -> the 12 node classes.
     pub fn semantic_kitti() -> ClassMap {

@@ -69,6 +69,18 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// An output folder was made with other settings than a run that would add to it (see
+    /// [`crate::settings::check_or_record`]).
+    #[error(
+        "{path}: this folder was made with other settings ({difference}); use another --out \
+         or delete the folder"
+    )]
+    OtherSettings {
+        /// The folder's settings record.
+        path: PathBuf,
+        /// The first setting that differs.
+        difference: String,
+    },
     /// Values that do not fit together (array lengths, class indices, ...).
     #[error("{context}: {reason}")]
     Invalid {

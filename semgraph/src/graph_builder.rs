@@ -10,7 +10,7 @@ use crate::scan::LabelledScan;
 use std::collections::BTreeMap;
 
 /// The geometric descriptor attached to each node.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub enum Descriptor {
     /// Only the bounding box (the paper's default geometry).
     #[default]
@@ -20,7 +20,7 @@ pub enum Descriptor {
 }
 
 /// Options of [`build_graph`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct GraphConfig {
     /// Raw labels -> node classes and their clustering parameters.
     pub class_map: ClassMap,

@@ -9,7 +9,8 @@
 //!   edges) and [`ModelInput`] lays a graph out as the networks' fixed-size input;
 //! - [`graph_file`] reads and writes SG_PR's JSON graph files;
 //! - [`pairs`] labels and generates the revisit / non-revisit pairs of the protocol;
-//! - [`robustness`] holds the rotation and occlusion transforms of the evaluation.
+//! - [`robustness`] holds the rotation and occlusion transforms of the evaluation;
+//! - [`settings`] records what a resumable output folder was made with.
 #![warn(missing_docs)]
 
 pub mod batch;
@@ -31,6 +32,7 @@ pub mod pairs;
 pub mod poses;
 pub mod robustness;
 pub mod scan;
+pub mod settings;
 pub mod shared;
 pub mod synthetic;
 pub mod voxel;

@@ -1,5 +1,6 @@
 //! Writing a whole simulated sequence in the SemanticKITTI layout: in parallel, resumable.
 
+use crate::Result;
 use crate::body::BodyMotion;
 use crate::frames::FrameSimulator;
 use crate::labels_noise::{PredictionConfig, predict_labels};
@@ -8,13 +9,12 @@ use crate::noise::mix;
 use crate::phenomena::Phenomenon;
 use crate::trajectory::Trajectory;
 use crate::world::WorldConfig;
-use crate::{Error, Result};
+use semgraph::Scan;
 use semgraph::batch::for_each_frame;
 use semgraph::calib::write_calib;
 use semgraph::dataset::SequenceDir;
 use semgraph::labels::{read_labels, write_labels};
 use semgraph::poses::write_poses;
-use semgraph::{Scan, write_atomic};
 use std::ops::Range;
 use std::path::PathBuf;
 
@@ -83,7 +83,7 @@ pub struct SequenceReport {
 
 /// The settings a sequence folder was simulated with (`semsim.json`): which phenomena
 /// were on, and every parameter (the doc comments of the structs name their sources).
-#[derive(serde::Serialize, serde::Deserialize, PartialEq)]
+#[derive(serde::Serialize)]
 struct Provenance {
     trajectory: String,
     /// Each phenomenon and whether it was on.
@@ -108,8 +108,10 @@ struct Provenance {
 /// into (its lock, [`semgraph::lock_output`]). `progress` is called once per frame.
 ///
 /// # Errors
-/// [`Error::Config`] when the folder holds a sequence simulated with other settings or the
-/// options are invalid; [`Error::Data`] or [`Error::Io`] when a file cannot be written.
+/// [`crate::Error::Data`] ([`semgraph::Error::OtherSettings`]) when the folder holds a sequence
+/// simulated with other settings, or the sequence name is not one folder
+/// ([`semgraph::dataset::check_sequence_name`]); [`crate::Error::Config`] when the options are
+/// invalid; [`crate::Error::Data`] or [`crate::Error::Io`] when a file cannot be written.
 pub fn simulate_sequence(
     trajectory: &Trajectory,
     options: &SequenceOptions,
@@ -131,20 +133,7 @@ pub fn simulate_sequence(
         lidar: options.lidar.clone(),
         body_motion: options.body_motion.clone(),
     };
-    let provenance_path = dir.root.join("semsim.json");
-    if let Ok(text) = std::fs::read_to_string(&provenance_path) {
-        let same = serde_json::from_str::<Provenance>(&text).is_ok_and(|p| p == provenance);
-        if !same {
-            return Err(Error::config(
-                provenance_path.display().to_string(),
-                "this folder was simulated with other settings (trajectory, seed, sensor or \
-                 phenomena); use another --out or delete it",
-            ));
-        }
-    }
-    let json = serde_json::to_string_pretty(&provenance)
-        .map_err(|e| Error::config("semsim.json", e.to_string()))?;
-    write_atomic(&provenance_path, json.as_bytes())?;
+    semgraph::settings::check_or_record(&dir.root.join("semsim.json"), &provenance)?;
     let sensor_poses: Vec<_> = (0..simulator.len())
         .map(|k| simulator.sensor_pose(k))
         .collect();

@@ -3,7 +3,7 @@
 //! graphs with FPFH descriptors (geometry ablation). A scan is read once for all of them.
 
 use semgraph::Descriptor;
-use semgraph::batch::{for_each_frame, graph_path};
+use semgraph::batch::{check_graph_folder, for_each_frame, graph_path};
 use semgraph::dataset::SequenceDir;
 use semgraph::graph_file::{read_graph, write_graph};
 use semgraph::math::Iso3;
@@ -99,16 +99,26 @@ pub struct GraphJob<'a> {
 
 impl GraphJob<'_> {
     /// Builds the graphs of every set for every frame of `frames` whose files are not all
-    /// there yet, in parallel, calling `progress` once a frame.
+    /// there yet, in parallel, calling `progress` once a frame. Each set's folder records
+    /// what its graphs were built from and with (`semgraph.json`, see
+    /// [`check_graph_folder`]): a folder of other settings is refused, not added to.
     ///
     /// # Errors
-    /// The first reader's or writer's error, naming its file; a frame without a pose.
+    /// A set's folder built with other settings; the first reader's or writer's error,
+    /// naming its file; a frame without a pose.
     pub fn build(
         &self,
         frames: &[usize],
         poses: &[Iso3],
         progress: &(dyn Fn(usize) + Sync),
     ) -> anyhow::Result<()> {
+        for &set in self.sets {
+            let variant = set
+                .perturbation()
+                .map(|p| format!("{p:?}, seed {}", self.seed));
+            let dir = set.dir(self.graphs_root).join(self.name);
+            check_graph_folder(&dir, &self.scans_of(set), &set.config(), variant.as_deref())?;
+        }
         for_each_frame(frames, self.jobs, progress, |frame| {
             let missing: Vec<GraphSet> = self
                 .sets
@@ -138,6 +148,14 @@ impl GraphJob<'_> {
         Ok(())
     }
 
+    /// The scans and labels the graphs of `set` are built from.
+    fn scans_of(&self, set: GraphSet) -> SequenceDir {
+        match set {
+            GraphSet::Predicted => self.sequence.clone().with_labels_dir(self.predictions_dir),
+            _ => self.sequence.clone(),
+        }
+    }
+
     /// The graph of `set` for a frame's ground-truth scan.
     fn graph_of(
         &self,
@@ -147,8 +165,7 @@ impl GraphJob<'_> {
         pose: Iso3,
     ) -> anyhow::Result<SemanticGraph> {
         let mut scan = if set == GraphSet::Predicted {
-            let predicted = self.sequence.clone().with_labels_dir(self.predictions_dir);
-            predicted.read_frame(frame)?
+            self.scans_of(set).read_frame(frame)?
         } else {
             scan.clone()
         };

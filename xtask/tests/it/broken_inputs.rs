@@ -86,7 +86,15 @@ fn graphs_on_broken_scans_labels_poses_and_class_maps() {
         a.extend(args(extra));
         (a, sc.at(out))
     };
-    let graph_ok = |p: &Path| semgraph::graph_file::read_graph(p).is_ok();
+    // Complete files: the graphs of the good frames and the folder's settings record.
+    let graph_ok = |p: &Path| {
+        if p.ends_with(semgraph::batch::GRAPH_SETTINGS_FILE) {
+            let text = std::fs::read_to_string(p).unwrap();
+            serde_json::from_str::<serde_json::Value>(&text).is_ok()
+        } else {
+            semgraph::graph_file::read_graph(p).is_ok()
+        }
+    };
     let check =
         |(a, out): (Vec<String>, PathBuf), expected: &[&str], complete: &dyn Fn(&Path) -> bool| {
             fails(&a, expected, &out, complete)

@@ -40,7 +40,11 @@ fn graphs_killed_and_restarted_match_an_uninterrupted_run() {
     let args = graphs_args(&data, &out);
     killed_and_restarted(&args, &out, &whole, Folder::default(), 1);
     let expected = snapshot(&whole);
-    assert_eq!(expected.len(), 30);
+    assert_eq!(
+        expected.len(),
+        30 + 1,
+        "30 graphs and the folder's settings record"
+    );
 
     // Determinism: all cores give the very same files as one thread.
     let parallel = dir.path().join("parallel");

@@ -12,6 +12,7 @@ mod pth_integrity;
 mod rotations;
 mod sequence_names;
 mod special_files;
+mod stale_graphs;
 
 use crate::common::{files_under, write_dataset, xtask_fails};
 use std::path::{Path, PathBuf};
