@@ -167,7 +167,8 @@ pub struct PairsFile {
 /// input are sampled with seed 0).
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Json`] naming the file, or the graph's own error.
+/// [`Error::Io`] / [`Error::Json`] naming the file, or the graph's own error (a node class
+/// beyond the layout's naming the file and the pair).
 pub fn read_pairs(path: &Path, input: &InputConfig) -> Result<Vec<(ModelInput, ModelInput)>> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
@@ -179,9 +180,13 @@ pub fn read_pairs(path: &Path, input: &InputConfig) -> Result<Vec<(ModelInput, M
     })?;
     file.pairs
         .into_iter()
-        .map(|p| {
+        .enumerate()
+        .map(|(k, p)| {
             let g1 = p.graph_1.into_graph(path)?;
             let g2 = p.graph_2.into_graph(path)?;
+            let source = |n: usize| format!("{}: pair {k}, graph_{n}", path.display());
+            input.check_graph(&g1, &source(1))?;
+            input.check_graph(&g2, &source(2))?;
             Ok((
                 ModelInput::from_graph(&g1, input, 0),
                 ModelInput::from_graph(&g2, input, 0),

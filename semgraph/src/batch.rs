@@ -8,6 +8,7 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// What [`build_sequence_graphs`] did.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -18,6 +19,10 @@ pub struct BatchReport {
     pub skipped: usize,
     /// Points dropped for non-finite coordinates, over all frames written.
     pub dropped_non_finite: usize,
+    /// Frames written whose labels are all raw ids the class map does not know (so their
+    /// graphs are empty: a label folder of another dataset, or of another class map),
+    /// ascending.
+    pub unknown_label_frames: Vec<usize>,
 }
 
 /// Name of the settings record of a graph folder, `OUT/NN/semgraph.json`.
@@ -121,20 +126,33 @@ pub fn build_sequence_graphs(
         ));
     }
     check_graph_folder(&out.join(name), sequence, config, None)?;
+    let unknown_label_frames = Mutex::new(Vec::new());
     let tally = for_each_frame(&frames, jobs, progress, |frame| {
         let path = graph_path(out, name, frame);
         if path.exists() {
             return Ok(None);
         }
         let scan = sequence.read_frame(frame)?;
+        let map = &config.class_map;
+        if !scan.labels.is_empty() && !scan.labels.iter().any(|l| map.is_known(l.semantic())) {
+            unknown_label_frames
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner())
+                .push(frame);
+        }
         let graph = build_graph(&scan, config, Some(poses[frame]));
         write_graph(&path, &graph)?;
         Ok(Some(scan.dropped_non_finite))
     })?;
+    let mut unknown_label_frames = unknown_label_frames
+        .into_inner()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    unknown_label_frames.sort_unstable();
     Ok(BatchReport {
         written: tally.done,
         skipped: tally.skipped,
         dropped_non_finite: tally.sum,
+        unknown_label_frames,
     })
 }
 

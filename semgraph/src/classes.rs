@@ -76,6 +76,7 @@ pub struct ClassMap {
     learning_of_raw: Vec<u8>,
     node_of_learning: Vec<u8>,
     dynamic_raw: Vec<bool>,
+    known_raw: Vec<bool>,
 }
 
 impl Serialize for ClassMap {
@@ -138,6 +139,7 @@ impl ClassMap {
         }
         let mut learning_of_raw = vec![0u8; usize::from(u16::MAX) + 1];
         let mut dynamic_raw = vec![false; learning_of_raw.len()];
+        let mut known_raw = vec![false; learning_of_raw.len()];
         for raw in &file.raw_classes {
             if usize::from(raw.learning) >= n_learning {
                 return Err(Error::json(
@@ -150,6 +152,7 @@ impl ClassMap {
             }
             learning_of_raw[usize::from(raw.id)] = raw.learning;
             dynamic_raw[usize::from(raw.id)] = raw.dynamic;
+            known_raw[usize::from(raw.id)] = true;
         }
         let mut node_of_learning = vec![NO_NODE; n_learning];
         for (node, spec) in file.node_classes.iter().enumerate() {
@@ -177,6 +180,7 @@ impl ClassMap {
             learning_of_raw,
             node_of_learning,
             dynamic_raw,
+            known_raw,
         })
     }
 
@@ -219,6 +223,12 @@ impl ClassMap {
     pub fn node_class(&self, raw: u16) -> Option<u8> {
         let node = self.node_of_learning[usize::from(self.learning_class(raw))];
         (node != NO_NODE).then_some(node)
+    }
+
+    /// Whether a raw label id is one of the map's raw classes (an unknown id counts as
+    /// "unlabeled").
+    pub fn is_known(&self, raw: u16) -> bool {
+        self.known_raw[usize::from(raw)]
     }
 
     /// Whether a raw label id is a moving class.
@@ -317,6 +327,13 @@ mod tests {
         file.node_classes[3].cluster.tolerance = crate::MIN_CLUSTER_TOLERANCE;
         let text = serde_json::to_string(&file).unwrap();
         assert!(ClassMap::from_json_str(Path::new("map.json"), &text).is_ok());
+    }
+
+    #[test]
+    fn only_the_maps_raw_ids_are_known() {
+        let map = ClassMap::semantic_kitti();
+        assert!(map.is_known(0) && map.is_known(10) && map.is_known(252));
+        assert!(!map.is_known(1234) && !map.is_known(u16::MAX));
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The networks' fixed-size input: at most `node_num` nodes, zero-padded, as channel rows.
 
 use crate::graph::SemanticGraph;
+use crate::{Error, Result};
 use rand::SeedableRng;
 use rand::seq::index::sample;
 
@@ -16,6 +17,42 @@ pub struct InputConfig {
     pub node_num: usize,
     /// Number of node classes (length of the one-hot channels).
     pub num_classes: usize,
+}
+
+impl InputConfig {
+    /// Checks that every node class of `graph` has its one-hot row in this layout (a class
+    /// beyond it would be laid out as no class at all); `source` names the graph in errors.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming `source` and the first node whose class is out of range.
+    ///
+    /// ```
+    /// use semgraph::{InputConfig, Node, SemanticGraph};
+    /// let graph = SemanticGraph {
+    ///     nodes: vec![Node::centred_box(12, [0.0; 3], [1.0; 3], 10)],
+    ///     ..SemanticGraph::default()
+    /// };
+    /// let err = InputConfig::default().check_graph(&graph, "g.json").unwrap_err();
+    /// assert!(err.to_string().contains("g.json: node 0 has class 12"));
+    /// ```
+    pub fn check_graph(&self, graph: &SemanticGraph, source: &str) -> Result<()> {
+        match graph
+            .nodes
+            .iter()
+            .position(|n| usize::from(n.class) >= self.num_classes)
+        {
+            None => Ok(()),
+            Some(i) => Err(Error::invalid(
+                source,
+                format!(
+                    "node {i} has class {}, beyond the model's {} node classes (0 to {})",
+                    graph.nodes[i].class,
+                    self.num_classes,
+                    self.num_classes.saturating_sub(1)
+                ),
+            )),
+        }
+    }
 }
 
 impl Default for InputConfig {

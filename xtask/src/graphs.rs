@@ -59,6 +59,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &|_| progress.inc(1),
     )?;
     progress.finish_and_clear();
+    if let Some(&first) = report.unknown_label_frames.first() {
+        eprintln!(
+            "warning: {} of the frames written have no label of a raw class of the class map \
+             `{}`, so their graphs are empty (first: {}); is --class-map or --labels-dir the \
+             right one?",
+            report.unknown_label_frames.len(),
+            config.class_map.name(),
+            sequence.labels(first).display()
+        );
+    }
     println!(
         "{} graphs written, {} already present, {} non-finite points dropped -> {}",
         report.written,

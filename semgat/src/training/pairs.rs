@@ -26,6 +26,8 @@ pub struct GraphPair {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GraphPairs {
     graphs: Vec<SemanticGraph>,
+    /// Where each graph came from (its file), for errors.
+    sources: Vec<String>,
     pairs: Vec<GraphPair>,
 }
 
@@ -37,7 +39,14 @@ impl GraphPairs {
 
     /// Adds a graph and returns its index.
     pub fn push_graph(&mut self, graph: SemanticGraph) -> usize {
+        let source = format!("graph {}", self.graphs.len());
+        self.push_graph_from(graph, source)
+    }
+
+    /// Adds a graph read from `source` (its file, named in errors) and returns its index.
+    fn push_graph_from(&mut self, graph: SemanticGraph, source: String) -> usize {
         self.graphs.push(graph);
+        self.sources.push(source);
         self.graphs.len() - 1
     }
 
@@ -86,7 +95,11 @@ impl GraphPairs {
                         graph: path,
                     });
                 }
-                index.insert(frame, self.push_graph(read_graph(&path)?));
+                let graph = read_graph(&path)?;
+                index.insert(
+                    frame,
+                    self.push_graph_from(graph, path.display().to_string()),
+                );
             }
             self.pairs.push(GraphPair {
                 first: index[&p.i],
@@ -112,6 +125,7 @@ impl GraphPairs {
             .collect();
         GraphPairs {
             graphs: semgraph::synthetic::random_graphs(graphs, nodes, seed),
+            sources: (0..graphs).map(|i| format!("random graph {i}")).collect(),
             pairs,
         }
     }
@@ -119,6 +133,12 @@ impl GraphPairs {
     /// The graphs.
     pub fn graphs(&self) -> &[SemanticGraph] {
         &self.graphs
+    }
+
+    /// Where each graph came from (its file, or `graph N` for one pushed directly), in
+    /// graph order.
+    pub fn sources(&self) -> &[String] {
+        &self.sources
     }
 
     /// The labelled pairs.

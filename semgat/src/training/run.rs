@@ -166,10 +166,15 @@ pub fn train<B: AutodiffBackend>(
     })
 }
 
-/// Checks that `set` has pairs and that its graphs fit `config`.
+/// Checks that `set` has pairs and that its graphs fit `config`: every node class has its
+/// one-hot row, and every node the FPFH descriptor a geometry branch on FPFH reads.
 fn check_pairs(set: &GraphPairs, config: &ModelConfig, name: &str) -> Result<()> {
     if set.is_empty() {
         return Err(Error::NoPairs { set: name.into() });
+    }
+    let layout = config.encoder.input_config();
+    for (graph, source) in set.graphs().iter().zip(set.sources()) {
+        layout.check_graph(graph, &format!("{name} {source}"))?;
     }
     if config.encoder.geometry == Some(Geometry::Fpfh) {
         let lacking = set.graphs().iter().position(|g| {
@@ -181,8 +186,9 @@ fn check_pairs(set: &GraphPairs, config: &ModelConfig, name: &str) -> Result<()>
         });
         if let Some(g) = lacking {
             return Err(Error::Input(format!(
-                "{name} graph {g} has nodes without a {}-value FPFH descriptor, which the \
-                 model's geometry branch reads (build the graphs with FPFH)",
+                "{name} {} has nodes without a {}-value FPFH descriptor, which the model's \
+                 geometry branch reads (build the graphs with FPFH)",
+                set.sources()[g],
                 semgraph::FPFH_LEN
             )));
         }

@@ -84,7 +84,8 @@ impl<B: Backend> NetworkScorer<'_, B> {
     /// `progress(done, total)` after each batch.
     ///
     /// # Errors
-    /// A frame without a graph; network errors.
+    /// A frame without a graph, or whose graph has a node class beyond the model's; network
+    /// errors.
     pub fn encode_frames(
         &self,
         graphs: &BTreeMap<usize, SemanticGraph>,
@@ -100,6 +101,8 @@ impl<B: Backend> NetworkScorer<'_, B> {
                     let graph = graphs
                         .get(f)
                         .with_context(|| format!("frame {f} has no graph"))?;
+                    let source = format!("the graph of frame {f}");
+                    config.input_config().check_graph(graph, &source)?;
                     Ok(frame_input(graph, config, *f, self.seed))
                 })
                 .collect::<anyhow::Result<Vec<ModelInput>>>()?;
@@ -140,7 +143,10 @@ impl<B: Backend> NetworkScorer<'_, B> {
             let mut scores = vec![0.0f32; db.len()];
             host.score_into(&q, &db, &mut scores).map_err(to_eval)?;
             // The stored frames are the first frames of the sequence.
-            Ok(scores[..stored.len()].iter().map(|&s| f64::from(s)).collect())
+            Ok(scores[..stored.len()]
+                .iter()
+                .map(|&s| f64::from(s))
+                .collect())
         })?)
     }
 

@@ -6,6 +6,7 @@
 mod cluster_tolerance;
 mod f32_range;
 mod flag_ranges;
+mod minor;
 mod model_sizes;
 mod partial_outputs;
 mod pth_integrity;
