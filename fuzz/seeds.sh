@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 shared="${SEMLOOP_SHARED:-../../shared}"
 corpus=corpus
-mkdir -p "$corpus"/{scan_bin,labels,poses,calib,graph_json,pair_list,class_map,pytorch_checkpoint,own_checkpoint,g2o}
+mkdir -p "$corpus"/{scan_bin,labels,poses,calib,graph_json,pair_list,class_map,pytorch_checkpoint,own_checkpoint,g2o,model_config,pth_tensor_data}
 cp ../semgraph/classmaps/*.json "$corpus/class_map/"
 if [ -d "$shared/kitti" ]; then
     for s in 00 05; do
@@ -18,6 +18,14 @@ if [ -d "$shared/kitti" ]; then
         > "$corpus/pair_list/head.txt"
     cp "$shared"/reference/graphs/*.json "$corpus/graph_json/"
     cp "$shared/reference/checkpoints/sgpr_model.pth" "$corpus/pytorch_checkpoint/"
+    # pth_tensor_data: [which tensor record][its bytes], for the first three tensor records.
+    python3 - "$shared/reference/checkpoints/sgpr_model.pth" "$corpus/pth_tensor_data" <<'PY'
+import sys, zipfile
+archive = zipfile.ZipFile(sys.argv[1])
+tensors = [i for i in archive.infolist() if "/data/" in i.filename]
+for pick, info in enumerate(tensors[:3]):
+    open(f"{sys.argv[2]}/record{pick}", "wb").write(bytes([pick]) + archive.read(info))
+PY
 else
     echo "no shared data at $shared: text seeds only" >&2
 fi
@@ -50,8 +58,11 @@ for i, j in [(0, 1), (1, 2), (2, 3), (3, 0)]:
 lines.append("FIX 0")
 open(f"{corpus}/g2o/square.g2o", "w").write("\n".join(lines) + "\n")
 PY
+# model_config: the published models' JSON and a small one (the target writes them and exits).
+SEMLOOP_FUZZ_WRITE_SEED="$PWD/$corpus/model_config" \
+    ./target/x86_64-unknown-linux-gnu/release/model_config "$(mktemp)" > /dev/null 2>&1 || true
 seed="$PWD/$corpus/own_checkpoint/sgpr.seed"
 # The target writes the seed and exits (libFuzzer then reports "fuzz target exited").
 SEMLOOP_FUZZ_WRITE_SEED="$seed" \
     ./target/x86_64-unknown-linux-gnu/release/own_checkpoint "$(mktemp)" > /dev/null 2>&1 || true
-[ -s "$seed" ] || echo "build the targets first (cargo +nightly fuzz build -s none --features checkpoints) for the own_checkpoint seed" >&2
+[ -s "$seed" ] && [ -s "$corpus/model_config/paper.json" ] || echo "build the targets first (cargo +nightly fuzz build -s none --features checkpoints) for the own_checkpoint and model_config seeds" >&2
