@@ -23,6 +23,14 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// An input path is not a regular file (a FIFO, a device, a folder, ...).
+    #[error("{path}: {kind}, not a regular file")]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is instead (`a FIFO`, `a folder`, ...).
+        kind: &'static str,
+    },
     /// A binary file's size does not fit its record size.
     #[error("{path}: size {len} bytes is not a multiple of {record} bytes")]
     BinarySize {
@@ -60,6 +68,18 @@ pub enum Error {
         path: PathBuf,
         /// What is wrong.
         reason: String,
+    },
+    /// An output folder was made with other settings than a run that would add to it (see
+    /// [`crate::settings::check_or_record`]).
+    #[error(
+        "{path}: this folder was made with other settings ({difference}); use another --out \
+         or delete the folder"
+    )]
+    OtherSettings {
+        /// The folder's settings record.
+        path: PathBuf,
+        /// The first setting that differs.
+        difference: String,
     },
     /// Values that do not fit together (array lengths, class indices, ...).
     #[error("{context}: {reason}")]

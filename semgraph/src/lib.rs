@@ -9,7 +9,8 @@
 //!   edges) and [`ModelInput`] lays a graph out as the networks' fixed-size input;
 //! - [`graph_file`] reads and writes SG_PR's JSON graph files;
 //! - [`pairs`] labels and generates the revisit / non-revisit pairs of the protocol;
-//! - [`robustness`] holds the rotation and occlusion transforms of the evaluation.
+//! - [`robustness`] holds the rotation and occlusion transforms of the evaluation;
+//! - [`settings`] records what a resumable output folder was made with.
 #![warn(missing_docs)]
 
 pub mod batch;
@@ -33,12 +34,13 @@ pub mod pairs;
 pub mod poses;
 pub mod robustness;
 pub mod scan;
+pub mod settings;
 pub mod shared;
 pub mod synthetic;
 pub mod voxel;
 
 pub use classes::{ClassMap, NodeClassSpec, Segmentation};
-pub use cluster::{ClusterParams, euclidean_clusters};
+pub use cluster::{ClusterParams, MIN_CLUSTER_TOLERANCE, euclidean_clusters};
 pub use error::{Error, Result};
 pub use fpfh::{FPFH_LEN, FPFH_VOXEL, fpfh_descriptor};
 pub use graph::{Edge, Node, SemanticGraph};
@@ -46,6 +48,6 @@ pub use graph_builder::{Descriptor, GraphConfig, build_graph};
 pub use graph_match::{GraphMatch, MatchConfig, match_graphs};
 pub use graph_signature::{SignatureConfig, landmark_signature, signature_similarity};
 pub use input::{BBOX_CHANNELS, CENTROID_CHANNELS, InputConfig, ModelInput};
-pub use io::{LOCK_FILE, OutputLock, lock_output, write_atomic};
+pub use io::{LOCK_FILE, OutputLock, lock_output, write_atomic, write_folder_atomic};
 pub use labels::Label;
 pub use scan::{LabelledScan, Scan};

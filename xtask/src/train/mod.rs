@@ -3,6 +3,7 @@
 mod display;
 mod summary;
 
+use crate::flag_values::sequence_name;
 use crate::pairs::{GenerationArgs, sequence_pairs};
 use anyhow::{Context, bail};
 use burn::backend::Autodiff;
@@ -46,10 +47,10 @@ pub struct Args {
     #[arg(long)]
     resume: bool,
     /// Sequences to train on.
-    #[arg(long, value_delimiter = ',', default_value = "01,03,04,09,10")]
+    #[arg(long, value_delimiter = ',', default_value = "01,03,04,09,10", value_parser = sequence_name)]
     train_sequences: Vec<String>,
     /// Held-out sequence validated after every epoch (the best epoch is kept).
-    #[arg(long, default_value = "08")]
+    #[arg(long, default_value = "08", value_parser = sequence_name)]
     validation_sequence: String,
     /// Folder of published pair lists `DIR/NN.txt` (e.g. `../shared/kitti/pair_lists`),
     /// labelled with the dataset's poses; without it, pairs are generated from the poses.
@@ -91,6 +92,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut model = recipe.model(&model_config(&args.model)?);
     if let Some(n) = args.node_num {
         model.encoder.node_num = n;
+    }
+    if let Err(e) = model.check() {
+        let flag = match (&e, args.node_num) {
+            (semgat::Error::ModelSetting { setting, .. }, Some(_))
+                if setting == "encoder.node_num" =>
+            {
+                "--node-num".to_string()
+            }
+            _ => format!("--model {}", args.model),
+        };
+        return Err(anyhow::Error::new(e).context(flag));
     }
     let mut training = recipe.training().with_seed(args.seed);
     training.epochs = args.epochs.unwrap_or(training.epochs);
@@ -147,8 +159,8 @@ fn model_config(name: &str) -> anyhow::Result<ModelConfig> {
         file => {
             let text = std::fs::read_to_string(file)
                 .with_context(|| format!("--model {file}: not `slc`, `sgpr` or a readable file"))?;
-            serde_json::from_str(&text)
-                .with_context(|| format!("--model {file}: not a semgat ModelConfig JSON"))?
+            semgat::checkpoint::config_from_json_str(file.as_ref(), &text)
+                .with_context(|| format!("--model {file}: not a valid semgat ModelConfig JSON"))?
         }
     })
 }
