@@ -1,7 +1,7 @@
 //! VSG's query speed: one query scan against 4,500 stored scans (a KITTI sequence's worth),
 //! ranked by signature and its best 25 verified by graph matching, one core.
 //!
-//! `RAYON_NUM_THREADS=1 taskset -c 1 cargo bench -p semgat --bench vsg`
+//! `RAYON_NUM_THREADS=1 cargo bench --workspace --bench vsg`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use semgat::vsg::{VsgConfig, VsgIndex};

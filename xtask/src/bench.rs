@@ -123,7 +123,7 @@ const SPECS: [Spec; 7] = [
     Spec {
         row: Row::RetrievalQuery,
         key: "retrieval_query_ms",
-        figure: "VSG query vs 4,500 stored scans, best 25 verified",
+        figure: "VSG query vs 4,500 stored, 25 verified",
         unit: "ms",
         one_thread: true,
         target: 10.0,

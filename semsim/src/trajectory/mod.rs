@@ -24,7 +24,7 @@ pub enum TrajectorySource {
 /// The camera-frame poses of a sequence and its LiDAR-to-camera calibration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
-    /// Where the poses came from, for messages.
+    /// Where the poses came from (a poses file's canonical path), for messages and records.
     pub name: String,
     /// One camera-frame pose per frame (what `poses.txt` holds).
     pub camera_poses: Vec<Iso3>,
@@ -73,8 +73,11 @@ impl Trajectory {
                 "no poses",
             ));
         }
+        // The file's canonical path, so that a folder's settings record names the same
+        // poses however the dataset folder was given (relative, absolute, through a link).
+        let name = std::fs::canonicalize(&poses_path).unwrap_or(poses_path);
         Ok(Trajectory {
-            name: poses_path.display().to_string(),
+            name: name.display().to_string(),
             camera_poses,
             tr,
             measured_attitude: true,
@@ -186,5 +189,20 @@ mod tests {
         let step = (lidar[20].translation.vector - lidar[19].translation.vector).norm();
         assert!((step - 0.8).abs() < 0.01, "{step}");
         assert_ne!(Trajectory::generated("05").len(), t.len());
+    }
+
+    #[test]
+    fn a_kitti_trajectory_is_named_the_same_however_its_folder_is_given() {
+        let dir = tempfile::tempdir().unwrap();
+        let kitti = dir.path().join("kitti");
+        std::fs::create_dir_all(kitti.join("poses")).unwrap();
+        std::fs::create_dir_all(kitti.join("calib")).unwrap();
+        let identity = "1 0 0 0 0 1 0 0 0 0 1 0\n";
+        std::fs::write(kitti.join("poses/00.txt"), identity.repeat(2)).unwrap();
+        std::fs::write(kitti.join("calib/00.txt"), format!("Tr: {identity}")).unwrap();
+        let direct = Trajectory::kitti(&kitti, "00").unwrap();
+        let roundabout = Trajectory::kitti(&kitti.join("poses/../."), "00").unwrap();
+        assert_eq!(direct.name, roundabout.name);
+        assert!(!direct.name.contains(".."), "{}", direct.name);
     }
 }
