@@ -4,7 +4,8 @@
 use super::budget::Budget;
 use semgat::ModelKind;
 use semsim::LidarConfig;
-use std::path::PathBuf;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
 
 /// Where the sequences come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -148,5 +149,64 @@ impl ReproduceConfig {
             quick: false,
             ..ReproduceConfig::quick(out)
         }
+    }
+
+    /// The settings a run's outputs depend on, recorded in `OUT/reproduce.json` and compared
+    /// by every later run into the folder ([`semgraph::settings::check_or_record`]): the
+    /// data (folders by their canonical paths), split, seed, sensor, stride, pairs per
+    /// sequence and training schedule. What a later run may add to a folder (node counts,
+    /// the module ablation, trajectory sequences, released checkpoints) is left out.
+    pub fn settings_record(&self) -> Value {
+        let canonical = |p: &Path| {
+            std::fs::canonicalize(p)
+                .unwrap_or_else(|_| p.to_path_buf())
+                .display()
+                .to_string()
+        };
+        let source = match &self.source {
+            DataSource::Generated => json!("generated"),
+            DataSource::Kitti(dir) => json!({ "kitti": canonical(dir) }),
+            DataSource::Dataset { root, pair_lists } => json!({
+                "dataset": canonical(root),
+                "pair_lists": pair_lists.as_deref().map(canonical),
+            }),
+        };
+        json!({
+            "source": source,
+            "split": {
+                "train": self.split.train,
+                "validation": self.split.validation,
+                "test": self.split.test,
+            },
+            "seed": self.seed,
+            "lidar": self.lidar,
+            "stride": self.budget.stride,
+            "pairs_per_sequence": self.budget.pairs_per_sequence,
+            "training": self.budget.training,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_settings_record_names_a_data_folder_the_same_however_it_is_given() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("kitti/poses")).unwrap();
+        let run = |source: PathBuf| {
+            ReproduceConfig::full("out", DataSource::Kitti(source)).settings_record()
+        };
+        let direct = run(dir.path().join("kitti"));
+        assert_eq!(direct, run(dir.path().join("kitti/poses/..")));
+        let mut other = ReproduceConfig::full("out", DataSource::Kitti(dir.path().join("kitti")));
+        other.budget.stride += 1;
+        assert_ne!(direct, other.settings_record());
+        // What a later run may add is not part of the record.
+        other.budget.stride -= 1;
+        other.budget.trajectories.sequences.clear();
+        other.budget.node_counts.clear();
+        assert_eq!(direct, other.settings_record());
     }
 }

@@ -85,6 +85,9 @@ pub struct Reproduction {
     pub seconds: BTreeMap<String, f64>,
 }
 
+/// The run's settings record in `--out` ([`ReproduceConfig::settings_record`]).
+pub const SETTINGS_RECORD: &str = "reproduce.json";
+
 /// Runs the reproduction on backend `B` (training) and writes `OUT/tables.md`,
 /// `OUT/results.json`, `OUT/plots/`, `OUT/log.jsonl` and `OUT/scores/`.
 ///
@@ -100,6 +103,11 @@ pub fn reproduce<B: AutodiffBackend>(
     // The input is checked: claim the output folder (a second run into it is refused) and
     // remove the temporary files a killed run left there.
     let _lock = semgraph::lock_output(&config.out)?;
+    // A folder made with other settings is refused, not mixed with this run's work.
+    semgraph::settings::check_or_record(
+        &config.out.join(SETTINGS_RECORD),
+        &config.settings_record(),
+    )?;
     let paper = PaperTables::embedded()?;
     let ssc_paper = SscTables::embedded()?;
     let ablation_rows = paper.module_ablation.rows();

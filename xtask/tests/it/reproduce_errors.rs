@@ -135,3 +135,28 @@ fn a_dataset_without_a_sequence_of_the_trajectory_tables_is_refused() {
     let missing = root.join("sequences/05");
     assert!(err.contains(&missing.display().to_string()), "{err}");
 }
+
+#[test]
+fn a_folder_of_a_run_with_other_settings_is_refused_naming_the_setting() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let first = ReproduceConfig::quick(&out);
+    let record = out.join(xtask::pipeline::reproduce::SETTINGS_RECORD);
+    semgraph::settings::check_or_record(&record, &first.settings_record()).unwrap();
+    let before = std::fs::read(&record).unwrap();
+    let mut other = first.clone();
+    other.seed = 7;
+    let err = reproduce::<Autodiff<CpuBackend>>(&other, &Default::default(), &|_, _, _| {})
+        .expect_err("a folder of another seed");
+    let err = format!("{err:#}");
+    assert!(
+        err.contains(&record.display().to_string()) && err.contains("seed: 0 before, 7 now"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&record).unwrap(), before);
+    let left: Vec<_> = crate::common::files_under(&out)
+        .into_iter()
+        .filter(|p| !p.ends_with(semgraph::LOCK_FILE))
+        .collect();
+    assert_eq!(left, vec![record], "{err}");
+}
