@@ -1,6 +1,7 @@
 //! Progress bars shared by the subcommands.
 
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
 use std::sync::Mutex;
 
 /// A progress bar over `len` items; it hides itself when stderr is not a terminal.
@@ -15,7 +16,9 @@ pub fn bar(len: usize, what: &str) -> ProgressBar {
 }
 
 /// One bar per stage of a multi-stage job, replaced when the stage changes; its
-/// [`StageBars::update`] is a pipeline progress callback.
+/// [`StageBars::update`] is a pipeline progress callback. Where stderr is not a terminal (a
+/// CI log, `nohup`, a pipe) the bars hide themselves, and each stage prints one plain line
+/// as it starts instead.
 #[derive(Default)]
 pub struct StageBars {
     current: Mutex<Option<(String, ProgressBar)>>,
@@ -30,6 +33,9 @@ impl StageBars {
         if current.as_ref().is_none_or(|(s, _)| s != stage) {
             if let Some((_, old)) = current.take() {
                 old.finish_and_clear();
+            }
+            if !std::io::stderr().is_terminal() {
+                eprintln!("{stage}: {total} to do");
             }
             *current = Some((stage.to_string(), bar(total, stage)));
         }
