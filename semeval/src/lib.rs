@@ -1,9 +1,12 @@
 //! Loop-closure evaluation, light enough to score your own detector: precision-recall
 //! curves with tied scores handled exactly, max F1 with its operating point, average
-//! precision, ROC AUC and the chance level of a pair set ([`Evaluation`]); Scan Context and
-//! Intensity Scan Context computed from scans ([`ScanContext`]); precision-recall figures
-//! ([`PrFigure`]); and result tables beside the paper's published numbers ([`table::Table`],
-//! [`paper::PaperTables`]).
+//! precision, ROC AUC, SSC's extended precision and the chance level of a pair set
+//! ([`Evaluation`]); the online retrieval protocol, each query's best candidate among the
+//! scans at least 50 frames back, with a random candidate's chance ([`retrieval`]); Scan
+//! Context and Intensity Scan Context ([`ScanContext`]) and Semantic Scan Context
+//! ([`SemanticScanContext`]) computed from scans; precision-recall figures ([`PrFigure`]);
+//! and result tables beside the published numbers ([`table::Table`],
+//! [`paper::PaperTables`], [`ssc_paper::SscTables`]).
 //!
 //! It depends on `semgraph` (scans, pairs) and plotters, not on the networks or the
 //! simulator.

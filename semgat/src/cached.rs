@@ -49,7 +49,7 @@ pub struct HostComparator {
 }
 
 /// Prepared graph vectors on the host: each vector's own terms as the first of a pair (to
-/// make queries of) and, in blocks of [`LANES`], as the second of a pair (to score against).
+/// make queries of) and, in blocks of `LANES`, as the second of a pair (to score against).
 #[derive(Clone, Debug)]
 pub struct HostVectors {
     len: usize,

@@ -8,7 +8,11 @@
 //! - [`build_graph`] turns a labelled scan into a [`SemanticGraph`] (instances, clusters, boxes,
 //!   edges) and [`ModelInput`] lays a graph out as the networks' fixed-size input;
 //! - [`graph_file`] reads and writes SG_PR's JSON graph files;
-//! - [`pairs`] labels and generates the revisit / non-revisit pairs of the protocol;
+//! - [`pairs`] labels and generates the revisit / non-revisit pairs of the protocols (SG_PR's
+//!   lists, SSC's pairs, true revisits);
+//! - [`landmark_signature`] and [`match_graphs`] compare two graphs without a network: a
+//!   histogram of landmark distances that no rotation changes, and the planar motion that
+//!   lays the most landmarks of one on the other;
 //! - [`robustness`] holds the rotation and occlusion transforms of the evaluation;
 //! - [`settings`] records what a resumable output folder was made with.
 #![warn(missing_docs)]

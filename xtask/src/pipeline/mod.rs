@@ -3,8 +3,8 @@
 //! train every model ([`models`], [`train`]), score the networks ([`network_scores`]),
 //! drive the odometry and loop-closure runs ([`trajectories`]), measure ([`measured`]) and
 //! write the tables ([`tables`]), `results.json` ([`results`]),
-//! the plots ([`plots`]) and the log ([`log`]); [`reproduce`] runs them in order. The
-//! single-list evaluation of `cargo xtask evaluate` is [`evaluate`].
+//! the plots ([`plots`]) and the log ([`log`]); [`reproduce()`] runs them in order. The
+//! single-list evaluation of `cargo xtask evaluate` is [`evaluate()`].
 
 pub mod budget;
 pub mod config;
