@@ -13,7 +13,8 @@ use serde::{Deserialize, Serialize};
 pub struct MatchConfig {
     /// Nodes of one class closer than this once moved (metres, in the x-y plane) match.
     pub inlier_radius: f32,
-    /// Matched nodes differ in height by less than this (metres).
+    /// Matched nodes differ in height by less than this (metres), once the two scans'
+    /// vertical offset (fitted with the motion) is taken out.
     pub max_height_difference: f32,
     /// Two correspondences agree when the distances between their nodes in each graph
     /// differ by less than this (metres).
@@ -119,13 +120,16 @@ fn landmarks(graph: &SemanticGraph, config: &MatchConfig) -> Vec<Landmark> {
         .collect()
 }
 
-/// A planar rigid motion `p -> R(yaw) p + t`.
+/// A planar rigid motion `p -> R(yaw) p + t`, with the vertical offset `tz` between the two
+/// sensor frames (the same place's landmarks can sit metres higher in one scan than in the
+/// other: the car's height in the poses drifts between visits, and its pitch differs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Motion {
     cos: f32,
     sin: f32,
     tx: f32,
     ty: f32,
+    tz: f32,
 }
 
 impl Motion {
@@ -134,6 +138,14 @@ impl Motion {
             self.cos * l.x - self.sin * l.y + self.tx,
             self.sin * l.x + self.cos * l.y + self.ty,
         )
+    }
+
+    /// Whether `b`, moved, lies within `radius` of `a` in the plane and within
+    /// `max_height` of it in height (its squared planar distance when it does).
+    fn close(&self, a: &Landmark, b: &Landmark, radius: f32, max_height: f32) -> Option<f32> {
+        let (x, y) = self.apply(b);
+        let d2 = (x - a.x).powi(2) + (y - a.y).powi(2);
+        (d2 < radius * radius && (b.z + self.tz - a.z).abs() < max_height).then_some(d2)
     }
 
     /// The motion of the segment `b1 b2` onto `a1 a2`: their directions aligned, their
@@ -147,6 +159,7 @@ impl Motion {
             sin,
             tx: (a1.x + a2.x) / 2.0 - (cos * mbx - sin * mby),
             ty: (a1.y + a2.y) / 2.0 - (sin * mbx + cos * mby),
+            tz: ((a1.z - b1.z) + (a2.z - b2.z)) / 2.0,
         }
     }
 }
@@ -195,16 +208,14 @@ pub fn match_graphs(a: &SemanticGraph, b: &SemanticGraph, config: &MatchConfig) 
         .flat_map(|(i, na)| {
             lb.iter()
                 .enumerate()
-                .filter(move |(_, nb)| {
-                    nb.class == na.class && (nb.z - na.z).abs() < config.max_height_difference
-                })
+                .filter(move |(_, nb)| nb.class == na.class)
                 .map(move |(j, _)| (i, j))
         })
         .collect();
     if correspondences.len() < 2 {
         return best;
     }
-    let score = |m: &Motion| matched_weight(&la, &lb, &correspondences, m, config.inlier_radius);
+    let score = |m: &Motion| matched_weight(&la, &lb, &correspondences, m, config);
     let mut draws = Draws(correspondences.len() as u64);
     let (mut tried, mut best_motion, mut best_weight) = (0, None, 0.0f32);
     for _ in 0..config.max_draws {
@@ -219,7 +230,8 @@ pub fn match_graphs(a: &SemanticGraph, b: &SemanticGraph, config: &MatchConfig) 
         let (a1, a2, b1, b2) = (&la[i1], &la[i2], &lb[j1], &lb[j2]);
         let da = (a2.x - a1.x).hypot(a2.y - a1.y);
         let db = (b2.x - b1.x).hypot(b2.y - b1.y);
-        if da < config.min_baseline || (da - db).abs() > config.length_tolerance {
+        let heights_agree = ((a1.z - b1.z) - (a2.z - b2.z)).abs() < config.max_height_difference;
+        if da < config.min_baseline || (da - db).abs() > config.length_tolerance || !heights_agree {
             continue;
         }
         tried += 1;
@@ -232,9 +244,9 @@ pub fn match_graphs(a: &SemanticGraph, b: &SemanticGraph, config: &MatchConfig) 
     let Some(coarse) = best_motion else {
         return best;
     };
-    let pairs = one_to_one(&la, &lb, &correspondences, &coarse, config.inlier_radius);
+    let pairs = one_to_one(&la, &lb, &correspondences, &coarse, config);
     let fine = refine(&la, &lb, &pairs).unwrap_or(coarse);
-    let pairs = one_to_one(&la, &lb, &correspondences, &fine, config.inlier_radius);
+    let pairs = one_to_one(&la, &lb, &correspondences, &fine, config);
     best.matched = pairs.len();
     best.matched_weight = pairs.iter().map(|&(i, _)| la[i].weight).sum();
     best.yaw = fine.sin.atan2(fine.cos);
@@ -242,24 +254,28 @@ pub fn match_graphs(a: &SemanticGraph, b: &SemanticGraph, config: &MatchConfig) 
     best
 }
 
-/// The summed weight of the nodes of `a` that have a correspondence within `radius` under
-/// `motion` (each counted once; `correspondences` are grouped by the node of `a`).
+/// The summed weight of the nodes of `a` that have a correspondence close under `motion`
+/// (each counted once; `correspondences` are grouped by the node of `a`).
 fn matched_weight(
     la: &[Landmark],
     lb: &[Landmark],
     correspondences: &[(usize, usize)],
     motion: &Motion,
-    radius: f32,
+    config: &MatchConfig,
 ) -> f32 {
-    let r2 = radius * radius;
     let mut weight = 0.0;
     let mut last = usize::MAX;
     for &(i, j) in correspondences {
         if i == last {
             continue;
         }
-        let (x, y) = motion.apply(&lb[j]);
-        if (x - la[i].x).powi(2) + (y - la[i].y).powi(2) < r2 {
+        let close = motion.close(
+            &la[i],
+            &lb[j],
+            config.inlier_radius,
+            config.max_height_difference,
+        );
+        if close.is_some() {
             weight += la[i].weight;
             last = i;
         }
@@ -267,20 +283,25 @@ fn matched_weight(
     weight
 }
 
-/// The correspondences within `radius` under `motion`, one to one, the closest first.
+/// The correspondences close under `motion`, one to one, the closest first.
 fn one_to_one(
     la: &[Landmark],
     lb: &[Landmark],
     correspondences: &[(usize, usize)],
     motion: &Motion,
-    radius: f32,
+    config: &MatchConfig,
 ) -> Vec<(usize, usize)> {
     let mut close: Vec<(f32, usize, usize)> = correspondences
         .iter()
         .filter_map(|&(i, j)| {
-            let (x, y) = motion.apply(&lb[j]);
-            let d2 = (x - la[i].x).powi(2) + (y - la[i].y).powi(2);
-            (d2 < radius * radius).then_some((d2, i, j))
+            motion
+                .close(
+                    &la[i],
+                    &lb[j],
+                    config.inlier_radius,
+                    config.max_height_difference,
+                )
+                .map(|d2| (d2, i, j))
         })
         .collect();
     close.sort_by(|p, q| p.0.total_cmp(&q.0).then((p.1, p.2).cmp(&(q.1, q.2))));
@@ -310,6 +331,7 @@ fn refine(la: &[Landmark], lb: &[Landmark], pairs: &[(usize, usize)]) -> Option<
             / w
     };
     let (ax, ay) = (mean(&|i, _| la[i].x), mean(&|i, _| la[i].y));
+    let tz = mean(&|i, j| la[i].z - lb[j].z);
     let (bx, by) = (mean(&|_, j| lb[j].x), mean(&|_, j| lb[j].y));
     let (mut dot, mut cross) = (0.0, 0.0);
     for &(i, j) in pairs {
@@ -327,6 +349,7 @@ fn refine(la: &[Landmark], lb: &[Landmark], pairs: &[(usize, usize)]) -> Option<
         sin: sin as f32,
         tx: (ax - (cos * bx - sin * by)) as f32,
         ty: (ay - (sin * bx + cos * by)) as f32,
+        tz: tz as f32,
     })
 }
 
@@ -410,6 +433,26 @@ mod tests {
             "{other:?} against {m:?}"
         );
         assert_eq!(match_graphs(&a, &b, &config), m, "deterministic");
+    }
+
+    #[test]
+    fn a_revisit_seen_metres_higher_is_matched() {
+        // The same place, driven the other way, its landmarks 3 m higher in the second
+        // scan's frame (the car's height in the poses drifted between the visits).
+        let config = MatchConfig::semantic_kitti();
+        let here = place(4);
+        let a = seen(&here, 0.0, 0.0, 0.0, 0.0, 0);
+        let mut b = seen(&here, 1.0, 2.0, 180.0, 0.2, 0);
+        for node in &mut b.nodes {
+            node.centroid.z += 3.0;
+        }
+        let m = match_graphs(&a, &b, &config);
+        let [tx, ty] = m.translation;
+        // 18 weighted nodes (the 3 cars weigh 0).
+        assert!(
+            m.matched >= 17 && (tx - 1.0).abs() < 0.3 && (ty - 2.0).abs() < 0.3,
+            "{m:?}"
+        );
     }
 
     #[test]
