@@ -159,45 +159,28 @@ fn evaluate_pairs(
             kind,
             graphs,
             seed,
-        } => {
-            let device = Default::default();
-            let (model, config) = load_model::<CpuBackend>(checkpoint, *kind, &device)?;
+        } => with_scorer(checkpoint, *kind, *seed, |scorer| {
             let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
             let set = label(&source, &list, &job_poses(job, &graphs)?)?;
-            let scorer = NetworkScorer {
-                model: &model,
-                config: &config,
-                seed: *seed,
-                device: &device,
-            };
             let scores = scorer.score(&graphs, &source, &set.pairs, &|done, total| {
                 progress("encode", done, total)
             })?;
-            (scores, set)
-        }
+            Ok((scores, set))
+        })?,
         Detector::Vsg {
             checkpoint,
             graphs,
             seed,
             config,
-        } => {
-            let device = Default::default();
-            let (model, model_config) = load_model::<CpuBackend>(checkpoint, None, &device)?;
+        } => with_scorer(checkpoint, None, *seed, |scorer| {
             let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
             let set = label(&source, &list, &job_poses(job, &graphs)?)?;
-            let scorer = NetworkScorer {
-                model: &model,
-                config: &model_config,
-                seed: *seed,
-                device: &device,
-            };
             let frames = pair_frames(&set.pairs);
-            let cache =
-                VsgCache::new(&scorer, config.clone(), &graphs, &frames, &|done, total| {
-                    progress("encode", done, total)
-                })?;
-            (cache.score_pairs(&source, &set.pairs)?, set)
-        }
+            let cache = VsgCache::new(scorer, config.clone(), &graphs, &frames, &|done, total| {
+                progress("encode", done, total)
+            })?;
+            Ok((cache.score_pairs(&source, &set.pairs)?, set))
+        })?,
         Detector::Descriptor { options, sequence } => {
             let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
             let set = label(&source, &list, &poses)?;
@@ -235,54 +218,37 @@ fn evaluate_retrieval(
             kind,
             graphs: dir,
             seed,
-        } => {
-            let source = dir.display().to_string();
-            let device = Default::default();
-            let (model, config) = load_model::<CpuBackend>(checkpoint, *kind, &device)?;
-            let frames = semgraph::batch::graph_frames(dir)
-                .with_context(|| format!("listing the graphs of {source}"))?;
-            let own: Vec<(usize, usize)> = frames.iter().map(|&f| (f, f)).collect();
-            let graphs = read_frame_graphs(&source, &own, dir, progress)?;
-            let poses = job_poses(job, &graphs)?;
-            let scorer = NetworkScorer {
-                model: &model,
-                config: &config,
-                seed: *seed,
-                device: &device,
-            };
+        } => with_scorer(checkpoint, *kind, *seed, |scorer| {
+            let SequenceGraphs {
+                source,
+                frames,
+                graphs,
+                poses,
+            } = sequence_graphs(job, dir, progress)?;
             let vectors = scorer.encode_frames(&graphs, &frames, &|done, total| {
                 progress("encode", done, total)
             })?;
             let retrieved = scorer.retrieve_cached(&vectors, &source, protocol)?;
-            (source, frames, poses, retrieved)
-        }
+            Ok((source, frames, poses, retrieved))
+        })?,
         Detector::Vsg {
             checkpoint,
             graphs: dir,
             seed,
             config,
-        } => {
-            let source = dir.display().to_string();
-            let device = Default::default();
-            let (model, model_config) = load_model::<CpuBackend>(checkpoint, None, &device)?;
-            let frames = semgraph::batch::graph_frames(dir)
-                .with_context(|| format!("listing the graphs of {source}"))?;
-            let own: Vec<(usize, usize)> = frames.iter().map(|&f| (f, f)).collect();
-            let graphs = read_frame_graphs(&source, &own, dir, progress)?;
-            let poses = job_poses(job, &graphs)?;
-            let scorer = NetworkScorer {
-                model: &model,
-                config: &model_config,
-                seed: *seed,
-                device: &device,
-            };
-            let cache =
-                VsgCache::new(&scorer, config.clone(), &graphs, &frames, &|done, total| {
-                    progress("encode", done, total)
-                })?;
+        } => with_scorer(checkpoint, None, *seed, |scorer| {
+            let SequenceGraphs {
+                source,
+                frames,
+                graphs,
+                poses,
+            } = sequence_graphs(job, dir, progress)?;
+            let cache = VsgCache::new(scorer, config.clone(), &graphs, &frames, &|done, total| {
+                progress("encode", done, total)
+            })?;
             let retrieved = cache.retrieve(&source, protocol)?;
-            (source, frames, poses, retrieved)
-        }
+            Ok((source, frames, poses, retrieved))
+        })?,
         Detector::Descriptor { options, sequence } => {
             let source = sequence.root.display().to_string();
             let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
@@ -303,6 +269,56 @@ fn evaluate_retrieval(
         loose: measure(&protocol.with_radius(LOOSE_RADIUS_M))?,
     };
     Ok(Evaluated::Retrieval { retrieved, metrics })
+}
+
+/// Loads the model of `checkpoint` (checked to be `kind` when given) and hands `f` its
+/// scorer on the CPU.
+fn with_scorer<T>(
+    checkpoint: &Path,
+    kind: Option<ModelKind>,
+    seed: u64,
+    f: impl FnOnce(&NetworkScorer<'_, CpuBackend>) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    let device = Default::default();
+    let (model, config) = load_model::<CpuBackend>(checkpoint, kind, &device)?;
+    f(&NetworkScorer {
+        model: &model,
+        config: &config,
+        seed,
+        device: &device,
+    })
+}
+
+/// Every graph of a sequence folder, with what a retrieval run needs beside them.
+struct SequenceGraphs {
+    /// The folder, for messages.
+    source: String,
+    /// Its frames, ascending.
+    frames: Vec<usize>,
+    /// The graph of each frame.
+    graphs: BTreeMap<usize, SemanticGraph>,
+    /// The poses that label them.
+    poses: Vec<Iso3>,
+}
+
+/// Reads every graph of the sequence folder `dir` (see [`SequenceGraphs`]).
+fn sequence_graphs(
+    job: &EvaluationJob,
+    dir: &Path,
+    progress: Progress,
+) -> anyhow::Result<SequenceGraphs> {
+    let source = dir.display().to_string();
+    let frames = semgraph::batch::graph_frames(dir)
+        .with_context(|| format!("listing the graphs of {source}"))?;
+    let own: Vec<(usize, usize)> = frames.iter().map(|&f| (f, f)).collect();
+    let graphs = read_frame_graphs(&source, &own, dir, progress)?;
+    let poses = job_poses(job, &graphs)?;
+    Ok(SequenceGraphs {
+        source,
+        frames,
+        graphs,
+        poses,
+    })
 }
 
 /// The poses that label the pairs: the job's sequence, else those stored in the graphs.

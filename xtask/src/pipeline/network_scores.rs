@@ -10,14 +10,13 @@ use super::log::RunLog;
 use super::models::{ModelSpec, OURS, SGPR, TrainingPairs, trained_as};
 use super::network::{NetworkScorer, load_model};
 use super::prepare::PreparedSequence;
-use super::scores::{CachedDetector, method_id, score_sequence};
+use super::scores::{CachedDetector, method_id, score_and_log};
 use super::train::model_stem;
 use semeval::retrieval::{RetrievalProtocol, Retrieved};
 use semgat::{CpuBackend, Model, ModelConfig, ModelKind, checkpoint};
 use semgraph::SemanticGraph;
 use semgraph::pairs::LabelledPair;
 use std::collections::BTreeMap;
-use std::time::Instant;
 
 /// Where a method's network comes from.
 #[derive(Clone, Debug, PartialEq)]
@@ -124,8 +123,8 @@ pub fn score_networks(
     for method in methods {
         let mut network = None;
         for sequence in tests {
-            let started = Instant::now();
-            let reused = score_sequence(
+            score_and_log(
+                log,
                 &config.out,
                 &method.id,
                 sequence,
@@ -159,13 +158,6 @@ pub fn score_networks(
                     })?;
                     Ok(VectorCache { scorer, vectors })
                 },
-            )?;
-            log.record(
-                "score",
-                &format!("{} {}", method.id, sequence.name),
-                started.elapsed().as_secs_f64(),
-                reused,
-                serde_json::Value::Null,
             )?;
         }
     }

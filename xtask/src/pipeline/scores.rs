@@ -4,11 +4,13 @@
 //! named by its detector and the graph set (or perturbation) it ran on.
 
 use super::graph_sets::GraphSet;
+use super::log::RunLog;
 use super::prepare::PreparedSequence;
 use semeval::retrieval::{RetrievalProtocol, Retrieved, write_retrieved};
 use semeval::{ScoredPair, pair_frames, read_scores, write_scores};
 use semgraph::pairs::LabelledPair;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// The pair lists a run scores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -99,6 +101,30 @@ pub trait CachedDetector {
         source: &str,
         protocol: &RetrievalProtocol,
     ) -> anyhow::Result<Vec<Retrieved>>;
+}
+
+/// [`score_sequence`], timed and recorded in `log` as the `score` of `METHOD NN`.
+///
+/// # Errors
+/// As [`score_sequence`]; the log's writer errors.
+pub fn score_and_log<D: CachedDetector>(
+    log: &RunLog,
+    out: &Path,
+    method: &str,
+    sequence: &PreparedSequence,
+    true_loops: bool,
+    build: impl FnOnce(&[usize]) -> anyhow::Result<D>,
+) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let reused = score_sequence(out, method, sequence, true_loops, build)?;
+    log.record(
+        "score",
+        &format!("{method} {}", sequence.name),
+        started.elapsed().as_secs_f64(),
+        reused,
+        serde_json::Value::Null,
+    )?;
+    Ok(())
 }
 
 /// Writes every missing output of `method` on `sequence`: its published list's scores,

@@ -11,7 +11,7 @@ use super::models::{OURS, VSG_NETWORK};
 use super::network::NetworkScorer;
 use super::network_scores::{NetworkSource, load_network};
 use super::prepare::PreparedSequence;
-use super::scores::{CachedDetector, PairList, score_sequence, scores_path};
+use super::scores::{CachedDetector, PairList, score_and_log, scores_path};
 use super::train::revisit_pairs;
 use anyhow::Context;
 use rayon::prelude::*;
@@ -22,7 +22,6 @@ use semgat::vsg::{Ranking, VsgConfig, VsgIndex};
 use semgraph::pairs::LabelledPair;
 use semgraph::{SemanticGraph, landmark_signature, signature_similarity};
 use std::collections::BTreeMap;
-use std::time::Instant;
 
 /// One VSG method of the tables.
 #[derive(Clone, Debug, PartialEq)]
@@ -229,8 +228,7 @@ pub fn score_signatures(
 ) -> anyhow::Result<()> {
     let settings = VsgConfig::semantic_kitti().signature;
     for sequence in tests {
-        let started = Instant::now();
-        let reused = score_sequence(&config.out, SIGNATURE_ONLY, sequence, true, |frames| {
+        score_and_log(log, &config.out, SIGNATURE_ONLY, sequence, true, |frames| {
             let graphs = read_graphs(
                 &config.out.join("graphs"),
                 GraphSet::Clean,
@@ -243,13 +241,6 @@ pub fn score_signatures(
                 .collect();
             Ok(SignatureCache { signatures })
         })?;
-        log.record(
-            "score",
-            &format!("{SIGNATURE_ONLY} {}", sequence.name),
-            started.elapsed().as_secs_f64(),
-            reused,
-            serde_json::Value::Null,
-        )?;
     }
     Ok(())
 }
@@ -329,17 +320,9 @@ pub fn score_vsg(
 ) -> anyhow::Result<()> {
     for method in methods {
         for sequence in tests {
-            let started = Instant::now();
-            let reused = score_sequence(&config.out, &method.id, sequence, true, |frames| {
+            score_and_log(log, &config.out, &method.id, sequence, true, |frames| {
                 vsg_cache(config, method, &sequence.name, frames, progress)
             })?;
-            log.record(
-                "score",
-                &format!("{} {}", method.id, sequence.name),
-                started.elapsed().as_secs_f64(),
-                reused,
-                serde_json::Value::Null,
-            )?;
         }
     }
     Ok(())
