@@ -6,7 +6,7 @@ use crate::edge_conv::{EdgeConv, EdgeConvConfig};
 use crate::edge_order::EdgeOrder;
 use crate::gat::{GatConv, GatConvConfig, SLOPE};
 use crate::host::to_host;
-use crate::knn::Neighbours;
+use crate::kernels::knn::Neighbours;
 use crate::norm::batch_norm_rows;
 use burn::nn::{BatchNorm, BatchNormConfig};
 use burn::prelude::*;

@@ -8,13 +8,16 @@
 //! SIMD register of [`LANES`] pairs at once, head included. Scoring allocates nothing.
 
 use crate::comparator::{Comparator, PreparedVectors};
-use crate::host::exp_nonpositive;
-use crate::inference::values;
-#[cfg(target_arch = "x86_64")]
-use crate::lanes::Avx2Fma;
-use crate::lanes::{LANES, Lane, Lanes, Portable};
+use crate::host::to_host;
+use crate::kernels::activation::exp_nonpositive;
 use crate::{Error, Result};
 use burn::prelude::*;
+
+/// Vectors per block of the database layout: one AVX2 register of `f32` per coordinate.
+const LANES: usize = 8;
+
+/// One coordinate of a block's [`LANES`] vectors.
+type Lane = [f32; LANES];
 
 /// The largest slice count (S) the host kernel takes; the paper and SGPR use 16.
 pub const MAX_SLICES: usize = 64;
@@ -95,14 +98,14 @@ impl<B: Backend> PreparedVectors<B> {
     /// Copies the prepared vectors to the host, laid out for [`HostComparator`].
     ///
     /// # Errors
-    /// [`Error::TensorData`] when a tensor cannot be read back.
+    /// [`Error::TensorRead`] when a tensor cannot be read back.
     pub fn to_host(&self) -> Result<HostVectors> {
         let [len, vector_size] = self.vectors.dims();
         let s = self.first.dims()[1];
         let slices = padded(s);
-        let rows = values(self.vectors.clone())?;
+        let rows = to_host(self.vectors.clone())?;
         let pad_rows = |t: &Tensor<B, 2>| -> Result<Vec<f32>> {
-            let raw = values(t.clone())?;
+            let raw = to_host(t.clone())?;
             let mut out = vec![0.0; len * slices];
             for (dst, src) in out.chunks_exact_mut(slices).zip(raw.chunks_exact(s)) {
                 dst[..s].copy_from_slice(src);
@@ -140,7 +143,7 @@ impl<B: Backend> Comparator<B> {
     ///
     /// # Errors
     /// [`Error::Input`] when a vector is not of the comparator's size;
-    /// [`Error::TensorData`] when a tensor cannot be read back.
+    /// [`Error::TensorRead`] when a tensor cannot be read back.
     pub fn prepare_host(&self, vectors: &[Vec<f32>], device: &B::Device) -> Result<HostVectors> {
         self.prepare(self.stack(vectors, device)?).to_host()
     }
@@ -161,7 +164,7 @@ impl<B: Backend> Comparator<B> {
     ///
     /// # Errors
     /// [`Error::Input`] when S exceeds [`MAX_SLICES`];
-    /// [`Error::TensorData`] when a weight cannot be read back.
+    /// [`Error::TensorRead`] when a weight cannot be read back.
     pub fn to_host(&self) -> Result<HostComparator> {
         let [v, _, s] = self.weight_matrix.dims();
         let h = self.fully_connected_first.weight.dims()[1];
@@ -171,7 +174,7 @@ impl<B: Backend> Comparator<B> {
             )));
         }
         let (slices, hidden) = (padded(s), padded(h));
-        let w = values(self.weight_matrix.val())?; // [V(i), V(j), S]
+        let w = to_host(self.weight_matrix.val())?; // [V(i), V(j), S]
         let w_at = |i: usize, j: usize, k: usize| w[(i * v + j) * s + k];
         let mut cross = vec![[0.0; LANES]; v * slices / LANES * v];
         for i in 0..v {
@@ -187,19 +190,19 @@ impl<B: Backend> Comparator<B> {
             }
         }
         let difference = match &self.difference_matrix {
-            Some(wd) => Some(lane_minor(&values(wd.val())?, [s, v], [slices, v])),
+            Some(wd) => Some(lane_minor(&to_host(wd.val())?, [s, v], [slices, v])),
             None => None,
         };
         // burn's Linear stores `[in, out]`; the kernel wants `[out, in]` with outputs lane-minor.
-        let first_weight = values(self.fully_connected_first.weight.val().transpose())?;
+        let first_weight = to_host(self.fully_connected_first.weight.val().transpose())?;
         let mut hidden_bias = vec![0.0; hidden];
         if let Some(b) = &self.fully_connected_first.bias {
-            hidden_bias[..h].copy_from_slice(&values(b.val())?);
+            hidden_bias[..h].copy_from_slice(&to_host(b.val())?);
         }
         let mut output_weight = vec![0.0; hidden];
-        output_weight[..h].copy_from_slice(&values(self.scoring_layer.weight.val())?);
+        output_weight[..h].copy_from_slice(&to_host(self.scoring_layer.weight.val())?);
         let output_bias = match &self.scoring_layer.bias {
-            Some(b) => values(b.val())?.first().copied().unwrap_or(0.0),
+            Some(b) => to_host(b.val())?.first().copied().unwrap_or(0.0),
             None => 0.0,
         };
         Ok(HostComparator {
@@ -309,133 +312,134 @@ impl HostComparator {
     }
 }
 
-/// Runs the kernel on AVX2 + FMA registers when the CPU has them, else on plain arrays.
-fn score_blocks(net: &HostComparator, query: &HostQuery, db: &HostVectors, out: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(lanes) = Avx2Fma::detect() {
-        #[target_feature(enable = "avx2,fma")]
-        fn wide(
-            lanes: Avx2Fma,
-            net: &HostComparator,
-            query: &HostQuery,
-            db: &HostVectors,
-            out: &mut [f32],
-        ) {
-            score_blocks_with(lanes, net, query, db, out);
+crate::simd::dispatch_wide! {
+    /// Scores the query against every block of the database into `out`.
+    fn score_blocks(net: &HostComparator, query: &HostQuery, db: &HostVectors, out: &mut [f32]) {
+        let n = db.block_len();
+        let count = db.blocks.len() / n.max(1);
+        let block = |b: usize| &db.blocks[b * n..(b + 1) * n];
+        let mut b = 0;
+        while b < count {
+            // Two blocks per pass share every weight broadcast; a last odd block goes alone.
+            let scores: &mut [f32] = &mut out[b * LANES..((b + 2) * LANES).min(db.len)];
+            if b + 1 < count {
+                let s = match net.difference {
+                    Some(_) => score_blocks_of::<true, 2, 4>(net, query, [block(b), block(b + 1)]),
+                    None => score_blocks_of::<false, 2, 4>(net, query, [block(b), block(b + 1)]),
+                };
+                for (o, x) in scores.iter_mut().zip(s.iter().flatten()) {
+                    *o = *x;
+                }
+                b += 2;
+            } else {
+                let s = match net.difference {
+                    Some(_) => score_blocks_of::<true, 1, 8>(net, query, [block(b)]),
+                    None => score_blocks_of::<false, 1, 8>(net, query, [block(b)]),
+                };
+                for (o, x) in scores.iter_mut().zip(s.iter().flatten()) {
+                    *o = *x;
+                }
+                b += 1;
+            }
         }
-        // SAFETY: `detect` found AVX2 and FMA on this CPU.
-        return unsafe { wide(lanes, net, query, db, out) };
     }
-    score_blocks_with(Portable, net, query, db, out);
 }
 
+/// All lanes `x`.
 #[inline(always)]
-fn score_blocks_with<L: Lanes>(
-    lanes: L,
-    net: &HostComparator,
-    query: &HostQuery,
-    db: &HostVectors,
-    out: &mut [f32],
-) {
-    let n = db.block_len();
-    let count = db.blocks.len() / n.max(1);
-    let block = |b: usize| &db.blocks[b * n..(b + 1) * n];
-    let mut b = 0;
-    while b < count {
-        // Two blocks per pass share every weight broadcast; a last odd block goes alone.
-        let scores: &mut [f32] = &mut out[b * LANES..((b + 2) * LANES).min(db.len)];
-        if b + 1 < count {
-            let s = match net.difference {
-                Some(_) => {
-                    score_blocks_of::<L, true, 2, 4>(lanes, net, query, [block(b), block(b + 1)])
-                }
-                None => {
-                    score_blocks_of::<L, false, 2, 4>(lanes, net, query, [block(b), block(b + 1)])
-                }
-            };
-            for (o, x) in scores.iter_mut().zip(s.iter().flatten()) {
-                *o = *x;
-            }
-            b += 2;
-        } else {
-            let s = match net.difference {
-                Some(_) => score_blocks_of::<L, true, 1, 8>(lanes, net, query, [block(b)]),
-                None => score_blocks_of::<L, false, 1, 8>(lanes, net, query, [block(b)]),
-            };
-            for (o, x) in scores.iter_mut().zip(s.iter().flatten()) {
-                *o = *x;
-            }
-            b += 1;
-        }
-    }
+fn splat(x: f32) -> Lane {
+    [x; LANES]
+}
+
+/// `a + b`, lane by lane.
+#[inline(always)]
+fn add(a: Lane, b: Lane) -> Lane {
+    std::array::from_fn(|l| a[l] + b[l])
+}
+
+/// `a * b + c`, fused (one rounding), lane by lane.
+#[inline(always)]
+fn mul_add(a: Lane, b: Lane, c: Lane) -> Lane {
+    std::array::from_fn(|l| a[l].mul_add(b[l], c[l]))
+}
+
+/// `|a - b|`, lane by lane.
+#[inline(always)]
+fn abs_diff(a: Lane, b: Lane) -> Lane {
+    std::array::from_fn(|l| (a[l] - b[l]).abs())
+}
+
+/// `max(a, 0)`, lane by lane (zero for NaN).
+#[inline(always)]
+fn relu(a: Lane) -> Lane {
+    a.map(|x| if x > 0.0 { x } else { 0.0 })
 }
 
 /// Scores the query against `NB` blocks of [`LANES`] vectors (lanes = vectors), `K` slices or
 /// hidden units per pass (`NB * K` accumulators: 8 fit the 16 AVX2 registers).
 #[inline(always)]
-fn score_blocks_of<L: Lanes, const DIFF: bool, const NB: usize, const K: usize>(
-    lanes: L,
+fn score_blocks_of<const DIFF: bool, const NB: usize, const K: usize>(
     net: &HostComparator,
     query: &HostQuery,
     blocks: [&[Lane]; NB],
 ) -> [Lane; NB] {
     let v = net.vector_size;
     // Tensor network: z[s] = first(a) + second(b) + u_s . b (+ W_diff[s] . |a - b|), ReLU.
-    let mut z = [[lanes.splat(0.0); NB]; MAX_SLICES];
+    let mut z = [[splat(0.0); NB]; MAX_SLICES];
     for s0 in (0..net.slices).step_by(K) {
         let (c, k0) = (s0 / LANES, s0 % LANES);
-        let mut acc: [[L::V; NB]; K] = std::array::from_fn(|k| {
-            let first = lanes.splat(query.first[s0 + k]);
-            std::array::from_fn(|n| lanes.add(lanes.load(&blocks[n][v + s0 + k]), first))
+        let mut acc: [[Lane; NB]; K] = std::array::from_fn(|k| {
+            let first = splat(query.first[s0 + k]);
+            std::array::from_fn(|n| add(blocks[n][v + s0 + k], first))
         });
         let cross = &query.cross[c * v..][..v];
         let difference = net.difference.as_deref().map(|d| &d[c * v..][..v]);
         for j in 0..v {
-            let b: [L::V; NB] = std::array::from_fn(|n| lanes.load(&blocks[n][j]));
+            let b: [Lane; NB] = std::array::from_fn(|n| blocks[n][j]);
             for (k, acc_k) in acc.iter_mut().enumerate() {
-                let u = lanes.splat(cross[j][k0 + k]);
+                let u = splat(cross[j][k0 + k]);
                 for (x, &bn) in acc_k.iter_mut().zip(&b) {
-                    *x = lanes.mul_add(u, bn, *x);
+                    *x = mul_add(u, bn, *x);
                 }
             }
             if DIFF && let Some(wd) = difference {
-                let a = lanes.splat(query.vector[j]);
-                let d: [L::V; NB] = b.map(|bn| lanes.abs_diff(a, bn));
+                let a = splat(query.vector[j]);
+                let d: [Lane; NB] = b.map(|bn| abs_diff(a, bn));
                 for (k, acc_k) in acc.iter_mut().enumerate() {
-                    let w = lanes.splat(wd[j][k0 + k]);
+                    let w = splat(wd[j][k0 + k]);
                     for (x, &dn) in acc_k.iter_mut().zip(&d) {
-                        *x = lanes.mul_add(w, dn, *x);
+                        *x = mul_add(w, dn, *x);
                     }
                 }
             }
         }
         for (zk, acc_k) in z[s0..s0 + K].iter_mut().zip(acc) {
-            *zk = acc_k.map(|x| lanes.relu(x));
+            *zk = acc_k.map(relu);
         }
     }
     // Head: Linear + ReLU, K hidden units per pass, folded into Linear to one logit.
-    let mut logit = [lanes.splat(net.output_bias); NB];
+    let mut logit = [splat(net.output_bias); NB];
     for t0 in (0..net.hidden).step_by(K) {
         let (c, k0) = (t0 / LANES, t0 % LANES);
         let weights = &net.hidden_weight[c * net.slices..][..net.slices];
-        let mut acc: [[L::V; NB]; K] =
-            std::array::from_fn(|k| [lanes.splat(net.hidden_bias[t0 + k]); NB]);
+        let mut acc: [[Lane; NB]; K] =
+            std::array::from_fn(|k| [splat(net.hidden_bias[t0 + k]); NB]);
         for (w, zs) in weights.iter().zip(&z[..net.slices]) {
             for (k, acc_k) in acc.iter_mut().enumerate() {
-                let w = lanes.splat(w[k0 + k]);
+                let w = splat(w[k0 + k]);
                 for (x, &zn) in acc_k.iter_mut().zip(zs) {
-                    *x = lanes.mul_add(w, zn, *x);
+                    *x = mul_add(w, zn, *x);
                 }
             }
         }
         for (k, acc_k) in acc.into_iter().enumerate() {
-            let w = lanes.splat(net.output_weight[t0 + k]);
+            let w = splat(net.output_weight[t0 + k]);
             for (l, x) in logit.iter_mut().zip(acc_k) {
-                *l = lanes.mul_add(w, lanes.relu(x), *l);
+                *l = mul_add(w, relu(x), *l);
             }
         }
     }
-    logit.map(|l| lanes.store(l).map(sigmoid))
+    logit.map(|l| l.map(sigmoid))
 }
 
 /// The logistic function, branch-free: `e = exp(-|x|)`, then `1 / (1 + e)` or `e / (1 + e)`.
@@ -444,33 +448,4 @@ fn sigmoid(x: f32) -> f32 {
     let e = exp_nonpositive(-x.abs());
     let r = 1.0 / (1.0 + e);
     if x >= 0.0 { r } else { e * r }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::{ComparatorConfig, CpuBackend};
-    use burn::tensor::Distribution;
-
-    /// The portable kernel (the one CPUs without AVX2 + FMA run) against the dispatched one.
-    #[test]
-    fn portable_lanes_match_the_dispatched_kernel() {
-        let device = Default::default();
-        CpuBackend::seed(&device, 5);
-        for diff in [true, false] {
-            let comparator = ComparatorConfig::new()
-                .with_diff(diff)
-                .init::<CpuBackend>(&device);
-            let vectors = Tensor::random([27, 32], Distribution::Normal(0.0, 7.0), &device);
-            let db = comparator.prepare(vectors).to_host().unwrap();
-            let host = comparator.to_host().unwrap();
-            let query = host.query(&db, 3).unwrap();
-            let (mut dispatched, mut portable) = (vec![0.0; 27], vec![0.0; 27]);
-            host.score_into(&query, &db, &mut dispatched).unwrap();
-            score_blocks_with(Portable, &host, &query, &db, &mut portable);
-            for (d, p) in dispatched.iter().zip(&portable) {
-                assert!((d - p).abs() < 1e-6, "diff {diff}: {d} vs {p}");
-            }
-        }
-    }
 }

@@ -1,7 +1,8 @@
 //! The EdgeConv layer of DGCNN (SGPR's graph convolution), without its normalisation.
 
 use crate::edge_order::EdgeOrder;
-use crate::knn::Neighbours;
+use crate::gather::gather;
+use crate::kernels::knn::Neighbours;
 use burn::module::Param;
 use burn::nn::Initializer;
 use burn::prelude::*;
@@ -57,7 +58,7 @@ impl<B: Backend> EdgeConv<B> {
         let (w_centre, w_neighbour) = order.split(w, d_in);
         let p = h.clone().matmul(w_centre); // [rows, F']
         let q = h.matmul(w_neighbour); // [rows, F']
-        let edges = p.unsqueeze_dim::<3>(1) + neighbours.gather(q); // [rows, k, F']
+        let edges = p.unsqueeze_dim::<3>(1) + gather(neighbours, q); // [rows, k, F']
         edges.reshape([rows * k, d_out]) // [rows * k, F']
     }
 }

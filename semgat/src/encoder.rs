@@ -265,7 +265,8 @@ impl<B: Backend> Encoder<B> {
     ) -> Result<Tensor<B, 2>> {
         let dropout = Dropout::new(self.dropout, dropout_seed);
         if kernels == Kernels::Fused
-            && let Some(vectors) = crate::fused::encode(self, input, dropout)
+            && let Some((plan, parts)) = self.kernel_plan()
+            && let Some(vectors) = crate::fused::encode(plan, parts, input, dropout)
         {
             return vectors;
         }

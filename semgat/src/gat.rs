@@ -1,14 +1,13 @@
 //! The graph attention layer on kNN edges (the paper's graph convolution).
 
 use crate::edge_order::EdgeOrder;
-use crate::knn::Neighbours;
+use crate::gather::gather;
+pub(crate) use crate::kernels::activation::SLOPE;
+use crate::kernels::knn::Neighbours;
 use burn::module::Param;
 use burn::nn::Initializer;
 use burn::prelude::*;
 use burn::tensor::activation::{leaky_relu, softmax};
-
-/// Slope of every LeakyReLU of the networks.
-pub(crate) const SLOPE: f64 = 0.2;
 
 /// Configuration of a [`GatConv`].
 #[derive(Config, Debug)]
@@ -85,11 +84,9 @@ impl<B: Backend> GatConv<B> {
             * head_mask::<B>(heads, head_channels, &device).cast(p.dtype());
         let score_p = p.clone().matmul(a.clone()); // [rows, heads]
         let score_q = q.clone().matmul(a); // [rows, heads]
-        let score = score_p.unsqueeze_dim::<3>(1) + neighbours.gather(score_q); // [rows, k, heads]
+        let score = score_p.unsqueeze_dim::<3>(1) + gather(neighbours, score_q); // [rows, k, heads]
         let alpha = softmax(leaky_relu(score, SLOPE), 1); // [rows, k, heads]
-        let q_nb = neighbours
-            .gather(q)
-            .reshape([rows, k, heads, head_channels]);
+        let q_nb = gather(neighbours, q).reshape([rows, k, heads, head_channels]);
         let mixed = (q_nb * alpha.unsqueeze_dim::<4>(3))
             .sum_dim(1)
             .reshape([rows, d_out]); // [rows, F']

@@ -6,7 +6,33 @@
 //! baseline; the paper's ablations as configuration ([`EncoderConfig`], [`ComparatorConfig`]).
 //! The encoder and the comparator are separate: a graph is encoded once into its graph vector,
 //! and comparing cached vectors costs only the comparison head.
-#![warn(missing_docs)]
+//!
+//! # Example
+//!
+//! Graphs encoded once into vectors, then pairs scored from the vectors
+//! (`examples/released_checkpoint.rs` loads the paper's released weights with
+//! [`inference::load_checkpoint`]; `examples/tiny_training.rs` trains):
+//!
+//! ```
+//! use semgat::{CpuBackend, ModelConfig, ModelKind};
+//! use semgraph::{GraphConfig, ModelInput, build_graph};
+//!
+//! let device = Default::default();
+//! let config = ModelConfig::of(ModelKind::Slc);
+//! let model = config.init::<CpuBackend>(&device);
+//! let inputs: Vec<ModelInput> = [1, 2]
+//!     .map(|place| {
+//!         let scan = semgraph::synthetic::suburban_scan(20_000, place);
+//!         let graph = build_graph(&scan, &GraphConfig::default(), None);
+//!         ModelInput::from_graph(&graph, &config.encoder.input_config(), 0)
+//!     })
+//!     .into();
+//! let vectors = model.encoder.encode(&inputs, &config.encoder, 8, &device)?;
+//! let score = model.comparator.compare(&vectors[..1], &vectors[1..], &device)?;
+//! assert_eq!(vectors[0].len(), 32);
+//! assert!((0.0..=1.0).contains(&score[0]));
+//! # Ok::<(), semgat::Error>(())
+//! ```
 
 mod attention;
 mod branch;
@@ -18,17 +44,19 @@ mod dropout;
 mod edge_conv;
 mod edge_order;
 mod encoder;
+mod encoder_plan;
 mod error;
 mod fused;
 mod gat;
+mod gather;
 mod host;
 pub mod inference;
-mod knn;
-mod lanes;
+mod kernels;
 mod model;
 mod model_check;
 mod norm;
 mod pooling;
+pub mod simd;
 pub mod training;
 pub mod vsg;
 

@@ -8,10 +8,10 @@
 //! host); it is registered for `Autodiff<CpuBackend>` and, with the `wgpu` feature,
 //! `Autodiff<GpuBackend>`.
 
-use super::pass::{self, Forward, HostInput, RunningStats, Stats};
-use super::plan::Plan;
 use crate::dropout::Dropout;
 use crate::host::to_host;
+use crate::kernels::pass::{self, Forward, HostInput, RunningStats, Stats};
+use crate::kernels::plan::Plan;
 use crate::{Error, Result};
 use burn::backend::Autodiff;
 use burn::backend::autodiff::checkpoint::base::Checkpointer;

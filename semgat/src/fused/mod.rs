@@ -1,47 +1,39 @@
-//! The fused kernels: the whole encoder on the host, forward and backward.
-//!
-//! burn's CPU backend pays a full pass over memory and an allocation per tensor op, and a
-//! graph layer is about ten ops on `[rows, k, F']`. Here every layer runs per task of a few
-//! graphs with the graphs' rows in cache: one matrix product projects the nodes, one loop
-//! per node does the attention (or the edge maximum), batch norm, LeakyReLU and dropout, and
-//! the backward pass mirrors it. In training the whole encoder is one custom autodiff
-//! operation (see [`autodiff`]); in inference (a backend without autodiff) it runs directly.
-//! The burn-op path ([`crate::Kernels::TensorOps`]) computes the same function and is the
-//! reference the tests compare against.
+//! The encoder on the fused kernels ([`crate::kernels`]), as burn sees it: the batch read to
+//! the host, the parameters flattened, the vectors handed back, and in training one custom
+//! autodiff operation (see [`autodiff`]); in inference (a backend without autodiff) the
+//! kernels run directly.
 
-mod attention;
 mod autodiff;
-mod buffers;
-mod edge;
-mod gat;
-pub(crate) mod gemm;
-mod layers;
-mod norm;
-mod par;
-mod pass;
-mod plan;
-mod pooling;
 
 use crate::Result;
 use crate::data::GraphBatch;
 use crate::dropout::Dropout;
-use crate::encoder::Encoder;
 use crate::host::to_host;
+use crate::kernels::pass::{self, Dims, HostInput, RunningStats, Stats};
+use crate::kernels::plan::Plan;
+use burn::nn::BatchNorm;
 use burn::prelude::*;
-use pass::{Dims, HostInput, RunningStats, Stats};
-use plan::Plan;
 
 pub(crate) use autodiff::supported as differentiable;
 
-/// The graph vectors of `input` on the fused kernels, differentiable when `B` records
-/// gradients (batch statistics, running statistics updated as burn's `BatchNorm` does);
-/// `None` when the module or the autodiff backend is not covered.
+/// The encoder's parameters in plan order, and its batch norms in norm order.
+pub(crate) struct Parts<'a, B: Backend> {
+    /// Each parameter, flattened.
+    pub params: Vec<Tensor<B, 1>>,
+    /// The batch norms.
+    pub norms: Vec<&'a BatchNorm<B>>,
+}
+
+/// The graph vectors of `input` on the fused kernels for an encoder laid out as `plan` and
+/// `parts` ([`crate::encoder_plan`]), differentiable when `B` records gradients (batch
+/// statistics, running statistics updated as burn's `BatchNorm` does); `None` when the
+/// autodiff backend is not covered.
 pub(crate) fn encode<B: Backend>(
-    encoder: &Encoder<B>,
+    plan: Plan,
+    parts: Parts<'_, B>,
     input: &GraphBatch<B>,
     dropout: Option<Dropout>,
 ) -> Option<Result<Tensor<B, 2>>> {
-    let (plan, parts) = Plan::of(encoder)?;
     let device = input.centroid.device();
     let training = B::ad_enabled(&device);
     if training && !differentiable::<B>() {
@@ -101,11 +93,7 @@ fn read_input<B: Backend>(input: &GraphBatch<B>) -> Result<HostInput> {
 }
 
 /// `running = running (1 - momentum) + batch momentum`, as burn's `BatchNorm` updates it.
-fn update_running<B: Backend>(
-    norm: &burn::nn::BatchNorm<B>,
-    stats: RunningStats,
-    device: &B::Device,
-) {
+fn update_running<B: Backend>(norm: &BatchNorm<B>, stats: RunningStats, device: &B::Device) {
     let update = |state: &burn::module::RunningState<Tensor<B, 1>>, batch: Vec<f32>| {
         let len = batch.len();
         let batch = Tensor::<B, 1>::from_data(TensorData::new(batch, [len]), device);

@@ -124,7 +124,7 @@ fn published_scores(path: &std::path::Path) -> Vec<f64> {
     pairs.iter().map(|p| p["score"].as_f64().unwrap()).collect()
 }
 
-fn random_vectors(n: usize, v: usize, std: f64) -> Vec<Vec<f32>> {
+pub fn random_vectors(n: usize, v: usize, std: f64) -> Vec<Vec<f32>> {
     let device = Default::default();
     let t = Tensor::<CpuBackend, 2>::random([n, v], Distribution::Normal(0.0, std), &device);
     let flat: Vec<f32> = t.into_data().to_vec().unwrap();

@@ -47,7 +47,7 @@ fn a_truncated_checkpoint_is_a_format_error() {
 fn a_missing_file_is_an_io_error_naming_it() {
     let path = Path::new("/nonexistent/semgat/model.pth");
     match load_slc(path, &ModelConfig::paper()) {
-        Err(Error::Io { path: p, .. }) => assert_eq!(p, path),
+        Err(Error::Graph(semgraph::Error::Io { path: p, .. })) => assert_eq!(p, path),
         other => panic!("{other:?}"),
     }
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 /// The shared data folder (`SEMLOOP_SHARED`, else `<workspace>/../shared`), when present.
 pub fn shared() -> Option<PathBuf> {
-    semgraph::shared::shared_path_or_skip("reference").map(|r| r.join(".."))
+    semgraph::shared::shared_path_for_test("reference").map(|r| r.join(".."))
 }
 
 /// A file under `shared/reference/`, when the shared folder is present.

@@ -279,3 +279,62 @@ fn fused_gradients_match_the_reference_on_the_released_sgpr_model() {
         0.0,
     );
 }
+
+/// The kernels on every SIMD tier this CPU has (`semgat::simd`): the same loss, gradients
+/// (dropout included), vectors and cached scores, bit for bit.
+#[test]
+fn every_simd_tier_gives_the_same_bits() {
+    use semgat::simd::{SimdTier, set_simd_cap, simd_tier};
+    let _autodiff = crate::common::autodiff_lock();
+    let configs = grid();
+    let config = &configs[0];
+    let model = seeded_model(config, 41);
+    let list = random_pairs(config, 42, 4);
+    let host = model.comparator.to_host().unwrap();
+    let stored = crate::cached::random_vectors(29, config.comparator.vector_size, 3.0);
+    let run = || {
+        let (loss, grads) = loss_and_grads(
+            &model,
+            config,
+            &pairs(&list),
+            Kernels::Fused,
+            Some(7),
+            DType::F32,
+        );
+        let db = model
+            .comparator
+            .prepare_host(&stored, &Default::default())
+            .unwrap();
+        let mut scores = vec![0f32; stored.len()];
+        host.score_into(&host.query(&db, 2).unwrap(), &db, &mut scores)
+            .unwrap();
+        (
+            loss.to_bits(),
+            grads,
+            scores.iter().map(|s| s.to_bits()).collect::<Vec<_>>(),
+        )
+    };
+    let mut tiers = Vec::new();
+    for tier in SimdTier::ALL.into_iter().filter(|t| t.is_available()) {
+        set_simd_cap(Some(tier));
+        assert_eq!(simd_tier(), tier);
+        tiers.push((tier, run()));
+    }
+    set_simd_cap(None);
+    eprintln!(
+        "tiers compared: {:?}",
+        tiers.iter().map(|(t, _)| t.name()).collect::<Vec<_>>()
+    );
+    let (_, baseline) = &tiers[0];
+    for (tier, got) in &tiers[1..] {
+        assert_eq!(got.0, baseline.0, "{tier:?}: loss");
+        for ((path, g), (_, b)) in got.1.iter().zip(&baseline.1) {
+            let bits = |v: &Option<Vec<f64>>| {
+                v.as_ref()
+                    .map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            };
+            assert_eq!(bits(g), bits(b), "{tier:?}: gradient of {path}");
+        }
+        assert_eq!(got.2, baseline.2, "{tier:?}: cached scores");
+    }
+}

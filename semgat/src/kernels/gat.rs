@@ -8,8 +8,8 @@
 //! that every loop runs over the heads with one weight per head and no sum runs across a
 //! vector; the layer's output is written in its own order (`z c + t`).
 
+use super::activation::{lrelu, softmax_columns};
 use super::gemm::{Operand, matmul};
-use crate::host::{dispatch_wide, lrelu, softmax_columns};
 
 /// The sizes of a GAT layer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -145,21 +145,23 @@ pub(crate) fn forward(
     aggregate(y, scores, shape, chunk, slope, z);
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// `scores[r] = [P_r a | Q_r a]` per head.
-    fn project_scores(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) => project_scores_rows::<by_heads(shape.heads)>
-}
-
-#[inline(always)]
-fn project_scores_rows<const H: usize>(y: &[f32], shape: GatShape, a: &[f32], scores: &mut [f32]) {
-    let heads = heads_of::<H>(shape);
-    let d_out = heads * shape.channels;
-    for (yr, sr) in y
-        .chunks_exact(2 * d_out)
-        .zip(scores.chunks_exact_mut(2 * heads))
-    {
-        for (v, s) in yr.chunks_exact(d_out).zip(sr.chunks_exact_mut(heads)) {
-            piece_dots(s, v, a);
+    fn project_scores<const H: usize>(
+        y: &[f32],
+        shape: GatShape,
+        a: &[f32],
+        scores: &mut [f32],
+    ) by_heads(shape.heads) {
+        let heads = heads_of::<H>(shape);
+        let d_out = heads * shape.channels;
+        for (yr, sr) in y
+            .chunks_exact(2 * d_out)
+            .zip(scores.chunks_exact_mut(2 * heads))
+        {
+            for (v, s) in yr.chunks_exact(d_out).zip(sr.chunks_exact_mut(heads)) {
+                piece_dots(s, v, a);
+            }
         }
     }
 }
@@ -217,45 +219,35 @@ impl Attention {
     }
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// `z_r = LeakyReLU(P_r + sum_m alpha_rm Q_j(r, m))` for every row of the chunk.
-    fn aggregate(
+    fn aggregate<const H: usize>(
         y: &[f32],
         scores: &[f32],
         shape: GatShape,
         chunk: Chunk<'_>,
         slope: f32,
         z: &mut [f32],
-    ) => aggregate_rows::<by_heads(shape.heads)>
-}
-
-#[inline(always)]
-fn aggregate_rows<const H: usize>(
-    y: &[f32],
-    scores: &[f32],
-    shape: GatShape,
-    chunk: Chunk<'_>,
-    slope: f32,
-    z: &mut [f32],
-) {
-    let (heads, c) = (heads_of::<H>(shape), shape.channels);
-    let d_out = heads * c;
-    let mut att = Attention::new(shape, chunk.k);
-    let mut acc = vec![0f32; d_out];
-    for (r, out) in z.chunks_exact_mut(d_out).enumerate() {
-        att.of_row(scores, heads, chunk, r, slope);
-        // The weights sum to one, so the centre term passes through unchanged.
-        acc.copy_from_slice(&y[r * 2 * d_out..r * 2 * d_out + d_out]);
-        for (&j, alpha) in att.rows.iter().zip(att.repeated.chunks_exact(d_out)) {
-            add_product(
-                &mut acc,
-                alpha,
-                &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
-            );
-        }
-        for (t, acc_t) in acc.chunks_exact(heads).enumerate() {
-            for (zi, &v) in acc_t.iter().enumerate() {
-                out[zi * c + t] = lrelu(v, slope);
+    ) by_heads(shape.heads) {
+        let (heads, c) = (heads_of::<H>(shape), shape.channels);
+        let d_out = heads * c;
+        let mut att = Attention::new(shape, chunk.k);
+        let mut acc = vec![0f32; d_out];
+        for (r, out) in z.chunks_exact_mut(d_out).enumerate() {
+            att.of_row(scores, heads, chunk, r, slope);
+            // The weights sum to one, so the centre term passes through unchanged.
+            acc.copy_from_slice(&y[r * 2 * d_out..r * 2 * d_out + d_out]);
+            for (&j, alpha) in att.rows.iter().zip(att.repeated.chunks_exact(d_out)) {
+                add_product(
+                    &mut acc,
+                    alpha,
+                    &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
+                );
+            }
+            for (t, acc_t) in acc.chunks_exact(heads).enumerate() {
+                for (zi, &v) in acc_t.iter().enumerate() {
+                    out[zi * c + t] = lrelu(v, slope);
+                }
             }
         }
     }
@@ -306,9 +298,9 @@ pub(crate) fn backward(
     );
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// The gradients at `P | Q` (`g_y`) and at the scores (`g_scores`) of every row.
-    fn scatter_grads(
+    fn scatter_grads<const H: usize>(
         saved: Saved<'_>,
         g_z: &[f32],
         shape: GatShape,
@@ -316,109 +308,88 @@ dispatch_wide! {
         slope: f32,
         g_y: &mut [f32],
         g_scores: &mut [f32],
-    ) => scatter_grads_rows::<by_heads(shape.heads)>
-}
-
-#[inline(always)]
-fn scatter_grads_rows<const H: usize>(
-    saved: Saved<'_>,
-    g_z: &[f32],
-    shape: GatShape,
-    chunk: Chunk<'_>,
-    slope: f32,
-    g_y: &mut [f32],
-    g_scores: &mut [f32],
-) {
-    let (heads, c, k) = (heads_of::<H>(shape), shape.channels, chunk.k);
-    let d_out = heads * c;
-    let mut att = Attention::new(shape, k);
-    let mut dot_buffer = vec![0f32; heads];
-    let dot = &mut dot_buffer[..heads];
-    let mut g_acc = vec![0f32; d_out];
-    let mut g_alpha = vec![0f32; k * heads];
-    let mut dots = vec![0f32; k * heads];
-    for (r, (gz, zr)) in g_z
-        .chunks_exact(d_out)
-        .zip(saved.z.chunks_exact(d_out))
-        .enumerate()
-    {
-        att.of_row(saved.scores, heads, chunk, r, slope);
-        // Through the output LeakyReLU (z and its argument share their sign), to head-minor.
-        for zi in 0..heads {
-            for t in 0..c {
-                let (g, v) = (gz[zi * c + t], zr[zi * c + t]);
-                g_acc[t * heads + zi] = if v >= 0.0 { g } else { g * slope };
-            }
-        }
-        add(&mut g_y[r * 2 * d_out..r * 2 * d_out + d_out], &g_acc);
-        for ((&j, alpha), ga) in att
-            .rows
-            .iter()
-            .zip(att.repeated.chunks_exact(d_out))
-            .zip(g_alpha.chunks_exact_mut(heads))
+    ) by_heads(shape.heads) {
+        let (heads, c, k) = (heads_of::<H>(shape), shape.channels, chunk.k);
+        let d_out = heads * c;
+        let mut att = Attention::new(shape, k);
+        let mut dot_buffer = vec![0f32; heads];
+        let dot = &mut dot_buffer[..heads];
+        let mut g_acc = vec![0f32; d_out];
+        let mut g_alpha = vec![0f32; k * heads];
+        let mut dots = vec![0f32; k * heads];
+        for (r, (gz, zr)) in g_z
+            .chunks_exact(d_out)
+            .zip(saved.z.chunks_exact(d_out))
+            .enumerate()
         {
-            let q = &saved.y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-            piece_dots(ga, &g_acc, q);
-            add_product(
-                &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
-                alpha,
-                &g_acc,
-            );
-        }
-        // Softmax over the neighbours, then the score's LeakyReLU.
-        piece_dots(dot, &att.alpha, &g_alpha);
-        repeat(&mut dots, dot);
-        for (((g, &w), &d), &p) in g_alpha.iter_mut().zip(&att.alpha).zip(&dots).zip(&att.pre) {
-            let v = w * (*g - d);
-            *g = if p >= 0.0 { v } else { v * slope };
-        }
-        for (&j, ga) in att.rows.iter().zip(g_alpha.chunks_exact(heads)) {
-            add(
-                &mut g_scores[j * 2 * heads + heads..(j + 1) * 2 * heads],
-                ga,
-            );
-            add(&mut g_scores[r * 2 * heads..r * 2 * heads + heads], ga);
+            att.of_row(saved.scores, heads, chunk, r, slope);
+            // Through the output LeakyReLU (z and its argument share their sign), to head-minor.
+            for zi in 0..heads {
+                for t in 0..c {
+                    let (g, v) = (gz[zi * c + t], zr[zi * c + t]);
+                    g_acc[t * heads + zi] = if v >= 0.0 { g } else { g * slope };
+                }
+            }
+            add(&mut g_y[r * 2 * d_out..r * 2 * d_out + d_out], &g_acc);
+            for ((&j, alpha), ga) in att
+                .rows
+                .iter()
+                .zip(att.repeated.chunks_exact(d_out))
+                .zip(g_alpha.chunks_exact_mut(heads))
+            {
+                let q = &saved.y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
+                piece_dots(ga, &g_acc, q);
+                add_product(
+                    &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
+                    alpha,
+                    &g_acc,
+                );
+            }
+            // Softmax over the neighbours, then the score's LeakyReLU.
+            piece_dots(dot, &att.alpha, &g_alpha);
+            repeat(&mut dots, dot);
+            for (((g, &w), &d), &p) in g_alpha.iter_mut().zip(&att.alpha).zip(&dots).zip(&att.pre) {
+                let v = w * (*g - d);
+                *g = if p >= 0.0 { v } else { v * slope };
+            }
+            for (&j, ga) in att.rows.iter().zip(g_alpha.chunks_exact(heads)) {
+                add(
+                    &mut g_scores[j * 2 * heads + heads..(j + 1) * 2 * heads],
+                    ga,
+                );
+                add(&mut g_scores[r * 2 * heads..r * 2 * heads + heads], ga);
+            }
         }
     }
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// Adds the score gradients to `P | Q` (`sp = P a`, `sq = Q a`) and to `a`.
-    fn fold_score_grads(
+    fn fold_score_grads<const H: usize>(
         y: &[f32],
         g_scores: &[f32],
         shape: GatShape,
         a: &[f32],
         g_y: &mut [f32],
         g_a: &mut [f32],
-    ) => fold_score_grads_rows::<by_heads(shape.heads)>
-}
-
-#[inline(always)]
-fn fold_score_grads_rows<const H: usize>(
-    y: &[f32],
-    g_scores: &[f32],
-    shape: GatShape,
-    a: &[f32],
-    g_y: &mut [f32],
-    g_a: &mut [f32],
-) {
-    let heads = heads_of::<H>(shape);
-    let d_out = heads * shape.channels;
-    let mut repeated = vec![0f32; d_out];
-    for ((yr, gs), gy) in y
-        .chunks_exact(2 * d_out)
-        .zip(g_scores.chunks_exact(2 * heads))
-        .zip(g_y.chunks_exact_mut(2 * d_out))
-    {
-        for ((v, g), gv) in yr
-            .chunks_exact(d_out)
-            .zip(gs.chunks_exact(heads))
-            .zip(gy.chunks_exact_mut(d_out))
+    ) by_heads(shape.heads) {
+        let heads = heads_of::<H>(shape);
+        let d_out = heads * shape.channels;
+        let mut repeated = vec![0f32; d_out];
+        for ((yr, gs), gy) in y
+            .chunks_exact(2 * d_out)
+            .zip(g_scores.chunks_exact(2 * heads))
+            .zip(g_y.chunks_exact_mut(2 * d_out))
         {
-            repeat(&mut repeated, g);
-            add_product(gv, &repeated, a);
-            add_product(g_a, &repeated, v);
+            for ((v, g), gv) in yr
+                .chunks_exact(d_out)
+                .zip(gs.chunks_exact(heads))
+                .zip(gy.chunks_exact_mut(d_out))
+            {
+                repeat(&mut repeated, g);
+                add_product(gv, &repeated, a);
+                add_product(g_a, &repeated, v);
+            }
         }
     }
 }

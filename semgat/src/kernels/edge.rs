@@ -4,11 +4,11 @@
 //! Edge `(i, m)` of node `i` and its `m`-th neighbour `j` has the value `x = P_i + Q_j`
 //! (`P = h W_c`, `Q = h W_n`); the batch norm's statistics run over every edge of the batch.
 
+use super::activation::lrelu;
 use super::gat::Chunk;
 use super::gemm::{Operand, matmul};
 use super::norm::{NormGrad, NormMap, grad_at_map};
 use crate::dropout::Mask;
-use crate::host::{dispatch_wide, lrelu};
 
 /// `y = h [W_c | W_n]` (`[rows, 2F']`) of a chunk.
 pub(crate) fn project(h: &[f32], d_in: usize, w_cat: &[f32], y: &mut [f32]) {
@@ -46,7 +46,7 @@ pub(crate) fn edge_sums(y: &[f32], chunk: Chunk<'_>, centre: &[f32], power: u8) 
     sums
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// `out_i = max_m LeakyReLU(map(x_im))` times the mask (elements `first..`), and the
     /// neighbour `m` that gave each maximum.
     pub(crate) fn max_out(
@@ -57,41 +57,30 @@ dispatch_wide! {
         mask: Option<(&Mask, usize)>,
         out: &mut [f32],
         argmax: &mut [u16],
-    ) => max_out_body
-}
-
-#[inline(always)]
-fn max_out_body(
-    y: &[f32],
-    chunk: Chunk<'_>,
-    map: &NormMap,
-    slope: f32,
-    mask: Option<(&Mask, usize)>,
-    out: &mut [f32],
-    argmax: &mut [u16],
-) {
-    let d_out = map.scale.len();
-    for (r, (o, am)) in out
-        .chunks_exact_mut(d_out)
-        .zip(argmax.chunks_exact_mut(d_out))
-        .enumerate()
-    {
-        o.fill(f32::NEG_INFINITY);
-        let p = &y[r * 2 * d_out..r * 2 * d_out + d_out];
-        for m in 0..chunk.k {
-            let j = chunk.neighbour(r, m);
-            let q = &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-            for c in 0..d_out {
-                let v = lrelu((p[c] + q[c]) * map.scale[c] + map.shift[c], slope);
-                if v > o[c] {
-                    o[c] = v;
-                    am[c] = m as u16;
+    ) {
+        let d_out = map.scale.len();
+        for (r, (o, am)) in out
+            .chunks_exact_mut(d_out)
+            .zip(argmax.chunks_exact_mut(d_out))
+            .enumerate()
+        {
+            o.fill(f32::NEG_INFINITY);
+            let p = &y[r * 2 * d_out..r * 2 * d_out + d_out];
+            for m in 0..chunk.k {
+                let j = chunk.neighbour(r, m);
+                let q = &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
+                for c in 0..d_out {
+                    let v = lrelu((p[c] + q[c]) * map.scale[c] + map.shift[c], slope);
+                    if v > o[c] {
+                        o[c] = v;
+                        am[c] = m as u16;
+                    }
                 }
             }
         }
-    }
-    if let Some((mask, first)) = mask {
-        mask.apply(first, out);
+        if let Some((mask, first)) = mask {
+            mask.apply(first, out);
+        }
     }
 }
 
@@ -184,7 +173,7 @@ pub(crate) fn backward(
     );
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// The gradients at `P | Q` of a chunk.
     fn edge_input_grads(
         y: &[f32],
@@ -196,53 +185,39 @@ dispatch_wide! {
         slope: f32,
         mask: Option<(&Mask, usize)>,
         g_y: &mut [f32],
-    ) => edge_input_grads_body
-}
-
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn edge_input_grads_body(
-    y: &[f32],
-    chunk: Chunk<'_>,
-    map: &NormMap,
-    grad: &NormGrad,
-    argmax: &[u16],
-    g_out: &[f32],
-    slope: f32,
-    mask: Option<(&Mask, usize)>,
-    g_y: &mut [f32],
-) {
-    let d_out = map.scale.len();
-    let mut winner = vec![0f32; d_out];
-    let mut g_edge = vec![0f32; d_out];
-    for r in 0..g_out.len() / d_out {
-        for (c, w) in winner.iter_mut().enumerate() {
-            let e = r * d_out + c;
-            let factor = mask.map_or(1.0, |(m, first)| m.value(first + e));
-            *w = winner_grad(y, chunk, map, argmax, g_out[e], factor, slope, r, c).0;
-        }
-        for m in 0..chunk.k {
-            let j = chunk.neighbour(r, m);
-            for c in 0..d_out {
-                let x = y[r * 2 * d_out + c] + y[j * 2 * d_out + d_out + c];
-                let g_v = if argmax[r * d_out + c] as usize == m {
-                    winner[c]
-                } else {
-                    0.0
-                };
-                g_edge[c] = grad.input(g_v, map.standard(x, c), c);
+    ) {
+        let d_out = map.scale.len();
+        let mut winner = vec![0f32; d_out];
+        let mut g_edge = vec![0f32; d_out];
+        for r in 0..g_out.len() / d_out {
+            for (c, w) in winner.iter_mut().enumerate() {
+                let e = r * d_out + c;
+                let factor = mask.map_or(1.0, |(m, first)| m.value(first + e));
+                *w = winner_grad(y, chunk, map, argmax, g_out[e], factor, slope, r, c).0;
             }
-            for (o, &g) in g_y[r * 2 * d_out..r * 2 * d_out + d_out]
-                .iter_mut()
-                .zip(&g_edge)
-            {
-                *o += g;
-            }
-            for (o, &g) in g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out]
-                .iter_mut()
-                .zip(&g_edge)
-            {
-                *o += g;
+            for m in 0..chunk.k {
+                let j = chunk.neighbour(r, m);
+                for c in 0..d_out {
+                    let x = y[r * 2 * d_out + c] + y[j * 2 * d_out + d_out + c];
+                    let g_v = if argmax[r * d_out + c] as usize == m {
+                        winner[c]
+                    } else {
+                        0.0
+                    };
+                    g_edge[c] = grad.input(g_v, map.standard(x, c), c);
+                }
+                for (o, &g) in g_y[r * 2 * d_out..r * 2 * d_out + d_out]
+                    .iter_mut()
+                    .zip(&g_edge)
+                {
+                    *o += g;
+                }
+                for (o, &g) in g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out]
+                    .iter_mut()
+                    .zip(&g_edge)
+                {
+                    *o += g;
+                }
             }
         }
     }

@@ -1,146 +1,17 @@
-//! The encoder as the fused kernels see it: its parameters as one flat vector and, per
-//! layer, where its own parameters lie in that vector.
+//! The encoder laid out for the kernels: its parameters collected into the flat vector of a
+//! [`Plan`], and its batch norms, whose running statistics the fused pass updates.
 
-use super::gat::GatShape;
-use crate::edge_order::EdgeOrder;
 use crate::encoder::Encoder;
+use crate::fused::Parts;
+use crate::kernels::gat::GatShape;
+use crate::kernels::plan::{
+    AttentionPlan, BranchPlan, ConvPlan, FusionPlan, Input, LayerPlan, NormPlan, Plan, PoolingPlan,
+    Slot,
+};
 use crate::{Branch, SelfAttention};
 use burn::module::Param;
 use burn::nn::BatchNorm;
 use burn::prelude::*;
-
-/// A parameter's place in the flat vector.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct Slot {
-    start: usize,
-    len: usize,
-}
-
-impl Slot {
-    /// The parameter's values.
-    pub(crate) fn of<'a>(&self, params: &'a [f32]) -> &'a [f32] {
-        &params[self.start..self.start + self.len]
-    }
-
-    /// Adds `grad` to the parameter's gradient.
-    pub(crate) fn add(&self, grads: &mut [f32], grad: &[f32]) {
-        for (g, v) in grads[self.start..self.start + self.len]
-            .iter_mut()
-            .zip(grad)
-        {
-            *g += v;
-        }
-    }
-}
-
-/// A batch norm: its affine parameters and settings, and its place among the encoder's norms.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct NormPlan {
-    pub gamma: Slot,
-    pub beta: Slot,
-    pub epsilon: f64,
-    /// Index into the encoder's norms (running statistics, updates).
-    pub index: usize,
-}
-
-/// A graph convolution.
-#[derive(Clone, Copy, Debug)]
-pub(crate) enum ConvPlan {
-    /// `weights` `[2F, F']`, `a` `[c, H]`.
-    Gat {
-        weights: Slot,
-        a: Slot,
-        shape: GatShape,
-    },
-    /// `weight` `[F', 2F, 1, 1]` (torch layout).
-    Edge { weight: Slot },
-}
-
-/// One graph layer.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct LayerPlan {
-    pub conv: ConvPlan,
-    pub d_in: usize,
-    pub d_out: usize,
-    pub norm: NormPlan,
-}
-
-/// Which input a branch reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Input {
-    Geometry,
-    Centroid,
-    OneHot,
-}
-
-/// A branch: its input and its layers.
-#[derive(Clone, Debug)]
-pub(crate) struct BranchPlan {
-    pub input: Input,
-    /// The branch's number in dropout sites (geometry 0, centroid 1, semantic 2).
-    pub site: usize,
-    pub layers: Vec<LayerPlan>,
-    /// Neighbours per node.
-    pub k: usize,
-    /// The order of the edge feature's halves.
-    pub order: EdgeOrder,
-}
-
-/// A self-attention.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct AttentionPlan {
-    pub in_w: Slot,
-    pub in_b: Slot,
-    pub out_w: Slot,
-    pub out_b: Slot,
-    pub e: usize,
-    pub heads: usize,
-}
-
-/// The fusion of the branches.
-#[derive(Clone, Copy, Debug)]
-pub(crate) enum FusionPlan {
-    /// Self-attention, then average pooling of the features with window `window`.
-    Attention {
-        attention: AttentionPlan,
-        window: usize,
-    },
-    /// 1x1 convolution `weight` (`[d_model, d_in, 1]`), batch norm, LeakyReLU.
-    Conv {
-        weight: Slot,
-        d_in: usize,
-        norm: NormPlan,
-    },
-}
-
-/// The graph embedding.
-#[derive(Clone, Copy, Debug)]
-pub(crate) enum PoolingPlan {
-    Attention(AttentionPlan),
-    SimGnn { weight: Slot },
-}
-
-/// The whole encoder.
-#[derive(Clone, Debug)]
-pub(crate) struct Plan {
-    pub branches: Vec<BranchPlan>,
-    pub fusion: FusionPlan,
-    pub pooling: PoolingPlan,
-    /// Features per node after the fusion (the graph vector's size).
-    pub d_model: usize,
-    /// Values in the flat parameter vector.
-    pub len: usize,
-    /// Number of batch norms.
-    pub norms: usize,
-}
-
-/// The encoder's parameters in plan order, and its batch norms in norm order.
-pub(crate) struct Parts<'a, B: Backend> {
-    /// Each parameter, flattened.
-    pub params: Vec<Tensor<B, 1>>,
-    /// The batch norms.
-    pub norms: Vec<&'a BatchNorm<B>>,
-}
 
 /// Collects parameters into the flat layout.
 struct Builder<'a, B: Backend> {
@@ -233,11 +104,12 @@ impl<'a, B: Backend> Builder<'a, B> {
     }
 }
 
-impl Plan {
-    /// The plan of `encoder` and its parts; `None` for a module the fused kernels do not
-    /// cover (no fusion or no graph embedding, a layer without convolution, an output
-    /// projection without bias, more than 65,535 neighbours).
-    pub(crate) fn of<B: Backend>(encoder: &Encoder<B>) -> Option<(Plan, Parts<'_, B>)> {
+impl<B: Backend> Encoder<B> {
+    /// The kernels' plan of this encoder and its parts; `None` for a module the fused
+    /// kernels do not cover (no fusion or no graph embedding, a layer without convolution,
+    /// an output projection without bias, more than 65,535 neighbours).
+    pub(crate) fn kernel_plan(&self) -> Option<(Plan, Parts<'_, B>)> {
+        let encoder = self;
         let mut b = Builder {
             parts: Parts {
                 params: Vec::new(),

@@ -1,6 +1,7 @@
 //! The whole encoder on the fused kernels: branches, fusion, graph embedding, forward and
 //! backward, on a batch held on the host.
 
+use super::activation::SLOPE;
 use super::attention::{self, AttentionGrads, AttentionSaved, AttentionWeights, Graphs};
 use super::buffers;
 use super::gemm::{Operand, matmul};
@@ -12,7 +13,6 @@ use super::par::{GRAPHS_PER_TASK, sum_grads_in_order};
 use super::plan::{AttentionPlan, FusionPlan, Input, Plan, PoolingPlan, Slot};
 use super::pooling::{context, node_mean, pool, pool_backward};
 use crate::dropout::{Dropout, Mask, Site};
-use crate::gat::SLOPE;
 use crate::{Error, Result};
 use rayon::prelude::*;
 
@@ -509,10 +509,26 @@ fn pooling_forward(
 /// The backward pass of the encoder from the gradient at the graph vectors: the gradient of
 /// every parameter, in the flat layout.
 pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f32]) -> Vec<f32> {
+    let mut grads = vec![0f32; plan.len];
+    let g_f = pooling_backward(plan, params, tape, g_vectors, &mut grads);
+    let g_fused = fusion_backward(plan, params, tape, &g_f, &mut grads);
+    buffers::recycle(g_f);
+    branches_backward(plan, params, tape, &g_fused, &mut grads);
+    buffers::recycle(g_fused);
+    grads
+}
+
+/// The graph embedding's backward pass: the gradient at the fused node features (`[rows, d]`)
+/// from the gradient at the graph vectors, the pooling's parameter gradients added to `grads`.
+fn pooling_backward(
+    plan: &Plan,
+    params: &[f32],
+    tape: &Tape,
+    g_vectors: &[f32],
+    grads: &mut [f32],
+) -> Vec<f32> {
     let dims = tape.dims;
     let (rows, n, d) = (dims.rows(), dims.nodes, plan.d_model);
-    let mut grads = vec![0f32; plan.len];
-    // Graph embedding.
     let f = &tape.nodes;
     let p = &tape.pooling;
     let mut g_f = buffers::zeroed(rows * d);
@@ -554,9 +570,9 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
                 .map(|(q, c)| (q.as_slice(), c.as_slice()))
                 .unwrap_or((&[], &[]));
             let (g_x, g) = attention_backward(f, saved, dims, w, mask.as_ref(), &g_g);
-            add_attention_grads(&att, &g, grads.as_mut_slice());
-            att.out_w.add(&mut grads, &g[2]);
-            att.out_b.add(&mut grads, &g[3]);
+            add_attention_grads(&att, &g, grads);
+            att.out_w.add(grads, &g[2]);
+            att.out_b.add(grads, &g[3]);
             for (a, b) in g_f.iter_mut().zip(&g_x) {
                 *a += b;
             }
@@ -586,20 +602,33 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
                     }
                 }
             }
-            weight.add(&mut grads, &g_w);
+            weight.add(grads, &g_w);
         }
     }
-    // Fusion.
-    let total = tape.fused_input.len() / rows.max(1);
-    let g_fused = match (plan.fusion, &tape.fusion) {
+    g_f
+}
+
+/// The fusion's backward pass: the gradient at the branches' concatenated outputs from the
+/// gradient at the fused node features `g_f`, the fusion's parameter gradients added to
+/// `grads`.
+fn fusion_backward(
+    plan: &Plan,
+    params: &[f32],
+    tape: &Tape,
+    g_f: &[f32],
+    grads: &mut [f32],
+) -> Vec<f32> {
+    let dims = tape.dims;
+    let (rows, n, d) = (dims.rows(), dims.nodes, plan.d_model);
+    match (plan.fusion, &tape.fusion) {
         (FusionPlan::Attention { attention, window }, FusionTape::Attention { qkv, ctx }) => {
             let (out_w, out_b) = folded(&attention, window, params);
             let w = weights_of(&attention, params, (&out_w, &out_b), d);
             let mask = tape.dropout.map(|dr| dr.mask(Site::FusionAttention));
             let (g_x, g) =
-                attention_backward(&tape.fused_input, (qkv, ctx), dims, w, mask.as_ref(), &g_f);
-            add_attention_grads(&attention, &g, &mut grads);
-            add_unfolded(&attention, window, &g[2], &g[3], &mut grads);
+                attention_backward(&tape.fused_input, (qkv, ctx), dims, w, mask.as_ref(), g_f);
+            add_attention_grads(&attention, &g, grads);
+            add_unfolded(&attention, window, &g[2], &g[3], grads);
             g_x
         }
         (
@@ -609,8 +638,8 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
             FusionTape::Conv { z, map },
         ) => {
             let tr = task_rows(n);
-            let (g_beta, g_gamma) = row_grad_sums(z, &g_f, map, SLOPE_F32, None, tr);
-            add_norm_grads(&norm, &g_beta, &g_gamma, &mut grads);
+            let (g_beta, g_gamma) = row_grad_sums(z, g_f, map, SLOPE_F32, None, tr);
+            add_norm_grads(&norm, &g_beta, &g_gamma, grads);
             let grad = NormGrad::new(map, norm.gamma.of(params), &g_beta, &g_gamma, rows);
             let w = weight.of(params);
             let mut g_x = buffers::zeroed(rows * d_in);
@@ -640,13 +669,20 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
                 })
                 .collect();
             if let Some(g_w) = sum_grads_in_order(parts).first() {
-                weight.add(&mut grads, g_w);
+                weight.add(grads, g_w);
             }
             g_x
         }
         _ => unreachable!("the tape was made by this plan"),
-    };
-    // Branches, last layer first.
+    }
+}
+
+/// The branches' backward passes, last layer first, from the gradient at their concatenated
+/// outputs `g_fused`, their parameter gradients added to `grads`.
+fn branches_backward(plan: &Plan, params: &[f32], tape: &Tape, g_fused: &[f32], grads: &mut [f32]) {
+    let dims = tape.dims;
+    let rows = dims.rows();
+    let total = tape.fused_input.len() / rows.max(1);
     let mut at = 0;
     for (b, branch) in plan.branches.iter().enumerate() {
         let w = branch.layers.last().map_or(0, |l| l.d_out);
@@ -676,7 +712,7 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
                 &g,
                 mask.as_ref(),
                 l > 0,
-                &mut grads,
+                grads,
             );
             match g_h {
                 Some(g_h) => buffers::recycle(std::mem::replace(&mut g, g_h)),
@@ -685,9 +721,6 @@ pub(crate) fn backward(plan: &Plan, params: &[f32], tape: &Tape, g_vectors: &[f3
         }
         buffers::recycle(g);
     }
-    buffers::recycle(g_fused);
-    buffers::recycle(g_f);
-    grads
 }
 
 /// Adds the input projection's gradients (`g[0]`, `g[1]`) of a self-attention.

@@ -6,8 +6,7 @@
 //! by ascending `(distance, index)`. Both the fused kernels and the burn-op reference use this
 //! selection, so they see the same graph.
 
-use crate::fused::gemm::{Operand, matmul};
-use burn::prelude::*;
+use super::gemm::{Operand, matmul};
 use rayon::prelude::*;
 
 /// Neighbour lists of a batch of graphs.
@@ -57,21 +56,6 @@ impl Neighbours {
             .map(|(at, &j)| ((at / per_graph) * self.nodes) as i64 + i64::from(j))
             .collect()
     }
-
-    /// Gathers the rows of each node's neighbours.
-    ///
-    /// # Shapes
-    /// - t: `[rows, C]`
-    /// - output: `[rows, k, C]`
-    pub(crate) fn gather<B: Backend>(&self, t: Tensor<B, 2>) -> Tensor<B, 3> {
-        let [rows, cols] = t.dims();
-        let indices = self.global();
-        let idx = Tensor::<B, 1, Int>::from_data(
-            TensorData::new(indices, [self.local.len()]),
-            &t.device(),
-        );
-        t.select(0, idx).reshape([rows, self.k, cols])
-    }
 }
 
 /// A key whose unsigned order is the total order of `(distance, index)`.
@@ -86,47 +70,44 @@ fn order_key(d: f32, j: usize) -> u64 {
     (u64::from(monotone) << 32) | j as u64
 }
 
-crate::host::dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// Selects the `k` nearest neighbours of every node of one graph from its Gram matrix
-    /// (`[nodes, nodes]`) into `out` (`[nodes, k]`).
-    fn select(gram: &[f32], nodes: usize, k: usize, out: &mut [u32]) => select_body
+    /// (`[n, n]`, `n` nodes) into `out` (`[n, k]`).
+    fn select(gram: &[f32], n: usize, k: usize, out: &mut [u32]) {
+        let diag: Vec<f32> = (0..n).map(|i| gram[i * n + i]).collect();
+        let mut keys = vec![0u64; n];
+        // The insertion loop's list, for a `k` beyond the branch-free selection.
+        let mut listed = vec![u64::MAX; if k - 1 > KEPT { k - 1 } else { 0 }];
+        for (i, out) in out.chunks_exact_mut(k).enumerate() {
+            let row = &gram[i * n..(i + 1) * n];
+            let gii = diag[i];
+            for (j, (key, (&gij, &gjj))) in keys.iter_mut().zip(row.iter().zip(&diag)).enumerate() {
+                *key = order_key((gii + gjj) - 2.0 * gij, j);
+            }
+            // The node itself is listed first, not selected.
+            keys[i] = u64::MAX;
+            out[0] = i as u32;
+            let kept;
+            let best: &[u64] = if listed.is_empty() {
+                kept = smallest_sorted(&keys);
+                &kept
+            } else {
+                listed.fill(u64::MAX);
+                for &key in &keys {
+                    insert(&mut listed, key);
+                }
+                &listed
+            };
+            for (o, &key) in out[1..].iter_mut().zip(best) {
+                *o = (key & 0xffff_ffff) as u32;
+            }
+        }
+    }
 }
 
 /// The most neighbours (besides the node itself) the branch-free selection keeps; a larger
 /// `k` takes the insertion loop.
 const KEPT: usize = 16;
-
-#[inline(always)]
-fn select_body(gram: &[f32], n: usize, k: usize, out: &mut [u32]) {
-    let diag: Vec<f32> = (0..n).map(|i| gram[i * n + i]).collect();
-    let mut keys = vec![0u64; n];
-    // The insertion loop's list, for a `k` beyond the branch-free selection.
-    let mut listed = vec![u64::MAX; if k - 1 > KEPT { k - 1 } else { 0 }];
-    for (i, out) in out.chunks_exact_mut(k).enumerate() {
-        let row = &gram[i * n..(i + 1) * n];
-        let gii = diag[i];
-        for (j, (key, (&gij, &gjj))) in keys.iter_mut().zip(row.iter().zip(&diag)).enumerate() {
-            *key = order_key((gii + gjj) - 2.0 * gij, j);
-        }
-        // The node itself is listed first, not selected.
-        keys[i] = u64::MAX;
-        out[0] = i as u32;
-        let kept;
-        let best: &[u64] = if listed.is_empty() {
-            kept = smallest_sorted(&keys);
-            &kept
-        } else {
-            listed.fill(u64::MAX);
-            for &key in &keys {
-                insert(&mut listed, key);
-            }
-            &listed
-        };
-        for (o, &key) in out[1..].iter_mut().zip(best) {
-            *o = (key & 0xffff_ffff) as u32;
-        }
-    }
-}
 
 /// The [`KEPT`] smallest of `keys`, ascending (padded with `u64::MAX`), without a branch on
 /// the data: each key goes into the sorted list as `best[m] = max(best[m - 1], min(best[m],

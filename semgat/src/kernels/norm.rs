@@ -4,9 +4,9 @@
 //! of the batch, as burn's `BatchNorm` does), inference with the running statistics; both
 //! become one per-channel map `v = x * scale + shift`.
 
+use super::activation::lrelu;
 use super::par::{GRAPHS_PER_TASK, sum_in_order};
 use crate::dropout::Mask;
-use crate::host::{dispatch_wide, lrelu};
 use rayon::prelude::*;
 
 /// A batch norm's map and the statistics it came from.
@@ -114,17 +114,14 @@ pub(crate) fn normalise(
     }
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// `out = lrelu(x * scale + shift)` for rows of `scale.len()` channels.
-    fn map_rows(x: &[f32], scale: &[f32], shift: &[f32], slope: f32, out: &mut [f32]) => map_rows_body
-}
-
-#[inline(always)]
-fn map_rows_body(x: &[f32], scale: &[f32], shift: &[f32], slope: f32, out: &mut [f32]) {
-    let width = scale.len();
-    for (xr, or) in x.chunks_exact(width).zip(out.chunks_exact_mut(width)) {
-        for (((o, &x), &a), &b) in or.iter_mut().zip(xr).zip(scale).zip(shift) {
-            *o = lrelu(x * a + b, slope);
+    fn map_rows(x: &[f32], scale: &[f32], shift: &[f32], slope: f32, out: &mut [f32]) {
+        let width = scale.len();
+        for (xr, or) in x.chunks_exact(width).zip(out.chunks_exact_mut(width)) {
+            for (((o, &x), &a), &b) in or.iter_mut().zip(xr).zip(scale).zip(shift) {
+                *o = lrelu(x * a + b, slope);
+            }
         }
     }
 }
@@ -200,7 +197,7 @@ fn row_grad_at_map(
     }
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// The batch sums `(g_beta, g_gamma)` of the rows of one task (elements `first..` of the
     /// mask).
     fn task_grad_sums(
@@ -209,33 +206,24 @@ dispatch_wide! {
         map: &NormMap,
         slope: f32,
         mask: Option<(&Mask, usize)>,
-    ) -> (Vec<f64>, Vec<f64>) => task_grad_sums_body
-}
-
-#[inline(always)]
-fn task_grad_sums_body(
-    x: &[f32],
-    g_out: &[f32],
-    map: &NormMap,
-    slope: f32,
-    mask: Option<(&Mask, usize)>,
-) -> (Vec<f64>, Vec<f64>) {
-    let width = map.scale.len();
-    let (mut gb, mut gg) = (vec![0f64; width], vec![0f64; width]);
-    let (mut factors, mut g_v) = (vec![0f32; width], vec![0f32; width]);
-    for (r, (xr, gr)) in x
-        .chunks_exact(width)
-        .zip(g_out.chunks_exact(width))
-        .enumerate()
-    {
-        let mask = mask.map(|(m, first)| (m, first + r * width));
-        row_grad_at_map(xr, gr, map, slope, mask, &mut factors, &mut g_v);
-        for c in 0..width {
-            gb[c] += f64::from(g_v[c]);
-            gg[c] += f64::from(g_v[c] * map.standard(xr[c], c));
+    ) -> (Vec<f64>, Vec<f64>) {
+        let width = map.scale.len();
+        let (mut gb, mut gg) = (vec![0f64; width], vec![0f64; width]);
+        let (mut factors, mut g_v) = (vec![0f32; width], vec![0f32; width]);
+        for (r, (xr, gr)) in x
+            .chunks_exact(width)
+            .zip(g_out.chunks_exact(width))
+            .enumerate()
+        {
+            let mask = mask.map(|(m, first)| (m, first + r * width));
+            row_grad_at_map(xr, gr, map, slope, mask, &mut factors, &mut g_v);
+            for c in 0..width {
+                gb[c] += f64::from(g_v[c]);
+                gg[c] += f64::from(g_v[c] * map.standard(xr[c], c));
+            }
         }
+        (gb, gg)
     }
-    (gb, gg)
 }
 
 /// The batch sums `(g_beta, g_gamma)` of a row-wise batch norm followed by LeakyReLU and the
@@ -260,7 +248,7 @@ pub(crate) fn row_grad_sums(
     (sum_in_order(gb, width), sum_in_order(gg, width))
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// The input gradient of a row-wise batch norm followed by LeakyReLU and the mask, for
     /// the rows `x` (elements `first..` of the mask).
     pub(crate) fn row_input_grad(
@@ -271,31 +259,20 @@ dispatch_wide! {
         slope: f32,
         mask: Option<(&Mask, usize)>,
         g_x: &mut [f32],
-    ) => row_input_grad_body
-}
-
-#[inline(always)]
-fn row_input_grad_body(
-    x: &[f32],
-    g_out: &[f32],
-    map: &NormMap,
-    grad: &NormGrad,
-    slope: f32,
-    mask: Option<(&Mask, usize)>,
-    g_x: &mut [f32],
-) {
-    let width = map.scale.len();
-    let (mut factors, mut g_v) = (vec![0f32; width], vec![0f32; width]);
-    for (r, ((xr, gr), o)) in x
-        .chunks_exact(width)
-        .zip(g_out.chunks_exact(width))
-        .zip(g_x.chunks_exact_mut(width))
-        .enumerate()
-    {
-        let mask = mask.map(|(m, first)| (m, first + r * width));
-        row_grad_at_map(xr, gr, map, slope, mask, &mut factors, &mut g_v);
-        for c in 0..width {
-            o[c] = grad.input(g_v[c], map.standard(xr[c], c), c);
+    ) {
+        let width = map.scale.len();
+        let (mut factors, mut g_v) = (vec![0f32; width], vec![0f32; width]);
+        for (r, ((xr, gr), o)) in x
+            .chunks_exact(width)
+            .zip(g_out.chunks_exact(width))
+            .zip(g_x.chunks_exact_mut(width))
+            .enumerate()
+        {
+            let mask = mask.map(|(m, first)| (m, first + r * width));
+            row_grad_at_map(xr, gr, map, slope, mask, &mut factors, &mut g_v);
+            for c in 0..width {
+                o[c] = grad.input(g_v[c], map.standard(xr[c], c), c);
+            }
         }
     }
 }

@@ -2,9 +2,11 @@
 //! forward and backward: the convolution runs per task of graphs, the batch norm's
 //! statistics and weight gradients are summed over the tasks in task order.
 
+use super::activation::SLOPE;
 use super::buffers;
 use super::edge;
 use super::gat::{self, Chunk};
+use super::knn::Neighbours;
 use super::norm::{
     NormGrad, NormMap, batch_moments, normalise, row_grad_sums, row_input_grad, task_rows,
 };
@@ -12,8 +14,6 @@ use super::par::{sum_grads_in_order, sum_in_order};
 use super::pass::{Dims, Stats};
 use super::plan::{BranchPlan, ConvPlan, LayerPlan, NormPlan};
 use crate::dropout::Mask;
-use crate::gat::SLOPE;
-use crate::knn::Neighbours;
 use rayon::prelude::*;
 
 /// What a layer's forward pass keeps for its backward pass.

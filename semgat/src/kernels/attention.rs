@@ -5,9 +5,9 @@
 //! `A V`; then the output projection. The weights `A` are recomputed in the backward pass
 //! instead of kept.
 
+use super::activation::softmax_columns;
 use super::gemm::{Operand, add_bias, add_column_sums, matmul, matmul_strided};
 use crate::dropout::Mask;
-use crate::host::{dispatch_wide, softmax_columns};
 
 /// The parameters of a self-attention.
 #[derive(Clone, Copy, Debug)]
@@ -137,36 +137,6 @@ fn part<'a>(
     }
 }
 
-/// The softmax weights of head `h` of one graph into `scratch`, and the weights after dropout
-/// (element `(i, j)` is mask element `first + i n + j`).
-#[inline(always)]
-fn weights(
-    qkv: &[f32],
-    e: usize,
-    heads: usize,
-    h: usize,
-    mask: Option<(&Mask, usize)>,
-    s: &mut Scratch,
-) {
-    let dh = e / heads;
-    let n = qkv.len() / (3 * e);
-    let scale = 1.0 / (dh as f32).sqrt();
-    // weights_t[j][i] = k_j . q_i / sqrt(dh)
-    matmul_strided(
-        &mut s.weights_t,
-        n,
-        part(qkv, e, dh, h, 1, false),
-        part(qkv, e, dh, h, 0, true),
-        scale,
-        false,
-    );
-    softmax_columns(&mut s.weights_t, n, n);
-    if let Some((mask, first)) = mask {
-        s.dropped_t.copy_from_slice(&s.weights_t);
-        apply_mask_t(&mut s.dropped_t, n, mask, first);
-    }
-}
-
 /// Multiplies a `[j][i]` matrix by the mask of the `[i][j]` weights.
 fn apply_mask_t(values_t: &mut [f32], n: usize, mask: &Mask, first: usize) {
     for (j, row) in values_t.chunks_exact_mut(n).enumerate() {
@@ -200,9 +170,35 @@ fn head_forward(
     );
 }
 
-dispatch_wide! {
-    /// [`weights`], vectorised for the CPU.
-    fn head_weights(qkv: &[f32], e: usize, heads: usize, h: usize, mask: Option<(&Mask, usize)>, s: &mut Scratch) => weights
+crate::simd::dispatch_wide! {
+    /// The softmax weights of head `h` of one graph into `scratch`, and the weights after dropout
+    /// (element `(i, j)` is mask element `first + i n + j`).
+    fn head_weights(
+        qkv: &[f32],
+        e: usize,
+        heads: usize,
+        h: usize,
+        mask: Option<(&Mask, usize)>,
+        s: &mut Scratch,
+    ) {
+        let dh = e / heads;
+        let n = qkv.len() / (3 * e);
+        let scale = 1.0 / (dh as f32).sqrt();
+        // weights_t[j][i] = k_j . q_i / sqrt(dh)
+        matmul_strided(
+            &mut s.weights_t,
+            n,
+            part(qkv, e, dh, h, 1, false),
+            part(qkv, e, dh, h, 0, true),
+            scale,
+            false,
+        );
+        softmax_columns(&mut s.weights_t, n, n);
+        if let Some((mask, first)) = mask {
+            s.dropped_t.copy_from_slice(&s.weights_t);
+            apply_mask_t(&mut s.dropped_t, n, mask, first);
+        }
+    }
 }
 
 /// The gradients of a self-attention's parameters (added to) and input.
@@ -342,23 +338,20 @@ fn head_backward(
     );
 }
 
-dispatch_wide! {
+crate::simd::dispatch_wide! {
     /// The softmax's backward pass over the keys of each query, on `[j][i]` matrices:
     /// `g <- A (g - sum_j A g)` per query `i`.
-    fn softmax_backward_t(weights_t: &[f32], n: usize, dot: &mut [f32], grad_t: &mut [f32]) => softmax_backward_t_body
-}
-
-#[inline(always)]
-fn softmax_backward_t_body(weights_t: &[f32], n: usize, dot: &mut [f32], grad_t: &mut [f32]) {
-    dot.fill(0.0);
-    for (wt, gt) in weights_t.chunks_exact(n).zip(grad_t.chunks_exact(n)) {
-        for ((d, &a), &g) in dot.iter_mut().zip(wt).zip(gt) {
-            *d += a * g;
+    fn softmax_backward_t(weights_t: &[f32], n: usize, dot: &mut [f32], grad_t: &mut [f32]) {
+        dot.fill(0.0);
+        for (wt, gt) in weights_t.chunks_exact(n).zip(grad_t.chunks_exact(n)) {
+            for ((d, &a), &g) in dot.iter_mut().zip(wt).zip(gt) {
+                *d += a * g;
+            }
         }
-    }
-    for (wt, gt) in weights_t.chunks_exact(n).zip(grad_t.chunks_exact_mut(n)) {
-        for ((g, &a), &d) in gt.iter_mut().zip(wt).zip(dot.iter()) {
-            *g = a * (*g - d);
+        for (wt, gt) in weights_t.chunks_exact(n).zip(grad_t.chunks_exact_mut(n)) {
+            for ((g, &a), &d) in gt.iter_mut().zip(wt).zip(dot.iter()) {
+                *g = a * (*g - d);
+            }
         }
     }
 }
