@@ -8,24 +8,6 @@ pub enum Error {
     /// Reading scans, poses or pair lists.
     #[error(transparent)]
     Graph(#[from] semgraph::Error),
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-    /// A text file (a scores file) has a malformed line.
-    #[error("{path}:{line}: {reason}")]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// One-based line number.
-        line: usize,
-        /// What is wrong.
-        reason: String,
-    },
     /// A pair names a frame for which there is nothing to score (no scan, graph or vector).
     #[error("{pairs}: pair ({i}, {j}) names frame {frame}, but {missing}")]
     MissingFrame {
@@ -105,9 +87,11 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 impl Error {
     /// Wraps an I/O error with the file it concerns.
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        semgraph::Error::io(path, source).into()
+    }
+
+    /// A malformed line of a text file.
+    pub(crate) fn parse(path: impl Into<PathBuf>, line: usize, reason: impl Into<String>) -> Self {
+        semgraph::Error::parse(path, line, reason).into()
     }
 }

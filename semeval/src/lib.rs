@@ -10,7 +10,28 @@
 //!
 //! It depends on `semgraph` (scans, pairs) and plotters, not on the networks or the
 //! simulator.
-#![warn(missing_docs)]
+//!
+//! # Example
+//!
+//! Your detector's scores on labelled pairs, beside the chance level of the pair set
+//! (`examples/score_your_detector.rs` runs every protocol and draws the PR curves):
+//!
+//! ```
+//! use semeval::{Evaluation, ScoredPair};
+//!
+//! let pair = |j, positive, score| ScoredPair { i: 0, j, positive, score };
+//! let scored = [
+//!     pair(80, true, 0.9),
+//!     pair(90, true, 0.6),
+//!     pair(300, false, 0.7),
+//!     pair(400, false, 0.1),
+//! ];
+//! let e = Evaluation::new("my detector", &scored)?;
+//! assert_eq!(e.chance.positive_share, 0.5);
+//! let (f1, chance, ep) = (e.max_f1, e.chance.max_f1, e.extended_precision);
+//! println!("max F1 {f1:.3} (chance {chance:.3}), EP {ep:.3}");
+//! # Ok::<(), semeval::Error>(())
+//! ```
 
 pub mod ate;
 mod descriptor_scoring;

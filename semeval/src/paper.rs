@@ -348,7 +348,7 @@ mod tests {
 
     #[test]
     fn the_embedded_copy_matches_the_shared_file() {
-        let Some(path) = semgraph::shared::shared_path_or_skip("paper/tables.json") else {
+        let Some(path) = semgraph::shared::shared_path_for_test("paper/tables.json") else {
             return;
         };
         let shared = std::fs::read_to_string(path).unwrap();

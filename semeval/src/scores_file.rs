@@ -37,14 +37,10 @@ pub fn write_scores(path: &Path, pairs: &[ScoredPair]) -> Result<()> {
 /// Parses the text of a scores file; `path` names it in errors.
 ///
 /// # Errors
-/// [`Error::Parse`] naming the line: a missing header, a field that is not a number, a
+/// [`semgraph::Error::Parse`] naming the line: a missing header, a field that is not a number, a
 /// label other than 0 or 1.
 pub fn scores_from_csv(path: &Path, text: &str) -> Result<Vec<ScoredPair>> {
-    let parse_error = |line: usize, reason: String| Error::Parse {
-        path: path.to_path_buf(),
-        line,
-        reason,
-    };
+    let parse_error = |line: usize, reason: String| Error::parse(path.to_path_buf(), line, reason);
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, header)) if header.trim() == SCORES_HEADER => {}
@@ -86,7 +82,7 @@ pub fn scores_from_csv(path: &Path, text: &str) -> Result<Vec<ScoredPair>> {
 /// Reads a scores file.
 ///
 /// # Errors
-/// [`Error::Io`] or [`Error::Parse`], naming the file.
+/// [`semgraph::Error::Io`] or [`semgraph::Error::Parse`], naming the file.
 pub fn read_scores(path: &Path) -> Result<Vec<ScoredPair>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     scores_from_csv(path, &text)

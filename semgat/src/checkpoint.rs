@@ -140,7 +140,7 @@ pub fn torch_key(kind: ModelKind, param: &str) -> String {
 /// value must be finite.
 ///
 /// # Errors
-/// [`Error::Io`] when the file cannot be opened, [`Error::CheckpointFormat`] when it is not a
+/// [`semgraph::Error::Io`] when the file cannot be opened, [`Error::CheckpointFormat`] when it is not a
 /// readable PyTorch file (not a zip, truncated, a record failing its CRC, bad pickle),
 /// [`Error::Shape`] naming the key whose shape differs, [`Error::MissingKey`] naming a key
 /// the model needs and the file lacks, [`Error::UnexpectedKey`] naming a key the model has
@@ -151,10 +151,7 @@ pub fn load_pytorch<B: Backend>(
     config: &ModelConfig,
     device: &B::Device,
 ) -> Result<Model<B>> {
-    std::fs::metadata(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    std::fs::metadata(path).map_err(|source| Error::io(path.to_path_buf(), source))?;
     check_archive(path)?;
     let mut store = PytorchStore::from_file(path)
         .allow_partial(true)
@@ -232,16 +229,13 @@ pub fn load_pytorch<B: Backend>(
 ///
 /// # Errors
 /// [`Error::CheckpointFormat`] naming the record that fails (or the archive, when it is not
-/// a zip); [`Error::Io`] when the file cannot be opened.
+/// a zip); [`semgraph::Error::Io`] when the file cannot be opened.
 fn check_archive(path: &Path) -> Result<()> {
     let format_error = |reason: String| Error::CheckpointFormat {
         path: path.to_path_buf(),
         reason,
     };
-    let file = std::fs::File::open(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let file = std::fs::File::open(path).map_err(|source| Error::io(path.to_path_buf(), source))?;
     let mut archive = zip::ZipArchive::new(std::io::BufReader::new(file))
         .map_err(|e| format_error(format!("not a zip archive: {e}")))?;
     for i in 0..archive.len() {
@@ -320,13 +314,10 @@ pub(crate) fn write_record<B: Backend, R: Record<B>>(record: R, path: &Path) -> 
 /// Reads a burn record written by [`write_record`].
 ///
 /// # Errors
-/// [`Error::Io`] when the file cannot be read, [`Error::Record`] when it holds no record of
+/// [`semgraph::Error::Io`] when the file cannot be read, [`Error::Record`] when it holds no record of
 /// this type.
 pub(crate) fn read_record<B: Backend, R: Record<B>>(path: &Path, device: &B::Device) -> Result<R> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(|source| Error::io(path.to_path_buf(), source))?;
     let record_error = |reason: String| Error::Record {
         path: path.to_path_buf(),
         reason,
@@ -375,20 +366,17 @@ pub fn config_from_json_str(path: &Path, text: &str) -> Result<ModelConfig> {
 /// Reads the model configuration saved beside a record (`stem.json`).
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Json`] naming the file (see [`config_from_json_str`]).
+/// [`semgraph::Error::Io`] / [`Error::Json`] naming the file (see [`config_from_json_str`]).
 pub fn load_config(stem: &Path) -> Result<ModelConfig> {
     let (_, json) = record_paths(stem);
-    let text = std::fs::read_to_string(&json).map_err(|source| Error::Io {
-        path: json.clone(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(&json).map_err(|source| Error::io(json.clone(), source))?;
     config_from_json_str(&json, &text)
 }
 
 /// Loads a model saved by [`save`] from `stem.mpk` and `stem.json`.
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Json`] for the config, [`Error::Io`] / [`Error::Record`] for the
+/// [`semgraph::Error::Io`] / [`Error::Json`] for the config, [`semgraph::Error::Io`] / [`Error::Record`] for the
 /// record, [`Error::Tensor`] naming a parameter whose values are not all finite.
 pub fn load<B: Backend>(stem: &Path, device: &B::Device) -> Result<(Model<B>, ModelConfig)> {
     let config = load_config(stem)?;

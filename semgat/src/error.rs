@@ -5,14 +5,6 @@ use std::path::PathBuf;
 /// Everything that can go wrong in `semgat`.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
     /// A checkpoint file could not be read at all (not a zip, truncated, bad pickle, ...).
     #[error("{path}: not a readable checkpoint: {reason}")]
     CheckpointFormat {
@@ -130,9 +122,6 @@ pub enum Error {
         /// The step within the epoch, from 1.
         step: usize,
     },
-    /// A tensor's values could not be read back to the host.
-    #[error("reading a tensor back: {0}")]
-    TensorData(String),
     /// An input does not fit the model (wrong layout, missing descriptor, ...).
     #[error("invalid input: {0}")]
     Input(String),
@@ -146,3 +135,10 @@ pub enum Error {
 
 /// `Result` with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// Wraps an I/O error with the file it concerns.
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        semgraph::Error::io(path, source).into()
+    }
+}

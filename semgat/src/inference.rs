@@ -4,6 +4,7 @@ use crate::checkpoint;
 use crate::comparator::Comparator;
 use crate::data::GraphBatch;
 use crate::encoder::Encoder;
+use crate::host::to_host;
 use crate::model::{Model, ModelConfig, ModelKind};
 use crate::{Error, Result};
 use burn::prelude::*;
@@ -19,24 +20,13 @@ pub type CpuBackend = burn_ndarray::NdArray<f32>;
 #[cfg(feature = "wgpu")]
 pub type GpuBackend = burn_wgpu::Wgpu<f32, i32>;
 
-/// The values of a tensor on the host, as `f32`, in row-major order.
-///
-/// # Errors
-/// [`Error::TensorData`] when the backend cannot hand the values back.
-pub(crate) fn values<B: Backend, const D: usize>(t: Tensor<B, D>) -> Result<Vec<f32>> {
-    t.into_data()
-        .convert::<f32>()
-        .into_vec()
-        .map_err(|e| Error::TensorData(format!("{e:?}")))
-}
-
 /// Rows of a `[rows, cols]` tensor as vectors.
 ///
 /// # Errors
 /// As [`values`].
 pub(crate) fn rows<B: Backend>(t: Tensor<B, 2>) -> Result<Vec<Vec<f32>>> {
     let [_, cols] = t.dims();
-    let data = values(t)?;
+    let data = to_host(t)?;
     Ok(data.chunks(cols.max(1)).map(<[f32]>::to_vec).collect())
 }
 
@@ -45,7 +35,7 @@ impl<B: Backend> Encoder<B> {
     ///
     /// # Errors
     /// [`Error::Input`] when inputs do not fit the model (see [`GraphBatch::new`]);
-    /// [`Error::TensorData`] when the vectors cannot be read back.
+    /// [`Error::TensorRead`] when the vectors cannot be read back.
     pub fn encode(
         &self,
         inputs: &[ModelInput],
@@ -68,7 +58,7 @@ impl<B: Backend> Comparator<B> {
     ///
     /// # Errors
     /// [`Error::Input`] when the lists differ in length or a vector has the wrong size;
-    /// [`Error::TensorData`] when the scores cannot be read back.
+    /// [`Error::TensorRead`] when the scores cannot be read back.
     pub fn compare(
         &self,
         e1: &[Vec<f32>],
@@ -87,7 +77,7 @@ impl<B: Backend> Comparator<B> {
         }
         let a = self.stack(e1, device)?;
         let b = self.stack(e2, device)?;
-        values(self.forward(a, b))
+        to_host(self.forward(a, b))
     }
 
     /// Vectors as a `[n, V]` tensor.
@@ -124,7 +114,7 @@ pub struct PairScores {
 /// Scores pairs of model inputs, `batch_size` pairs per forward pass.
 ///
 /// # Errors
-/// [`Error::Input`] when inputs do not fit the model; [`Error::TensorData`] when the results
+/// [`Error::Input`] when inputs do not fit the model; [`Error::TensorRead`] when the results
 /// cannot be read back.
 pub fn score_pairs<B: Backend>(
     model: &Model<B>,
@@ -140,7 +130,7 @@ pub fn score_pairs<B: Backend>(
         let g1 = GraphBatch::new(&first, config.encoder.geometry, device)?;
         let g2 = GraphBatch::new(&second, config.encoder.geometry, device)?;
         let (scores, e1, e2) = model.forward(&g1, &g2);
-        out.scores.extend(values(scores)?);
+        out.scores.extend(to_host(scores)?);
         out.graph_vectors_1.extend(rows(e1)?);
         out.graph_vectors_2.extend(rows(e2)?);
     }
@@ -167,13 +157,11 @@ pub struct PairsFile {
 /// input are sampled with seed 0).
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Json`] naming the file, or the graph's own error (a node class
+/// [`semgraph::Error::Io`] / [`Error::Json`] naming the file, or the graph's own error (a node class
 /// beyond the layout's naming the file and the pair).
 pub fn read_pairs(path: &Path, input: &InputConfig) -> Result<Vec<(ModelInput, ModelInput)>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|source| Error::io(path.to_path_buf(), source))?;
     let file: PairsFile = serde_json::from_str(&text).map_err(|e| Error::Json {
         path: path.to_path_buf(),
         reason: e.to_string(),

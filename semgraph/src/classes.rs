@@ -185,8 +185,11 @@ impl ClassMap {
     }
 
     /// The map as JSON, in the format [`ClassMap::from_file`] reads.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(&self.file).unwrap_or_default()
+    ///
+    /// # Errors
+    /// The serialiser's error (none is known for a map built by this crate).
+    pub fn to_json(&self) -> serde_json::Result<String> {
+        serde_json::to_string_pretty(&self.file)
     }
 
     /// The map's name.
@@ -305,7 +308,7 @@ mod tests {
     #[test]
     fn map_round_trips_through_json() {
         let map = ClassMap::semantic_kitti();
-        let back = ClassMap::from_json_str(Path::new("m.json"), &map.to_json()).unwrap();
+        let back = ClassMap::from_json_str(Path::new("m.json"), &map.to_json().unwrap()).unwrap();
         assert_eq!(back, map);
     }
 

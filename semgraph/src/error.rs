@@ -96,7 +96,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
     /// Wraps an I/O error with the file it concerns.
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
             source,
@@ -104,7 +104,7 @@ impl Error {
     }
 
     /// A malformed line of a text file.
-    pub(crate) fn parse(path: impl Into<PathBuf>, line: usize, reason: impl Into<String>) -> Self {
+    pub fn parse(path: impl Into<PathBuf>, line: usize, reason: impl Into<String>) -> Self {
         Error::Parse {
             path: path.into(),
             line,

@@ -209,9 +209,11 @@ pub fn graph_from_json_str(path: &Path, text: &str) -> Result<SemanticGraph> {
 }
 
 /// The JSON text of a graph file.
-pub fn graph_to_json(graph: &SemanticGraph) -> String {
-    // Serialising plain numbers and strings cannot fail.
-    serde_json::to_string(&GraphFile::from_graph(graph)).unwrap_or_default()
+///
+/// # Errors
+/// The serialiser's error (none is known for plain numbers and strings).
+pub fn graph_to_json(graph: &SemanticGraph) -> serde_json::Result<String> {
+    serde_json::to_string(&GraphFile::from_graph(graph))
 }
 
 /// Reads a graph file.
@@ -234,7 +236,8 @@ pub fn write_graph(path: &Path, graph: &SemanticGraph) -> Result<()> {
             format!("{what} holds a value that is not finite"),
         ));
     }
-    write_atomic(path, graph_to_json(graph).as_bytes())
+    let text = graph_to_json(graph).map_err(|e| Error::json(path, e))?;
+    write_atomic(path, text.as_bytes())
 }
 
 /// The first part of `graph` with a value that is not finite, named.
@@ -302,7 +305,7 @@ mod tests {
         let text = r#"{"nodes": [3], "centers": [[1.5, 2.0, 3.0]], "bboxes": [[1, 2, 1.5, 2.5, 2.75, 3.25]],
             "point_counts": [40], "edges": [], "weights": []}"#;
         let g = graph_from_json_str(Path::new("g.json"), text).unwrap();
-        let back = graph_from_json_str(Path::new("g2.json"), &graph_to_json(&g)).unwrap();
+        let back = graph_from_json_str(Path::new("g2.json"), &graph_to_json(&g).unwrap()).unwrap();
         assert_eq!(back, g);
     }
 

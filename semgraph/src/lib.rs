@@ -15,7 +15,24 @@
 //!   lays the most landmarks of one on the other;
 //! - [`robustness`] holds the rotation and occlusion transforms of the evaluation;
 //! - [`settings`] records what a resumable output folder was made with.
-#![warn(missing_docs)]
+//!
+//! # Example
+//!
+//! A labelled scan to its semantic graph and SG_PR's JSON file (`examples/scan_to_graph.rs`
+//! reads a `.bin` and `.label` pair):
+//!
+//! ```
+//! use semgraph::graph_file::{graph_from_json_str, graph_to_json};
+//! use semgraph::{GraphConfig, build_graph};
+//!
+//! let scan = semgraph::synthetic::suburban_scan(20_000, 1); // or LabelledScan::read(bin, label)
+//! let graph = build_graph(&scan, &GraphConfig::default(), None);
+//! assert!(graph.nodes.len() > 5 && !graph.edges.is_empty());
+//! let json = graph_to_json(&graph)?;
+//! let back = graph_from_json_str(std::path::Path::new("000000.json"), &json)?;
+//! assert_eq!(back.nodes.len(), graph.nodes.len());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod batch;
 pub mod calib;

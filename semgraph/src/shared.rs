@@ -1,5 +1,6 @@
 //! Where the project's reference data lives: `$SEMLOOP_SHARED`, else `../shared` beside the
-//! workspace. Tests and tools that need it skip with a message when it is absent.
+//! workspace. Tools that need it skip with a message when it is absent; so do tests, except
+//! under CI (`CI=true`), where a missing folder fails them.
 
 use std::path::{Path, PathBuf};
 
@@ -31,4 +32,21 @@ pub fn shared_path_or_skip(relative: &str) -> Option<PathBuf> {
         );
         None
     }
+}
+
+/// For tests: [`shared_path_or_skip`], except under CI (the environment variable `CI` set to
+/// `true`), where a missing path fails the test, so a CI run without the data cannot pass by
+/// skipping.
+///
+/// # Panics
+/// When `CI=true` and `relative` is not in the shared folder.
+pub fn shared_path_for_test(relative: &str) -> Option<PathBuf> {
+    let path = shared_path_or_skip(relative);
+    if path.is_none() && std::env::var("CI").is_ok_and(|ci| ci == "true") {
+        panic!(
+            "CI=true: {} is required under CI (set SEMLOOP_SHARED to the shared data folder)",
+            shared_dir().join(relative).display()
+        );
+    }
+    path
 }

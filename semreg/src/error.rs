@@ -8,24 +8,6 @@ pub enum Error {
     /// Reading a scan, poses or calibration failed.
     #[error(transparent)]
     Data(#[from] semgraph::Error),
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying I/O error.
-        source: std::io::Error,
-    },
-    /// A line of a g2o file is malformed.
-    #[error("{path}:{line}: {reason}")]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// One-based line number.
-        line: usize,
-        /// What is wrong.
-        reason: String,
-    },
     /// Registration found too few same-label correspondences to constrain a pose.
     #[error("registration: {found} correspondences, at least {needed} needed")]
     TooFewCorrespondences {
@@ -75,12 +57,13 @@ impl Error {
         }
     }
 
+    /// Wraps an I/O error with the file it concerns.
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        semgraph::Error::io(path, source).into()
+    }
+
     /// A malformed line of a text file.
     pub(crate) fn parse(path: impl Into<PathBuf>, line: usize, reason: impl Into<String>) -> Self {
-        Error::Parse {
-            path: path.into(),
-            line,
-            reason: reason.into(),
-        }
+        semgraph::Error::parse(path, line, reason).into()
     }
 }

@@ -82,7 +82,7 @@ pub fn write_g2o(path: &Path, graph: &PoseGraph) -> Result<()> {
 /// 0..n in any order; an edge after a `# loop` comment is a loop edge, others odometry.
 ///
 /// # Errors
-/// [`Error::Parse`] with the line number for an unknown record, a wrong field count, a
+/// [`semgraph::Error::Parse`] with the line number for an unknown record, a wrong field count, a
 /// non-finite number, a non-unit quaternion, a duplicate or missing vertex id, or an edge to
 /// an unknown vertex.
 pub fn graph_from_g2o(path: &Path, text: &str) -> Result<PoseGraph> {
@@ -226,11 +226,9 @@ pub fn graph_from_g2o(path: &Path, text: &str) -> Result<PoseGraph> {
 /// Reads a g2o file.
 ///
 /// # Errors
-/// [`Error::Io`] naming the file, or as [`graph_from_g2o`].
+/// [`semgraph::Error::Io`] naming the file, or as [`graph_from_g2o`].
 pub fn read_g2o(path: &Path) -> Result<PoseGraph> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text =
+        std::fs::read_to_string(path).map_err(|source| Error::io(path.to_path_buf(), source))?;
     graph_from_g2o(path, &text)
 }

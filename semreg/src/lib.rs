@@ -17,7 +17,23 @@
 //! - [`ScanSource`]: where the scans come from ([`DatasetScans`] for a folder);
 //! - [`run_odometry`], [`run_slam`], [`run_slam_on`]: whole runs over a source (or scans as
 //!   they come), timed.
-#![warn(missing_docs)]
+//!
+//! # Example
+//!
+//! Semantic odometry over a SemanticKITTI sequence folder (`examples/odometry_and_slam.rs`
+//! adds loop-closing SLAM with a detector of your own):
+//!
+//! ```no_run
+//! use semgraph::ClassMap;
+//! use semgraph::dataset::SequenceDir;
+//! use semreg::{ClassPolicy, DatasetScans, OdometryConfig, SemanticConfig, run_odometry};
+//!
+//! let scans = DatasetScans::new(SequenceDir::new("dataset".as_ref(), "00"), None, true)?;
+//! let policy = ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default())?;
+//! let run = run_odometry(&scans, OdometryConfig::default(), policy, &mut |_frame| {})?;
+//! println!("{} poses at {:.1} scans/s", run.poses.len(), run.scans_per_second());
+//! # Ok::<(), semreg::Error>(())
+//! ```
 
 mod cloud;
 mod correspondence;

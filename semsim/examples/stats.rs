@@ -9,7 +9,6 @@ use semsim::{
     Phenomenon, SensorPath, SequenceOptions, Trajectory, TrajectorySource, World, simulate_sweep,
 };
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -20,10 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let on = Phenomenon::parse_list(args.get(4).map_or("all", String::as_str))?;
     let mut options = SequenceOptions::new("unused", seq);
     options.set_phenomena(&on);
-    let shared = std::env::var("SEMLOOP_SHARED").map_or_else(
-        |_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"),
-        PathBuf::from,
-    );
+    let shared = semgraph::shared::shared_dir();
     let source = if shared.join("kitti/poses").is_dir() {
         TrajectorySource::Kitti(shared.join("kitti"))
     } else {

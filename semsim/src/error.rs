@@ -8,14 +8,6 @@ pub enum Error {
     /// Reading or writing a SemanticKITTI file failed.
     #[error(transparent)]
     Data(#[from] semgraph::Error),
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying I/O error.
-        source: std::io::Error,
-    },
     /// A sensor configuration file is malformed or inconsistent.
     #[error("{context}: {reason}")]
     Config {
@@ -56,9 +48,6 @@ impl Error {
 
     /// Wraps an I/O error with the file it concerns.
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        semgraph::Error::io(path, source).into()
     }
 }

@@ -25,7 +25,25 @@
 //! drop and noise ([`RayDrop`]), physical remission ([`Remission`]), porous foliage
 //! ([`PorousVegetation`]), parked cars that come and go ([`ParkedCars`]), repeated houses and
 //! trees ([`Repetition`]) and terrain ([`Terrain`]).
-#![warn(missing_docs)]
+//!
+//! # Example
+//!
+//! One VLP-16 scan of the generated drive (`examples/vlp16_sequence.rs` writes a whole
+//! sequence in the SemanticKITTI layout):
+//!
+//! ```
+//! use semsim::{FrameSimulator, LidarConfig, SequenceOptions, Trajectory};
+//!
+//! let options = SequenceOptions {
+//!     lidar: LidarConfig::vlp16(),
+//!     ..SequenceOptions::new("unused", "00")
+//! };
+//! let simulator = FrameSimulator::new(&Trajectory::generated("00"), &options)?;
+//! let scan = simulator.scan(0);
+//! assert!(scan.scan.len() > 10_000);
+//! assert_eq!(scan.labels.len(), scan.scan.len());
+//! # Ok::<(), semsim::Error>(())
+//! ```
 
 mod body;
 mod classes;

@@ -145,7 +145,7 @@ impl LidarConfig {
     /// A preset name, or else the path of a JSON file of this struct's fields.
     ///
     /// # Errors
-    /// [`Error::Io`] when the file cannot be read, [`Error::Config`] when it is malformed or
+    /// [`semgraph::Error::Io`] when the file cannot be read, [`Error::Config`] when it is malformed or
     /// fails [`LidarConfig::validate`].
     pub fn from_name_or_file(spec: &str) -> Result<LidarConfig> {
         match Self::preset(spec) {
@@ -169,8 +169,11 @@ impl LidarConfig {
     }
 
     /// The sensor as pretty JSON, in the format [`LidarConfig::from_file`] reads.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_default()
+    ///
+    /// # Errors
+    /// The serialiser's error (none is known for this plain struct).
+    pub fn to_json(&self) -> serde_json::Result<String> {
+        serde_json::to_string_pretty(self)
     }
 
     /// Checks that the values make sense.
@@ -310,19 +313,19 @@ mod tests {
         let path = dir.path().join("sensor.json");
         let mut c = LidarConfig::vlp16();
         c.name = "custom".into();
-        std::fs::write(&path, c.to_json()).unwrap();
+        std::fs::write(&path, c.to_json().unwrap()).unwrap();
         assert_eq!(
             LidarConfig::from_name_or_file(path.to_str().unwrap()).unwrap(),
             c
         );
         c.dropout = 2.0;
-        std::fs::write(&path, c.to_json()).unwrap();
+        std::fs::write(&path, c.to_json().unwrap()).unwrap();
         let err = LidarConfig::from_file(&path).unwrap_err();
         assert!(err.to_string().contains("sensor.json"), "{err}");
         assert!(err.to_string().contains("dropout"), "{err}");
         c.dropout = 0.0;
         c.motion_distortion.rate_hz = 0.0;
-        std::fs::write(&path, c.to_json()).unwrap();
+        std::fs::write(&path, c.to_json().unwrap()).unwrap();
         let err = LidarConfig::from_file(&path).unwrap_err();
         assert!(err.to_string().contains("rate_hz"), "{err}");
         // A file written before the phenomena existed still reads, with them on.

@@ -111,7 +111,7 @@ struct Provenance {
 /// [`crate::Error::Data`] ([`semgraph::Error::OtherSettings`]) when the folder holds a sequence
 /// simulated with other settings, or the sequence name is not one folder
 /// ([`semgraph::dataset::check_sequence_name`]); [`crate::Error::Config`] when the options are
-/// invalid; [`crate::Error::Data`] or [`crate::Error::Io`] when a file cannot be written.
+/// invalid; [`crate::Error::Data`] or [`semgraph::Error::Io`] when a file cannot be written.
 pub fn simulate_sequence(
     trajectory: &Trajectory,
     options: &SequenceOptions,

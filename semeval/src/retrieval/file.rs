@@ -39,14 +39,10 @@ pub fn write_retrieved(path: &Path, retrieved: &[Retrieved]) -> Result<()> {
 /// Parses the text of a retrieval file; `path` names it in errors.
 ///
 /// # Errors
-/// [`Error::Parse`] naming the line: a missing header, a field that is not a number, ranks
+/// [`semgraph::Error::Parse`] naming the line: a missing header, a field that is not a number, ranks
 /// of a query that do not run 1, 2, ... on consecutive lines, candidates out of score order.
 pub fn retrieved_from_csv(path: &Path, text: &str) -> Result<Vec<Retrieved>> {
-    let parse_error = |line: usize, reason: String| Error::Parse {
-        path: path.to_path_buf(),
-        line,
-        reason,
-    };
+    let parse_error = |line: usize, reason: String| Error::parse(path.to_path_buf(), line, reason);
     let mut lines = text.lines().enumerate();
     match lines.next() {
         Some((_, header)) if header.trim() == RETRIEVED_HEADER => {}
@@ -114,7 +110,7 @@ pub fn retrieved_from_csv(path: &Path, text: &str) -> Result<Vec<Retrieved>> {
 /// Reads a retrieval file.
 ///
 /// # Errors
-/// [`Error::Io`] or [`Error::Parse`], naming the file.
+/// [`semgraph::Error::Io`] or [`semgraph::Error::Parse`], naming the file.
 pub fn read_retrieved(path: &Path) -> Result<Vec<Retrieved>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     retrieved_from_csv(path, &text)

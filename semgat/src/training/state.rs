@@ -64,16 +64,14 @@ impl RunFolder {
     /// The state of the checkpoint, `None` when there is none.
     ///
     /// # Errors
-    /// [`Error::Io`] or [`Error::Json`] naming `state.json` when it cannot be read.
+    /// [`semgraph::Error::Io`] or [`Error::Json`] naming `state.json` when it cannot be read.
     pub(crate) fn read_state(&self) -> Result<Option<RunState>> {
         let path = self.state_path();
         if !path.exists() {
             return Ok(None);
         }
-        let text = std::fs::read_to_string(&path).map_err(|source| Error::Io {
-            path: path.clone(),
-            source,
-        })?;
+        let text =
+            std::fs::read_to_string(&path).map_err(|source| Error::io(path.clone(), source))?;
         let state: RunState = serde_json::from_str(&text).map_err(|e| Error::Json {
             path: path.clone(),
             reason: e.to_string(),
@@ -139,22 +137,14 @@ impl RunFolder {
     /// Removes the checkpoint's records of earlier epochs (the state names the current ones).
     fn remove_stale_records(&self, state: &RunState) -> Result<()> {
         let dir = self.root.join("checkpoint");
-        let entries = std::fs::read_dir(&dir).map_err(|source| Error::Io {
-            path: dir.clone(),
-            source,
-        })?;
+        let entries = std::fs::read_dir(&dir).map_err(|source| Error::io(dir.clone(), source))?;
         for entry in entries {
-            let entry = entry.map_err(|source| Error::Io {
-                path: dir.clone(),
-                source,
-            })?;
+            let entry = entry.map_err(|source| Error::io(dir.clone(), source))?;
             let name = entry.file_name().to_string_lossy().into_owned();
             let record = name.ends_with(".mpk");
             if record && name != state.model_record && name != state.optimizer_record {
-                std::fs::remove_file(entry.path()).map_err(|source| Error::Io {
-                    path: entry.path(),
-                    source,
-                })?;
+                std::fs::remove_file(entry.path())
+                    .map_err(|source| Error::io(entry.path(), source))?;
             }
         }
         Ok(())
@@ -163,7 +153,7 @@ impl RunFolder {
     /// Loads the checkpoint's model and optimiser state into `model` and `optimizer`.
     ///
     /// # Errors
-    /// [`Error::Io`] or [`Error::Record`] naming the record file.
+    /// [`semgraph::Error::Io`] or [`Error::Record`] naming the record file.
     pub(crate) fn load<B, O>(
         &self,
         state: &RunState,

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 /// The shared data folder, or `None` (with a message) when it is absent.
 fn shared() -> Option<PathBuf> {
-    semgraph::shared::shared_path_or_skip("kitti").map(|kitti| kitti.join(".."))
+    semgraph::shared::shared_path_for_test("kitti").map(|kitti| kitti.join(".."))
 }
 
 #[test]

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 /// `../shared` (or `$SEMLOOP_SHARED`), when it holds the KITTI poses.
 pub fn shared_kitti() -> Option<PathBuf> {
-    semgraph::shared::shared_path_or_skip("kitti/poses/00.txt")
+    semgraph::shared::shared_path_for_test("kitti/poses/00.txt")
         .map(|_| semgraph::shared::shared_dir().join("kitti"))
 }
 

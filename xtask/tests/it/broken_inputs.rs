@@ -257,18 +257,14 @@ fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
         a
     };
     fails(&score(&pth, &pairs), &["model.pth"], &scores, nothing);
-    let shared_sgpr = semgraph::shared::shared_dir().join("reference/checkpoints/sgpr_model.pth");
-    if shared_sgpr.is_file() {
+    if let Some(shared_sgpr) =
+        semgraph::shared::shared_path_for_test("reference/checkpoints/sgpr_model.pth")
+    {
         fails(
             &score(&s(&shared_sgpr), &pairs),
             &["pairs.json", "missing field"],
             &scores,
             nothing,
-        );
-    } else {
-        eprintln!(
-            "skipping the shared-checkpoint case: no {}",
-            shared_sgpr.display()
         );
     }
     let stem = s(&sc.at("own/model"));

@@ -368,7 +368,7 @@ fn a_network_record_scores_the_graphs_and_must_hold_the_model_named() {
 #[test]
 fn a_released_checkpoint_of_another_model_is_refused() {
     let Some(slc) =
-        semgraph::shared::shared_path_or_skip("reference/checkpoints/slc_fusion_best.pth")
+        semgraph::shared::shared_path_for_test("reference/checkpoints/slc_fusion_best.pth")
     else {
         return;
     };

@@ -89,7 +89,7 @@ fn a_dataset_without_labels_or_with_a_list_naming_a_missing_frame_is_refused() {
 
 #[test]
 fn a_released_checkpoint_of_another_model_is_refused() {
-    let Some(sgpr) = semgraph::shared::shared_path_or_skip("reference/checkpoints/sgpr_model.pth")
+    let Some(sgpr) = semgraph::shared::shared_path_for_test("reference/checkpoints/sgpr_model.pth")
     else {
         return;
     };

@@ -145,11 +145,10 @@ fn ten_thousand_nodes(side: u32, max_mib: f64) {
     assert_eq!(graph.nodes.len(), 10_000);
     assert!(mib < max_mib, "peak RSS {mib:.0} MiB");
 
-    let sgpr = semgraph::shared::shared_dir().join("reference/checkpoints/sgpr_model.pth");
-    if !sgpr.is_file() {
-        eprintln!("skipping the scoring step: no {}", sgpr.display());
+    let Some(sgpr) = semgraph::shared::shared_path_for_test("reference/checkpoints/sgpr_model.pth")
+    else {
         return;
-    }
+    };
     let json = std::fs::read_to_string(&path).unwrap();
     let pairs = dir.path().join("pairs.json");
     let pair = format!("{{\"pairs\": [{{\"graph_1\": {json}, \"graph_2\": {json}}}]}}");

@@ -120,7 +120,7 @@ fn slam_args<'a>(data: &'a Path, out: &'a Path, checkpoint: &'a Path) -> Vec<&'a
 #[test]
 fn slam_writes_every_output_and_a_g2o_graph_that_reads_back() {
     let Some(checkpoint) =
-        semgraph::shared::shared_path_or_skip("reference/checkpoints/slc_fusion_best.pth")
+        semgraph::shared::shared_path_for_test("reference/checkpoints/slc_fusion_best.pth")
     else {
         return;
     };

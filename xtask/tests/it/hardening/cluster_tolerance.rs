@@ -10,7 +10,7 @@ use super::{Scratch, args, refused};
 fn graphs_refuses_a_class_map_with_a_tolerance_too_small_for_the_cells() {
     let sc = Scratch::new();
     let mut map: serde_json::Value =
-        serde_json::from_str(&semgraph::ClassMap::semantic_kitti().to_json()).unwrap();
+        serde_json::from_str(&semgraph::ClassMap::semantic_kitti().to_json().unwrap()).unwrap();
     map["node_classes"][0]["cluster"]["tolerance"] = serde_json::json!(1e-10);
     let map = sc.file("map.json", map.to_string());
     let mut a = args(&["graphs", "--dataset", &sc.at("data"), "--sequence", "00"]);

@@ -95,7 +95,7 @@ fn flag_refused(args: &[String], flag: &str, out: &Path) {
 
 /// The released checkpoint `name` of `../shared`, or `None` (with a message) without it.
 fn shared_checkpoint(name: &str) -> Option<PathBuf> {
-    semgraph::shared::shared_path_or_skip(&format!("reference/checkpoints/{name}"))
+    semgraph::shared::shared_path_for_test(&format!("reference/checkpoints/{name}"))
 }
 
 /// A `score` pairs file of one pair of small graphs, the first with `graph_1`'s JSON fields.

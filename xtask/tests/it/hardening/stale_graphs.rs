@@ -20,6 +20,7 @@ fn graphs_refuses_a_folder_built_with_other_settings() {
     let before = std::fs::read(sc.path("g/00/000001.json")).unwrap();
     let map = semgraph::ClassMap::semantic_kitti()
         .to_json()
+        .unwrap()
         .replace("\"car\"", "\"auto\"");
     let map = sc.file("map.json", map);
     for (a, setting) in [
