@@ -353,31 +353,48 @@ fn splat(x: f32) -> Lane {
 
 /// `a + b`, lane by lane.
 #[inline(always)]
-fn add(a: Lane, b: Lane) -> Lane {
-    std::array::from_fn(|l| a[l] + b[l])
+fn add(mut a: Lane, b: Lane) -> Lane {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x += y;
+    }
+    a
 }
 
 /// `a * b + c`, fused (one rounding), lane by lane.
 #[inline(always)]
-fn mul_add(a: Lane, b: Lane, c: Lane) -> Lane {
-    std::array::from_fn(|l| a[l].mul_add(b[l], c[l]))
+fn mul_add(a: Lane, b: Lane, mut c: Lane) -> Lane {
+    for l in 0..LANES {
+        c[l] = a[l].mul_add(b[l], c[l]);
+    }
+    c
 }
 
 /// `|a - b|`, lane by lane.
 #[inline(always)]
-fn abs_diff(a: Lane, b: Lane) -> Lane {
-    std::array::from_fn(|l| (a[l] - b[l]).abs())
+fn abs_diff(mut a: Lane, b: Lane) -> Lane {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x = (*x - y).abs();
+    }
+    a
 }
 
 /// `max(a, 0)`, lane by lane (zero for NaN).
 #[inline(always)]
-fn relu(a: Lane) -> Lane {
-    a.map(|x| if x > 0.0 { x } else { 0.0 })
+fn relu(mut a: Lane) -> Lane {
+    for x in &mut a {
+        *x = if *x > 0.0 { *x } else { 0.0 };
+    }
+    a
 }
 
 /// Scores the query against `NB` blocks of [`LANES`] vectors (lanes = vectors), `K` slices or
 /// hidden units per pass (`NB * K` accumulators: 8 fit the 16 AVX2 registers).
+///
+/// Written with index loops, not `array::from_fn` or `map`: their closures, when the compiler
+/// does not inline them, are compiled for the baseline tier and called from the wide one
+/// (measured: half the speed).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)]
 fn score_blocks_of<const DIFF: bool, const NB: usize, const K: usize>(
     net: &HostComparator,
     query: &HostQuery,
@@ -388,33 +405,47 @@ fn score_blocks_of<const DIFF: bool, const NB: usize, const K: usize>(
     let mut z = [[splat(0.0); NB]; MAX_SLICES];
     for s0 in (0..net.slices).step_by(K) {
         let (c, k0) = (s0 / LANES, s0 % LANES);
-        let mut acc: [[Lane; NB]; K] = std::array::from_fn(|k| {
+        let mut acc = [[splat(0.0); NB]; K];
+        for k in 0..K {
             let first = splat(query.first[s0 + k]);
-            std::array::from_fn(|n| add(blocks[n][v + s0 + k], first))
-        });
+            for n in 0..NB {
+                acc[k][n] = add(blocks[n][v + s0 + k], first);
+            }
+        }
         let cross = &query.cross[c * v..][..v];
-        let difference = net.difference.as_deref().map(|d| &d[c * v..][..v]);
+        let difference = match &net.difference {
+            Some(d) => &d[c * v..][..v],
+            None => &[],
+        };
         for j in 0..v {
-            let b: [Lane; NB] = std::array::from_fn(|n| blocks[n][j]);
-            for (k, acc_k) in acc.iter_mut().enumerate() {
+            let mut b = [splat(0.0); NB];
+            for n in 0..NB {
+                b[n] = blocks[n][j];
+            }
+            for k in 0..K {
                 let u = splat(cross[j][k0 + k]);
-                for (x, &bn) in acc_k.iter_mut().zip(&b) {
-                    *x = mul_add(u, bn, *x);
+                for n in 0..NB {
+                    acc[k][n] = mul_add(u, b[n], acc[k][n]);
                 }
             }
-            if DIFF && let Some(wd) = difference {
+            if DIFF && !difference.is_empty() {
                 let a = splat(query.vector[j]);
-                let d: [Lane; NB] = b.map(|bn| abs_diff(a, bn));
-                for (k, acc_k) in acc.iter_mut().enumerate() {
-                    let w = splat(wd[j][k0 + k]);
-                    for (x, &dn) in acc_k.iter_mut().zip(&d) {
-                        *x = mul_add(w, dn, *x);
+                let mut d = [splat(0.0); NB];
+                for n in 0..NB {
+                    d[n] = abs_diff(a, b[n]);
+                }
+                for k in 0..K {
+                    let w = splat(difference[j][k0 + k]);
+                    for n in 0..NB {
+                        acc[k][n] = mul_add(w, d[n], acc[k][n]);
                     }
                 }
             }
         }
-        for (zk, acc_k) in z[s0..s0 + K].iter_mut().zip(acc) {
-            *zk = acc_k.map(relu);
+        for k in 0..K {
+            for n in 0..NB {
+                z[s0 + k][n] = relu(acc[k][n]);
+            }
         }
     }
     // Head: Linear + ReLU, K hidden units per pass, folded into Linear to one logit.
@@ -422,24 +453,32 @@ fn score_blocks_of<const DIFF: bool, const NB: usize, const K: usize>(
     for t0 in (0..net.hidden).step_by(K) {
         let (c, k0) = (t0 / LANES, t0 % LANES);
         let weights = &net.hidden_weight[c * net.slices..][..net.slices];
-        let mut acc: [[Lane; NB]; K] =
-            std::array::from_fn(|k| [splat(net.hidden_bias[t0 + k]); NB]);
+        let mut acc = [[splat(0.0); NB]; K];
+        for k in 0..K {
+            acc[k] = [splat(net.hidden_bias[t0 + k]); NB];
+        }
         for (w, zs) in weights.iter().zip(&z[..net.slices]) {
-            for (k, acc_k) in acc.iter_mut().enumerate() {
+            for k in 0..K {
                 let w = splat(w[k0 + k]);
-                for (x, &zn) in acc_k.iter_mut().zip(zs) {
-                    *x = mul_add(w, zn, *x);
+                for n in 0..NB {
+                    acc[k][n] = mul_add(w, zs[n], acc[k][n]);
                 }
             }
         }
-        for (k, acc_k) in acc.into_iter().enumerate() {
+        for k in 0..K {
             let w = splat(net.output_weight[t0 + k]);
-            for (l, x) in logit.iter_mut().zip(acc_k) {
-                *l = mul_add(w, relu(x), *l);
+            for n in 0..NB {
+                logit[n] = mul_add(w, relu(acc[k][n]), logit[n]);
             }
         }
     }
-    logit.map(|l| l.map(sigmoid))
+    let mut scores = [splat(0.0); NB];
+    for n in 0..NB {
+        for l in 0..LANES {
+            scores[n][l] = sigmoid(logit[n][l]);
+        }
+    }
+    scores
 }
 
 /// The logistic function, branch-free: `e = exp(-|x|)`, then `1 / (1 + e)` or `e / (1 + e)`.

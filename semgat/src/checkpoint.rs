@@ -140,11 +140,11 @@ pub fn torch_key(kind: ModelKind, param: &str) -> String {
 /// value must be finite.
 ///
 /// # Errors
-/// [`semgraph::Error::Io`] when the file cannot be opened, [`Error::CheckpointFormat`] when it is not a
-/// readable PyTorch file (not a zip, truncated, a record failing its CRC, bad pickle),
-/// [`Error::Shape`] naming the key whose shape differs, [`Error::MissingKey`] naming a key
-/// the model needs and the file lacks, [`Error::UnexpectedKey`] naming a key the model has
-/// no place for, [`Error::Tensor`] naming a key whose values are not all finite.
+/// [`semgraph::Error::Io`] when the file cannot be opened, [`Error::CheckpointFormat`] when it is
+/// not a readable PyTorch file (not a zip, truncated, a record failing its CRC, bad pickle),
+/// [`Error::Shape`] naming the key whose shape differs, [`Error::MissingKey`] naming a key the
+/// model needs and the file lacks, [`Error::UnexpectedKey`] naming a key the model has no place
+/// for, [`Error::Tensor`] naming a key whose values are not all finite.
 pub fn load_pytorch<B: Backend>(
     kind: ModelKind,
     path: &Path,
@@ -314,8 +314,8 @@ pub(crate) fn write_record<B: Backend, R: Record<B>>(record: R, path: &Path) -> 
 /// Reads a burn record written by [`write_record`].
 ///
 /// # Errors
-/// [`semgraph::Error::Io`] when the file cannot be read, [`Error::Record`] when it holds no record of
-/// this type.
+/// [`semgraph::Error::Io`] when the file cannot be read, [`Error::Record`] when it holds no record
+/// of this type.
 pub(crate) fn read_record<B: Backend, R: Record<B>>(path: &Path, device: &B::Device) -> Result<R> {
     let bytes = std::fs::read(path).map_err(|source| Error::io(path.to_path_buf(), source))?;
     let record_error = |reason: String| Error::Record {
@@ -376,8 +376,9 @@ pub fn load_config(stem: &Path) -> Result<ModelConfig> {
 /// Loads a model saved by [`save`] from `stem.mpk` and `stem.json`.
 ///
 /// # Errors
-/// [`semgraph::Error::Io`] / [`Error::Json`] for the config, [`semgraph::Error::Io`] / [`Error::Record`] for the
-/// record, [`Error::Tensor`] naming a parameter whose values are not all finite.
+/// [`semgraph::Error::Io`] / [`Error::Json`] for the config, [`semgraph::Error::Io`] /
+/// [`Error::Record`] for the record, [`Error::Tensor`] naming a parameter whose values are not all
+/// finite.
 pub fn load<B: Backend>(stem: &Path, device: &B::Device) -> Result<(Model<B>, ModelConfig)> {
     let config = load_config(stem)?;
     let (record, _) = record_paths(stem);

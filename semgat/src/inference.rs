@@ -157,8 +157,8 @@ pub struct PairsFile {
 /// input are sampled with seed 0).
 ///
 /// # Errors
-/// [`semgraph::Error::Io`] / [`Error::Json`] naming the file, or the graph's own error (a node class
-/// beyond the layout's naming the file and the pair).
+/// [`semgraph::Error::Io`] / [`Error::Json`] naming the file, or the graph's own error (a node
+/// class beyond the layout's naming the file and the pair).
 pub fn read_pairs(path: &Path, input: &InputConfig) -> Result<Vec<(ModelInput, ModelInput)>> {
     let text =
         std::fs::read_to_string(path).map_err(|source| Error::io(path.to_path_buf(), source))?;

@@ -145,8 +145,8 @@ impl LidarConfig {
     /// A preset name, or else the path of a JSON file of this struct's fields.
     ///
     /// # Errors
-    /// [`semgraph::Error::Io`] when the file cannot be read, [`Error::Config`] when it is malformed or
-    /// fails [`LidarConfig::validate`].
+    /// [`semgraph::Error::Io`] when the file cannot be read, [`Error::Config`] when it is malformed
+    /// or fails [`LidarConfig::validate`].
     pub fn from_name_or_file(spec: &str) -> Result<LidarConfig> {
         match Self::preset(spec) {
             Some(config) => Ok(config),

@@ -39,8 +39,8 @@ pub fn write_retrieved(path: &Path, retrieved: &[Retrieved]) -> Result<()> {
 /// Parses the text of a retrieval file; `path` names it in errors.
 ///
 /// # Errors
-/// [`semgraph::Error::Parse`] naming the line: a missing header, a field that is not a number, ranks
-/// of a query that do not run 1, 2, ... on consecutive lines, candidates out of score order.
+/// [`semgraph::Error::Parse`] naming the line: a missing header, a field that is not a number,
+/// ranks of a query that do not run 1, 2, ... on consecutive lines, candidates out of score order.
 pub fn retrieved_from_csv(path: &Path, text: &str) -> Result<Vec<Retrieved>> {
     let parse_error = |line: usize, reason: String| Error::parse(path.to_path_buf(), line, reason);
     let mut lines = text.lines().enumerate();
