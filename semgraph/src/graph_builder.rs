@@ -19,23 +19,36 @@ pub enum Descriptor {
     Fpfh,
 }
 
+/// How the distance between two nodes that decides their edge is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum EdgeRule {
+    /// SG_PR's (`data_process/gen_label_graph.py`): between the point of each node nearest
+    /// the midpoint of the two centroids (in double precision).
+    SgPr,
+    /// Between the two nodes' closest points.
+    ClosestPoints,
+}
+
 /// Options of [`build_graph`].
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct GraphConfig {
     /// Raw labels -> node classes and their clustering parameters.
     pub class_map: ClassMap,
-    /// Nodes whose closest points are within this distance (metres) share an edge.
+    /// Nodes closer than this (metres, by [`GraphConfig::edge_rule`]) share an edge.
     pub edge_distance: f32,
+    /// How that distance is measured.
+    pub edge_rule: EdgeRule,
     /// Per-node geometric descriptor.
     pub descriptor: Descriptor,
 }
 
 impl Default for GraphConfig {
-    /// SemanticKITTI classes, 5 m edges, boxes only.
+    /// SemanticKITTI classes, SG_PR's 5 m edges, boxes only.
     fn default() -> Self {
         GraphConfig {
             class_map: ClassMap::semantic_kitti(),
             edge_distance: 5.0,
+            edge_rule: EdgeRule::SgPr,
             descriptor: Descriptor::BoundingBox,
         }
     }
@@ -46,8 +59,8 @@ impl Default for GraphConfig {
 /// For each node class in order: points with an instance id are grouped by id (groups below
 /// the map's `instance_min_points` dropped), the others are split by Euclidean clustering
 /// with the class's tolerance and size limits. Each group becomes a node (centroid, box,
-/// point count); nodes whose closest points are within `edge_distance` are joined with
-/// weight `1 - d / edge_distance`. An empty scan gives an empty graph; points that are not
+/// point count); nodes within `edge_distance` of each other (by the config's [`EdgeRule`]) are
+/// joined with weight `1 - d / edge_distance`. An empty scan gives an empty graph; points that are not
 /// finite are left out.
 ///
 /// ```
@@ -117,7 +130,10 @@ pub fn build_graph(scan: &LabelledScan, config: &GraphConfig, pose: Option<Iso3>
         .zip(&point_sets)
         .map(|((class, _), points)| node_of(*class, points, config.descriptor))
         .collect();
-    let edges = proximity_edges(&nodes, &point_sets, config.edge_distance);
+    let edges = match config.edge_rule {
+        EdgeRule::SgPr => midpoint_edges(&nodes, &point_sets, config.edge_distance),
+        EdgeRule::ClosestPoints => proximity_edges(&nodes, &point_sets, config.edge_distance),
+    };
     SemanticGraph { nodes, edges, pose }
 }
 
@@ -145,12 +161,67 @@ fn node_of(class: u8, points: &[[f32; 3]], descriptor: Descriptor) -> Node {
     }
 }
 
+/// Edges by SG_PR's rule: for each pair, the distance between the point of each node nearest
+/// the midpoint of their centroids (the first such point in scan order on a tie, as numpy's
+/// `argmin`), in double precision. That distance is at least the boxes' distance, so pairs
+/// whose boxes are farther apart are skipped.
+fn midpoint_edges(nodes: &[Node], point_sets: &[Vec<[f32; 3]>], max_distance: f32) -> Vec<Edge> {
+    let max = f64::from(max_distance);
+    let centroids: Vec<[f64; 3]> = point_sets.iter().map(|p| mean_f64(p)).collect();
+    let mut edges = Vec::new();
+    for a in 0..nodes.len() {
+        for b in a + 1..nodes.len() {
+            if f64::from(aabb_distance_sq(&nodes[a].bbox, &nodes[b].bbox)) > max * max {
+                continue;
+            }
+            let mid: [f64; 3] = std::array::from_fn(|k| (centroids[a][k] + centroids[b][k]) / 2.0);
+            let (pa, pb) = (
+                nearest_to(&point_sets[a], mid),
+                nearest_to(&point_sets[b], mid),
+            );
+            let d = (0..3).map(|k| (pa[k] - pb[k]).powi(2)).sum::<f64>().sqrt();
+            if d <= max {
+                edges.push(Edge {
+                    from: a as u32,
+                    to: b as u32,
+                    weight: (1.0 - d / max) as f32,
+                });
+            }
+        }
+    }
+    edges
+}
+
+/// The mean of `points` in double precision.
+fn mean_f64(points: &[[f32; 3]]) -> [f64; 3] {
+    let mut sum = [0f64; 3];
+    for p in points {
+        for k in 0..3 {
+            sum[k] += f64::from(p[k]);
+        }
+    }
+    sum.map(|s| s / points.len().max(1) as f64)
+}
+
+/// The first of `points` nearest `target`, in double precision.
+fn nearest_to(points: &[[f32; 3]], target: [f64; 3]) -> [f64; 3] {
+    let mut best = (f64::INFINITY, [0f64; 3]);
+    for p in points {
+        let p = p.map(f64::from);
+        let d = (0..3).map(|k| (p[k] - target[k]).powi(2)).sum::<f64>();
+        if d < best.0 {
+            best = (d, p);
+        }
+    }
+    best.1
+}
+
 /// Side (metres) of the cells that bound node-to-node distances in the edge search.
 const EDGE_CELL_SIDE: f32 = 1.0;
 /// Nearest cells of each node brute-forced first, for an early upper bound.
 const SEED_CELLS: usize = 4;
 
-/// Edges between nodes whose closest points are within `max_distance`.
+/// Edges between nodes whose closest points are within `max_distance` ([`EdgeRule::ClosestPoints`]).
 fn proximity_edges(nodes: &[Node], point_sets: &[Vec<[f32; 3]>], max_distance: f32) -> Vec<Edge> {
     let max_sq = max_distance * max_distance;
     let cells: Vec<Cells> = point_sets

@@ -1,7 +1,7 @@
 //! A labelled scan built here, with instances and clusters of known classes, ids and
 //! positions, must give exactly the expected nodes, classes, centroids and boxes.
 
-use semgraph::{GraphConfig, Label, LabelledScan, Scan, build_graph};
+use semgraph::{EdgeRule, GraphConfig, Label, LabelledScan, Scan, build_graph};
 
 /// Accumulates points and the expected node of each group.
 #[derive(Default)]
@@ -178,10 +178,28 @@ fn empty_scan_gives_an_empty_graph() {
     assert!(build_graph(&only_road, &GraphConfig::default(), None).is_empty());
 }
 
+/// The distance between the points of `a` and `b` nearest the midpoint of their means (SG_PR's
+/// edge rule), in double precision.
+fn midpoint_distance(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
+    let mean = |g: &[[f32; 3]]| {
+        [0, 1, 2].map(|k| g.iter().map(|p| f64::from(p[k])).sum::<f64>() / g.len() as f64)
+    };
+    let (ma, mb) = (mean(a), mean(b));
+    let mid = [0, 1, 2].map(|k| (ma[k] + mb[k]) / 2.0);
+    let dist = |p: [f64; 3], q: [f64; 3]| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
+    let nearest = |g: &[[f32; 3]]| {
+        g.iter()
+            .map(|p| p.map(f64::from))
+            .min_by(|p, q| dist(*p, mid).total_cmp(&dist(*q, mid)))
+            .unwrap()
+    };
+    dist(nearest(a), nearest(b))
+}
+
 #[test]
-fn edges_match_brute_force_closest_points() {
-    // Random blobs of several classes; every edge's weight must equal 1 - d/5 with d the
-    // brute-force closest distance, and every pair within 5 m must have an edge.
+fn edges_match_brute_force_distances_under_both_rules() {
+    // Random blobs of several classes; under each rule every edge's weight must equal
+    // 1 - d/5 with d the brute-force distance, and every pair within 5 m must have an edge.
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
     let mut scan = LabelledScan::default();
@@ -208,30 +226,45 @@ fn edges_match_brute_force_closest_points() {
         }
         groups.push(pts);
     }
-    let graph = build_graph(&scan, &GraphConfig::default(), None);
-    assert_eq!(graph.nodes.len(), 12);
-    for a in 0..12 {
-        for b in a + 1..12 {
-            let d = groups[a]
-                .iter()
-                .flat_map(|p| {
-                    groups[b].iter().map(move |q| {
-                        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
-                            .sqrt()
-                    })
+    let closest = |a: &[[f32; 3]], b: &[[f32; 3]]| {
+        a.iter()
+            .flat_map(|p| {
+                b.iter().map(move |q| {
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
                 })
-                .fold(f32::INFINITY, f32::min);
-            let edge = graph
-                .edges
-                .iter()
-                .find(|e| (e.from, e.to) == (a as u32, b as u32));
-            match edge {
-                Some(e) => assert!(
-                    (e.weight - (1.0 - d / 5.0)).abs() < 1e-5,
-                    "{a}-{b}: {e:?} vs d={d}"
-                ),
-                None => assert!(d > 5.0, "{a}-{b} at {d} m has no edge"),
+            })
+            .fold(f32::INFINITY, f32::min)
+    };
+    let mut edges = Vec::new();
+    for rule in [EdgeRule::ClosestPoints, EdgeRule::SgPr] {
+        let config = GraphConfig {
+            edge_rule: rule,
+            ..GraphConfig::default()
+        };
+        let graph = build_graph(&scan, &config, None);
+        assert_eq!(graph.nodes.len(), 12);
+        for a in 0..12 {
+            for b in a + 1..12 {
+                let d = match rule {
+                    EdgeRule::ClosestPoints => closest(&groups[a], &groups[b]),
+                    EdgeRule::SgPr => midpoint_distance(&groups[a], &groups[b]) as f32,
+                };
+                let edge = graph
+                    .edges
+                    .iter()
+                    .find(|e| (e.from, e.to) == (a as u32, b as u32));
+                match edge {
+                    Some(e) => assert!(
+                        (e.weight - (1.0 - d / 5.0)).abs() < 1e-5,
+                        "{rule:?} {a}-{b}: {e:?} vs d={d}"
+                    ),
+                    None => assert!(d > 5.0, "{rule:?} {a}-{b} at {d} m has no edge"),
+                }
             }
         }
+        edges.push(graph.edges.iter().map(|e| e.weight).sum::<f32>());
     }
+    // The midpoint rule's distance is never below the closest points': lighter edges, and
+    // here strictly lighter (the test would not tell the rules apart otherwise).
+    assert!(edges[1] < edges[0], "total edge weights {edges:?}");
 }

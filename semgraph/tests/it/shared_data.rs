@@ -95,3 +95,36 @@ fn reference_graphs_load_unchanged() {
         }
     }
 }
+
+/// The real scans of `kitti/real` (SemanticKITTI 00, frames 0 and 3, ground-truth labels)
+/// through `build_graph` against SG_PR's released `data_process/gen_label_graph.py`
+/// (kxhit/SG_PR ec94d96), whose output on these two frames was computed with a Python port
+/// of it: nodes per class (car, ..., traffic-sign) and edges.
+///
+/// Not against `reference/graphs`: those were made from RangeNet++ predicted labels, which
+/// `../shared` does not hold (see issue 26's notes).
+#[test]
+fn real_scans_give_the_graphs_of_sg_prs_released_builder() {
+    let Some(shared) = shared() else { return };
+    let sequence = semgraph::dataset::SequenceDir::new(&shared.join("kitti/real"), "00");
+    let released: [(usize, [usize; 12], usize); 2] = [
+        (0, [11, 0, 0, 3, 0, 5, 1, 9, 6, 1, 2, 1], 72),
+        (3, [12, 0, 0, 5, 0, 6, 1, 9, 6, 1, 2, 1], 94),
+    ];
+    for (frame, per_class, edges) in released {
+        let scan = sequence.read_frame(frame).unwrap();
+        let graph = semgraph::build_graph(&scan, &semgraph::GraphConfig::default(), None);
+        let mut counts = [0usize; 12];
+        for node in &graph.nodes {
+            counts[usize::from(node.class)] += 1;
+        }
+        assert_eq!(counts, per_class, "frame {frame}: nodes per class");
+        assert_eq!(graph.edges.len(), edges, "frame {frame}: edges");
+        // The other rule joins more pairs: closest points are never farther apart.
+        let closest = semgraph::GraphConfig {
+            edge_rule: semgraph::EdgeRule::ClosestPoints,
+            ..semgraph::GraphConfig::default()
+        };
+        assert!(semgraph::build_graph(&scan, &closest, None).edges.len() > edges);
+    }
+}
