@@ -125,32 +125,24 @@ pub fn build_graph(scan: &LabelledScan, config: &GraphConfig, pose: Option<Iso3>
         .iter()
         .map(|(_, g)| g.iter().map(|&i| xyz[i as usize]).collect())
         .collect();
+    // Each node's mean in double precision: its centroid, and SG_PR's edge midpoints.
+    let means: Vec<[f64; 3]> = point_sets.iter().map(|p| mean_f64(p)).collect();
     let nodes: Vec<Node> = groups
         .iter()
         .zip(&point_sets)
-        .map(|((class, _), points)| node_of(*class, points, config.descriptor))
+        .zip(&means)
+        .map(|(((class, _), points), mean)| node_of(*class, points, *mean, config.descriptor))
         .collect();
     let edges = match config.edge_rule {
-        EdgeRule::SgPr => midpoint_edges(&nodes, &point_sets, config.edge_distance),
+        EdgeRule::SgPr => midpoint_edges(&nodes, &point_sets, &means, config.edge_distance),
         EdgeRule::ClosestPoints => proximity_edges(&nodes, &point_sets, config.edge_distance),
     };
     SemanticGraph { nodes, edges, pose }
 }
 
-/// The node of one group of points.
-fn node_of(class: u8, points: &[[f32; 3]], descriptor: Descriptor) -> Node {
-    let mut sum = [0f64; 3];
-    for p in points {
-        for k in 0..3 {
-            sum[k] += f64::from(p[k]);
-        }
-    }
-    let n = points.len().max(1) as f64;
-    let centroid = Point3::new(
-        (sum[0] / n) as f32,
-        (sum[1] / n) as f32,
-        (sum[2] / n) as f32,
-    );
+/// The node of one group of points, whose mean is `mean`.
+fn node_of(class: u8, points: &[[f32; 3]], mean: [f64; 3], descriptor: Descriptor) -> Node {
+    let centroid = Point3::new(mean[0] as f32, mean[1] as f32, mean[2] as f32);
     Node {
         class,
         centroid,
@@ -163,11 +155,15 @@ fn node_of(class: u8, points: &[[f32; 3]], descriptor: Descriptor) -> Node {
 
 /// Edges by SG_PR's rule: for each pair, the distance between the point of each node nearest
 /// the midpoint of their centroids (the first such point in scan order on a tie, as numpy's
-/// `argmin`), in double precision. That distance is at least the boxes' distance, so pairs
-/// whose boxes are farther apart are skipped.
-fn midpoint_edges(nodes: &[Node], point_sets: &[Vec<[f32; 3]>], max_distance: f32) -> Vec<Edge> {
+/// `argmin`), in double precision (`centroids`: the nodes' means). That distance is at least
+/// the boxes' distance, so pairs whose boxes are farther apart are skipped.
+fn midpoint_edges(
+    nodes: &[Node],
+    point_sets: &[Vec<[f32; 3]>],
+    centroids: &[[f64; 3]],
+    max_distance: f32,
+) -> Vec<Edge> {
     let max = f64::from(max_distance);
-    let centroids: Vec<[f64; 3]> = point_sets.iter().map(|p| mean_f64(p)).collect();
     let mut edges = Vec::new();
     for a in 0..nodes.len() {
         for b in a + 1..nodes.len() {
