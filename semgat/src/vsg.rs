@@ -6,13 +6,14 @@
 //! ([`semgraph::match_graphs`]: the planar motion that lays the most landmarks of one on
 //! landmarks of the same class of the other); and each candidate's score fuses them
 //! ([`VsgConfig::fuse`]): the share of landmarks matched, times the chance that the two
-//! scans are within the revisit radius given the distance the match measures, plus a small
-//! share of the graph-attention network's score.
+//! scans are within the revisit radius given the distance the match measures (to a few
+//! centimetres), plus a small share of the graph-attention network's score.
 
 use crate::cached::{HostComparator, HostVectors};
 use crate::model::Model;
 use crate::{Error, Result};
 use burn::prelude::Backend;
+use semgraph::math::Iso3;
 use semgraph::{
     GraphMatch, MatchConfig, SemanticGraph, SignatureConfig, landmark_signature, match_graphs,
     signature_similarity,
@@ -45,11 +46,11 @@ pub struct VsgConfig {
     /// Two scans are the same place when their reference points are closer than this
     /// (metres): the protocols' 3 m.
     pub revisit_radius: f32,
-    /// How far off the distance a match measures is, one standard deviation (metres); a
-    /// match measured up to two of them beyond the radius keeps most of its score.
+    /// How far off the distance a match measures is, one standard deviation (metres).
     pub distance_sigma: f32,
     /// The point whose distance defines a revisit, in the sensor frame (x, y; metres): the
-    /// protocols measure between KITTI's cameras, 0.27 m behind the LiDAR.
+    /// protocols measure between KITTI's cameras, about 0.27 m ahead of the LiDAR
+    /// ([`VsgConfig::with_camera`] takes it from a calibration).
     pub reference: [f32; 2],
     /// The network's share of the fused score: it orders the candidates that the matching
     /// cannot tell apart (at most this much).
@@ -58,8 +59,11 @@ pub struct VsgConfig {
 
 impl VsgConfig {
     /// The settings of this project's runs, on SemanticKITTI's node classes: candidates
-    /// ranked by signature, the best 25 verified, a prior of 2, 3 m, 0.25 m, the KITTI
-    /// camera as reference, a network share of 0.05.
+    /// ranked by signature, the best 25 verified, a prior of 2, 3 m, a network share of
+    /// 0.05, the KITTI camera (0.27 m ahead of the LiDAR) as reference, and a sigma of
+    /// 0.05 m: the 90th percentile of the matches' distance errors on the training
+    /// sequences of the generated and the KITTI-trajectory worlds (scans up to 3 m apart;
+    /// 4-5 cm, the median 1-2 cm).
     pub fn semantic_kitti() -> VsgConfig {
         VsgConfig {
             ranking: Ranking::Signature,
@@ -68,8 +72,8 @@ impl VsgConfig {
             matching: MatchConfig::semantic_kitti(),
             overlap_prior: 2.0,
             revisit_radius: 3.0,
-            distance_sigma: 0.25,
-            reference: [-0.27, 0.0],
+            distance_sigma: 0.05,
+            reference: [0.27, 0.0],
             network_weight: 0.05,
         }
     }
@@ -113,6 +117,15 @@ impl VsgConfig {
         Ok(())
     }
 
+    /// These settings with the camera of the calibration `lidar_to_camera` (KITTI's `Tr`)
+    /// as the reference point.
+    pub fn with_camera(self, lidar_to_camera: &Iso3) -> VsgConfig {
+        let camera = lidar_to_camera.inverse().translation.vector;
+        #[allow(clippy::cast_possible_truncation)] // centimetres in metres
+        let reference = [camera.x as f32, camera.y as f32];
+        VsgConfig { reference, ..self }
+    }
+
     /// The distance between the reference points of two scans whose graphs `m` matched
     /// (the second's reference moved by the match, against the first's).
     pub fn distance(&self, m: &GraphMatch) -> f32 {
@@ -123,12 +136,10 @@ impl VsgConfig {
     }
 
     /// The fused score of a verified pair: `overlap * P(revisit | distance) + w * network`,
-    /// with `P = Phi((radius + 2 sigma - distance) / sigma)` (the standard normal's CDF).
+    /// with `P = Phi((radius - distance) / sigma)` (the standard normal's CDF).
     pub fn fuse(&self, m: GraphMatch, network: f32) -> Verified {
         let distance = self.distance(&m);
-        let near = normal_cdf(
-            (self.revisit_radius + 2.0 * self.distance_sigma - distance) / self.distance_sigma,
-        );
+        let near = normal_cdf((self.revisit_radius - distance) / self.distance_sigma);
         Verified {
             score: m.overlap(self.overlap_prior) * near + self.network_weight * network,
             matching: m,
@@ -210,6 +221,23 @@ impl VsgIndex {
             graphs,
             signatures,
         })
+    }
+
+    /// The workload of VSG's speed figures (its criterion bench and `xtask bench`): `scans`
+    /// seeded random graphs of 40 nodes of every class within 40 m, with random graph
+    /// vectors, indexed under `model`'s comparison head and
+    /// [`VsgConfig::semantic_kitti`].
+    ///
+    /// # Errors
+    /// As [`VsgIndex::new`].
+    pub fn synthetic<B: Backend>(
+        model: &Model<B>,
+        scans: usize,
+        device: &B::Device,
+    ) -> Result<VsgIndex> {
+        let graphs = semgraph::synthetic::random_graphs(scans, 40, 3);
+        let vectors = semgraph::synthetic::random_vectors(scans, 32, 4);
+        VsgIndex::new(model, VsgConfig::semantic_kitti(), graphs, &vectors, device)
     }
 
     /// Scan `k`'s signature.
@@ -325,23 +353,36 @@ mod tests {
             reference: [0.0, 0.0],
             ..VsgConfig::semantic_kitti()
         };
-        // Everything matched, 1 m apart: overlap 1, P = Phi((3.5 - 1) / 0.25) = Phi(10) = 1.
+        // Everything matched, 1 m apart: overlap 1, P = Phi((3 - 1) / 0.05) = Phi(40) = 1.
         let near = config.fuse(matched(1.0, 0.0, [1.0, 0.0]), 0.4);
         assert!((near.score - (1.0 + 0.05 * 0.4)).abs() < 1e-6, "{near:?}");
         assert_eq!(near.distance, 1.0);
-        // At radius + 2 sigma the chance is one half; 20 m away, none.
-        let edge = config.fuse(matched(0.5, 0.0, [0.0, 3.5]), 0.0);
+        // At the radius the chance is one half; one sigma inside, Phi(1); 20 m away, none.
+        let edge = config.fuse(matched(0.5, 0.0, [0.0, 3.0]), 0.0);
         assert!((edge.score - 0.25).abs() < 1e-6, "{edge:?}");
+        let inside = config.fuse(matched(1.0, 0.0, [0.0, 2.95]), 0.0);
+        assert!((inside.score - 0.841_344_7).abs() < 1e-5, "{inside:?}");
         let far = config.fuse(matched(0.9, 0.0, [20.0, 0.0]), 0.0);
         assert!(far.score < 1e-6, "{far:?}");
-        // The reference point 0.27 m behind the sensor of a scan turned by 180 degrees at
-        // the same spot is 0.54 m from the other's.
+        // The reference point 0.27 m ahead of the sensor of a scan turned by 180 degrees
+        // and moved 0.54 m forward lies on the other's: the two cameras are at one spot.
         let kitti = VsgConfig::semantic_kitti();
-        let turned = kitti.distance(&matched(1.0, std::f32::consts::PI, [0.0, 0.0]));
-        assert!((turned - 0.54).abs() < 1e-5, "{turned}");
+        let turned = kitti.distance(&matched(1.0, std::f32::consts::PI, [0.54, 0.0]));
+        assert!(turned.abs() < 1e-5, "{turned}");
+        let standing = kitti.distance(&matched(1.0, std::f32::consts::PI, [0.0, 0.0]));
+        assert!((standing - 0.54).abs() < 1e-5, "{standing}");
         assert!(
             (normal_cdf(0.0) - 0.5).abs() < 1e-7 && (normal_cdf(1.0) - 0.841_344_7).abs() < 1e-6
         );
+    }
+
+    #[test]
+    fn the_reference_is_the_calibrations_camera() {
+        // The simulator's calibration: the camera 0.27 m ahead of the LiDAR, 0.08 m above.
+        let text = "Tr: 0 -1 0 0 0 0 -1 -0.08 1 0 0 -0.27\n";
+        let tr = semgraph::calib::calib_from_str(std::path::Path::new("calib.txt"), text).unwrap();
+        let [x, y] = VsgConfig::semantic_kitti().with_camera(&tr).reference;
+        assert!((x - 0.27).abs() < 1e-6 && y.abs() < 1e-6, "{x} {y}");
     }
 
     #[test]

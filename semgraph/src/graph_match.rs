@@ -1,9 +1,10 @@
 //! Geometric verification of two semantic graphs: the planar rigid motion that lays the
 //! most nodes of one graph on nodes of the same class of the other. Hypotheses come from
 //! pairs of same-class node correspondences whose distances agree in both graphs (RANSAC
-//! with a fixed, seeded budget); the best one is refined by least squares on its one-to-one
-//! matches. Two scans of one place, however the car turned or shifted between them, share
-//! many such nodes; two places rarely do.
+//! with a fixed, seeded budget); the best one is refined by weighted least squares on its
+//! one-to-one matches, then again on the matches within a tighter radius, the point-like
+//! landmarks (trunks, poles, signs) weighing most. Two scans of one place, however the car
+//! turned or shifted between them, share many such nodes; two places rarely do.
 
 use crate::graph::SemanticGraph;
 use serde::{Deserialize, Serialize};
@@ -30,6 +31,11 @@ pub struct MatchConfig {
     /// `class_weight[class]`: what a matched node of each node class counts; 0 leaves the
     /// class out (classes beyond the table count 0).
     pub class_weight: Vec<f32>,
+    /// `fit_weight[class]`: what a matched node of each class weighs in the least-squares
+    /// fit of the motion (classes beyond the table weigh what their `class_weight` says).
+    pub fit_weight: Vec<f32>,
+    /// The second fit uses only the matches closer than this under the first (metres).
+    pub fit_radius: f32,
 }
 
 impl MatchConfig {
@@ -38,7 +44,12 @@ impl MatchConfig {
     /// (`ClassMap::semantic_kitti`): vehicles
     /// move between visits (0); point-like landmarks fix a place to a few centimetres
     /// (trunk, pole, traffic sign: 1); the centroids of extended classes shift with the
-    /// viewpoint (sidewalk, other ground, building, fence, vegetation, terrain: 0.5).
+    /// viewpoint (sidewalk, other ground, building, fence, vegetation, terrain: 0.5 as
+    /// matches, 0.02 in the fit, so that they steer it only where few point-like landmarks
+    /// are matched). The second fit keeps the matches within 0.75 m. On the training
+    /// sequences of the generated worlds (pairs of scans up to 3 m apart) the distance the
+    /// match measures is then off by 1 cm (median; 5 cm at the 90th percentile), against
+    /// 10 cm (29 cm) for one fit with the match weights.
     pub fn semantic_kitti() -> MatchConfig {
         MatchConfig {
             inlier_radius: 1.5,
@@ -51,6 +62,10 @@ impl MatchConfig {
             // car, truck, other-vehicle, sidewalk, other-ground, building, fence,
             // vegetation, trunk, terrain, pole, traffic-sign
             class_weight: vec![0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 0.5, 0.5, 1.0, 0.5, 1.0, 1.0],
+            fit_weight: vec![
+                0.0, 0.0, 0.0, 0.02, 0.02, 0.02, 0.02, 0.02, 1.0, 0.02, 1.0, 1.0,
+            ],
+            fit_radius: 0.75,
         }
     }
 }
@@ -92,6 +107,7 @@ struct Landmark {
     z: f32,
     class: u8,
     weight: f32,
+    fit_weight: f32,
 }
 
 /// The nodes of `graph` that take part: a class of positive weight, within range.
@@ -105,6 +121,11 @@ fn landmarks(graph: &SemanticGraph, config: &MatchConfig) -> Vec<Landmark> {
                 .get(usize::from(n.class))
                 .copied()
                 .unwrap_or(0.0);
+            let fit_weight = config
+                .fit_weight
+                .get(usize::from(n.class))
+                .copied()
+                .unwrap_or(weight);
             let (x, y, z) = (n.centroid.x, n.centroid.y, n.centroid.z);
             let near = x.hypot(y) <= config.max_range;
             (weight > 0.0 && near && x.is_finite() && y.is_finite() && z.is_finite()).then_some(
@@ -114,6 +135,7 @@ fn landmarks(graph: &SemanticGraph, config: &MatchConfig) -> Vec<Landmark> {
                     z,
                     class: n.class,
                     weight,
+                    fit_weight,
                 },
             )
         })
@@ -244,9 +266,32 @@ pub fn match_graphs(a: &SemanticGraph, b: &SemanticGraph, config: &MatchConfig) 
     let Some(coarse) = best_motion else {
         return best;
     };
-    let pairs = one_to_one(&la, &lb, &correspondences, &coarse, config);
-    let fine = refine(&la, &lb, &pairs).unwrap_or(coarse);
-    let pairs = one_to_one(&la, &lb, &correspondences, &fine, config);
+    let pairs = one_to_one(
+        &la,
+        &lb,
+        &correspondences,
+        &coarse,
+        config.inlier_radius,
+        config,
+    );
+    let first = refine(&la, &lb, &pairs).unwrap_or(coarse);
+    let close = one_to_one(
+        &la,
+        &lb,
+        &correspondences,
+        &first,
+        config.fit_radius,
+        config,
+    );
+    let fine = refine(&la, &lb, &close).unwrap_or(first);
+    let pairs = one_to_one(
+        &la,
+        &lb,
+        &correspondences,
+        &fine,
+        config.inlier_radius,
+        config,
+    );
     best.matched = pairs.len();
     best.matched_weight = pairs.iter().map(|&(i, _)| la[i].weight).sum();
     best.yaw = fine.sin.atan2(fine.cos);
@@ -283,24 +328,20 @@ fn matched_weight(
     weight
 }
 
-/// The correspondences close under `motion`, one to one, the closest first.
+/// The correspondences within `radius` under `motion`, one to one, the closest first.
 fn one_to_one(
     la: &[Landmark],
     lb: &[Landmark],
     correspondences: &[(usize, usize)],
     motion: &Motion,
+    radius: f32,
     config: &MatchConfig,
 ) -> Vec<(usize, usize)> {
     let mut close: Vec<(f32, usize, usize)> = correspondences
         .iter()
         .filter_map(|&(i, j)| {
             motion
-                .close(
-                    &la[i],
-                    &lb[j],
-                    config.inlier_radius,
-                    config.max_height_difference,
-                )
+                .close(&la[i], &lb[j], radius, config.max_height_difference)
                 .map(|d2| (d2, i, j))
         })
         .collect();
@@ -316,17 +357,20 @@ fn one_to_one(
     pairs
 }
 
-/// The weighted least-squares rigid motion of the matched nodes of `b` onto those of `a`
-/// (2-D Kabsch); `None` with fewer than two pairs.
+/// The least-squares rigid motion of the matched nodes of `b` onto those of `a`, weighted
+/// by their fit weights (2-D Kabsch); `None` with fewer than two pairs or no weight.
 fn refine(la: &[Landmark], lb: &[Landmark], pairs: &[(usize, usize)]) -> Option<Motion> {
-    if pairs.len() < 2 {
+    let w: f64 = pairs
+        .iter()
+        .map(|&(i, _)| f64::from(la[i].fit_weight))
+        .sum();
+    if pairs.len() < 2 || w <= 0.0 {
         return None;
     }
-    let w: f64 = pairs.iter().map(|&(i, _)| f64::from(la[i].weight)).sum();
     let mean = |f: &dyn Fn(usize, usize) -> f32| {
         pairs
             .iter()
-            .map(|&(i, j)| f64::from(la[i].weight) * f64::from(f(i, j)))
+            .map(|&(i, j)| f64::from(la[i].fit_weight) * f64::from(f(i, j)))
             .sum::<f64>()
             / w
     };
@@ -335,7 +379,7 @@ fn refine(la: &[Landmark], lb: &[Landmark], pairs: &[(usize, usize)]) -> Option<
     let (bx, by) = (mean(&|_, j| lb[j].x), mean(&|_, j| lb[j].y));
     let (mut dot, mut cross) = (0.0, 0.0);
     for &(i, j) in pairs {
-        let weight = f64::from(la[i].weight);
+        let weight = f64::from(la[i].fit_weight);
         let (px, py) = (f64::from(lb[j].x) - bx, f64::from(lb[j].y) - by);
         let (qx, qy) = (f64::from(la[i].x) - ax, f64::from(la[i].y) - ay);
         dot += weight * (px * qx + py * qy);
@@ -453,6 +497,33 @@ mod tests {
             m.matched >= 17 && (tx - 1.0).abs() < 0.3 && (ty - 2.0).abs() < 0.3,
             "{m:?}"
         );
+    }
+
+    #[test]
+    fn point_like_landmarks_fix_the_motion_where_extended_centroids_shift() {
+        // Driven the other way 2.5 m aside; the centroids of the buildings and vegetation
+        // (classes 5 and 7) shift by 0.6 m with the viewpoint, the trunks, poles and signs
+        // stay where they are.
+        let here = place(5);
+        let a = seen(&here, 0.0, 0.0, 0.0, 0.0, 0);
+        let mut b = seen(&here, 1.0, 2.5, 180.0, 0.0, 0);
+        for node in b.nodes.iter_mut().filter(|n| [5, 7].contains(&n.class)) {
+            node.centroid.x += 0.6;
+        }
+        let error = |config: &MatchConfig| {
+            let m = match_graphs(&a, &b, config);
+            (m.translation[0] - 1.0).hypot(m.translation[1] - 2.5)
+        };
+        let fitted = error(&MatchConfig::semantic_kitti());
+        assert!(fitted < 0.02, "{fitted}");
+        // One fit with every match at its match weight is pulled towards the shift.
+        let default = MatchConfig::semantic_kitti();
+        let one_fit = MatchConfig {
+            fit_weight: default.class_weight.clone(),
+            fit_radius: default.inlier_radius,
+            ..default
+        };
+        assert!(error(&one_fit) > 0.05, "{}", error(&one_fit));
     }
 
     #[test]

@@ -74,8 +74,8 @@ pub struct Args {
     #[arg(long, value_enum)]
     model: Option<ModelArg>,
     /// Dataset root (the folder holding `sequences/`): the scans for `sc` / `isc` / `ssc`,
-    /// and the `poses.txt` that labels the pairs (a network uses the graphs' own poses
-    /// without it).
+    /// the `poses.txt` that labels the pairs (a network uses the graphs' own poses without
+    /// it), and for `vsg` the `calib.txt` whose camera the distances are measured at.
     #[arg(long)]
     dataset: Option<PathBuf>,
     /// Sequence of `--dataset`, e.g. `08`.
@@ -126,11 +126,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let (Some(checkpoint), Some(graphs)) = (args.checkpoint, args.graphs) else {
                 bail!("--method vsg needs --checkpoint and --graphs");
             };
+            // The reference point: the camera of --dataset's calibration, else KITTI's.
+            let config = match &sequence {
+                Some(sequence) => VsgConfig::semantic_kitti()
+                    .with_camera(&semgraph::calib::read_calib(&sequence.calib())?),
+                None => VsgConfig::semantic_kitti(),
+            };
             let detector = Detector::Vsg {
                 checkpoint,
                 graphs,
                 seed: args.seed,
-                config: VsgConfig::semantic_kitti(),
+                config,
             };
             ("vsg".to_string(), detector)
         }

@@ -95,7 +95,7 @@ fn a_reversed_revisit_that_vsg_finds_and_the_released_model_misses() {
     let (model, config) =
         load_checkpoint::<CpuBackend>(ModelKind::Slc, &checkpoint, &device).unwrap();
     // Scan 0 sees place A; scan 1 is place B; scan 2 sees A again, driven the other way,
-    // 1 m on and 2 m aside (the cameras 2.5 m apart, inside the 3 m of a revisit).
+    // 1 m on and 2 m aside (the cameras 2.05 m apart, inside the 3 m of a revisit).
     let (a, b) = (place(1), place(2));
     let graphs = vec![
         seen(&a, 0.0, 0.0, 0.0),
@@ -162,11 +162,12 @@ fn a_mirrored_place_has_the_signature_of_the_place_and_fails_its_verification() 
 
 #[test]
 fn a_pair_known_in_closed_form() {
-    // Ten poles at places with no symmetry; the second scan sees them from (1, 2) turned by 90 degrees, so that the
-    // match moves it by yaw 90 degrees and translation (1, 2), every pole matched. The
-    // reference point (-0.27, 0) of the second lands at (1, 2 - 0.27), the first's stays at
-    // (-0.27, 0): 2.146 m apart. Overlap 10 / (10 + 2) (prior 2); P = Phi((3 + 0.5 -
-    // 2.146) / 0.25) = 1 to six digits; the network term 0.05 times its score.
+    // Ten poles at places with no symmetry; the second scan sees them from (1, 2) turned
+    // by 90 degrees, so that the match moves it by yaw 90 degrees and translation (1, 2),
+    // every pole matched. The reference point (0.27, 0) of the second lands at
+    // (1, 2 + 0.27), the first's stays at (0.27, 0): 2.385 m apart. Overlap 10 / (10 + 2)
+    // (prior 2); P = Phi((3 - 2.385) / 0.05) = 1 to six digits; the network term 0.05
+    // times its score.
     let device = Default::default();
     let model = ModelConfig::paper().init::<CpuBackend>(&device);
     let poles: Vec<(u8, [f32; 3])> = place(4)
@@ -187,7 +188,7 @@ fn a_pair_known_in_closed_form() {
     );
     let [tx, ty] = v.matching.translation;
     assert!((tx - 1.0).abs() < 1e-4 && (ty - 2.0).abs() < 1e-4, "{v:?}");
-    let distance = (1.27f32).hypot(1.73);
+    let distance = (0.73f32).hypot(2.27);
     assert!((v.distance - distance).abs() < 1e-4, "{v:?}");
     assert!((v.score - (10.0 / 12.0 + 0.05 * 0.6)).abs() < 1e-5, "{v:?}");
 }

@@ -5,7 +5,7 @@ use anyhow::Context;
 use burn::backend::Autodiff;
 use burn::prelude::*;
 use semgat::training::{GraphPairs, Run, TrainingConfig};
-use semgat::vsg::{VsgConfig, VsgIndex};
+use semgat::vsg::VsgIndex;
 use semgat::{CpuBackend, ModelConfig};
 use semgraph::synthetic::{random_inputs, suburban_scan};
 use semgraph::{GraphConfig, build_graph};
@@ -33,15 +33,7 @@ fn retrieval_query_ms(quick: bool) -> anyhow::Result<f64> {
     let (stored, reps) = if quick { (450, 3) } else { (4_500, 21) };
     let device = Default::default();
     let model = ModelConfig::paper().init::<CpuBackend>(&device);
-    let graphs = semgraph::synthetic::random_graphs(stored + 1, 40, 3);
-    let vectors = semgraph::synthetic::random_vectors(stored + 1, 32, 4);
-    let index = VsgIndex::new(
-        &model,
-        VsgConfig::semantic_kitti(),
-        graphs,
-        &vectors,
-        &device,
-    )?;
+    let index = VsgIndex::synthetic(&model, stored + 1, &device)?;
     let seconds = median_seconds(reps, || {
         black_box(index.query(stored, stored)?);
         Ok(())

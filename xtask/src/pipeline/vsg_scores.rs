@@ -10,7 +10,7 @@ use super::log::RunLog;
 use super::models::{OURS, VSG_NETWORK};
 use super::network::NetworkScorer;
 use super::network_scores::{NetworkSource, load_network};
-use super::prepare::PreparedSequence;
+use super::prepare::{PreparedSequence, sequence_dir};
 use super::scores::{CachedDetector, PairList, score_and_log, scores_path};
 use super::train::revisit_pairs;
 use anyhow::Context;
@@ -19,6 +19,7 @@ use semeval::retrieval::{RetrievalProtocol, Retrieved};
 use semeval::{Evaluation, ScoredPair, pair_frames, read_scores, write_scores};
 use semgat::CpuBackend;
 use semgat::vsg::{Ranking, VsgConfig, VsgIndex};
+use semgraph::calib::read_calib;
 use semgraph::pairs::LabelledPair;
 use semgraph::{SemanticGraph, landmark_signature, signature_similarity};
 use std::collections::BTreeMap;
@@ -280,7 +281,8 @@ pub fn vsg_detection_threshold(
 }
 
 /// `method`'s index of sequence `name`'s `frames` (ascending), its network loaded from the
-/// run's models and its graphs from the run's graphs.
+/// run's models, its graphs from the run's graphs and its reference point from the
+/// sequence's calibration.
 fn vsg_cache(
     config: &ReproduceConfig,
     method: &VsgMethod,
@@ -298,9 +300,10 @@ fn vsg_cache(
         device: &Default::default(),
     };
     let stage = format!("{} {name}", method.id);
+    let camera = read_calib(&sequence_dir(config, name).calib())?;
     VsgCache::new(
         &scorer,
-        method.config.clone(),
+        method.config.clone().with_camera(&camera),
         &graphs,
         frames,
         &|done, total| progress(&stage, done, total),

@@ -2,42 +2,10 @@
 //! (never a panic), names the file or flag, states the problem, and leaves no half-written
 //! file in its output (no `.tmp`, every file it did write complete and readable).
 
-use crate::common::{files_under, write_dataset, xtask_fails};
-use semgraph::dataset::SequenceDir;
+use crate::common::{Scratch, files_under, xtask_fails};
 use std::path::{Path, PathBuf};
 
-/// A scratch folder with a good 3-frame sequence `00` at `data/`.
-struct Scratch {
-    dir: tempfile::TempDir,
-}
-
-impl Scratch {
-    fn new() -> Scratch {
-        let dir = tempfile::tempdir().unwrap();
-        write_dataset(&dir.path().join("data"), "00", 3);
-        Scratch { dir }
-    }
-
-    fn at(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
-    fn sequence(&self) -> SequenceDir {
-        SequenceDir::new(&self.at("data"), "00")
-    }
-
-    /// Writes `text` to `name` in the scratch folder; returns its path.
-    fn file(&self, name: &str, bytes: impl AsRef<[u8]>) -> String {
-        let path = self.at(name);
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, bytes).unwrap();
-        s(&path)
-    }
-}
-
-fn s(p: &Path) -> String {
-    p.to_str().expect("temp paths are UTF-8").to_string()
-}
+use crate::common::path_str as s;
 
 /// Runs `args`, expecting a failure whose stderr holds every one of `expected`, and checks
 /// `out`: nothing there, or only complete files that `complete` accepts.
@@ -78,13 +46,13 @@ fn graphs_on_broken_scans_labels_poses_and_class_maps() {
         let mut a = args(&[
             "graphs",
             "--dataset",
-            &s(&sc.at("data")),
+            &s(&sc.path("data")),
             "--sequence",
             "00",
         ]);
-        a.extend(args(&["--out", &s(&sc.at(out)), "--jobs", "1"]));
+        a.extend(args(&["--out", &s(&sc.path(out)), "--jobs", "1"]));
         a.extend(args(extra));
-        (a, sc.at(out))
+        (a, sc.path(out))
     };
     // Complete files: the graphs of the good frames and the folder's settings record.
     let graph_ok = |p: &Path| {
@@ -149,19 +117,19 @@ fn graphs_on_broken_scans_labels_poses_and_class_maps() {
     );
 
     let (mut a, out) = run("g7", &[]);
-    a[2] = s(&sc.at("nowhere"));
+    a[2] = s(&sc.path("nowhere"));
     fails(&a, &["nowhere", "sequences/00"], &out, nothing);
 }
 
 #[test]
 fn pairs_on_broken_lists_and_poses() {
     let sc = Scratch::new();
-    let out = sc.at("pairs.txt");
+    let out = sc.path("pairs.txt");
     let run = |list: &str| {
         args(&[
             "pairs",
             "--dataset",
-            &s(&sc.at("data")),
+            &s(&sc.path("data")),
             "--sequence",
             "00",
             "--list",
@@ -194,8 +162,8 @@ fn pairs_on_broken_lists_and_poses() {
 #[test]
 fn simulate_on_broken_sensors_phenomena_and_trajectories() {
     let sc = Scratch::new();
-    let out = sc.at("sim");
-    let kitti = sc.at("kitti");
+    let out = sc.path("sim");
+    let kitti = sc.path("kitti");
     let run = |extra: &[&str]| {
         let mut a = args(&["simulate", "--sequence", "00", "--out", &s(&out)]);
         a.extend(args(&["--kitti", &s(&kitti), "--frames", "0..1"]));
@@ -227,12 +195,12 @@ fn simulate_on_broken_sensors_phenomena_and_trajectories() {
 #[test]
 fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
     let sc = Scratch::new();
-    let png = sc.at("frame.png");
+    let png = sc.path("frame.png");
     let render = |frame: &str| {
         let mut a = args(&[
             "render",
             "--dataset",
-            &s(&sc.at("data")),
+            &s(&sc.path("data")),
             "--sequence",
             "00",
         ]);
@@ -250,7 +218,7 @@ fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
 
     let pth = sc.file("model.pth", b"PK\x03\x04 not really a zip");
     let pairs = sc.file("pairs.json", "{\"pairs\": [{\"graph_1\": {}}]}");
-    let scores = sc.at("scores.json");
+    let scores = sc.path("scores.json");
     let score = |checkpoint: &str, pairs: &str| {
         let mut a = args(&["score", "--model", "sgpr", "--checkpoint", checkpoint]);
         a.extend(args(&["--pairs", pairs, "--out", &s(&scores)]));
@@ -267,18 +235,18 @@ fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
             nothing,
         );
     }
-    let stem = s(&sc.at("own/model"));
+    let stem = s(&sc.path("own/model"));
     sc.file("own/model.json", "{\"encoder\": 3}");
     fails(&score(&stem, &pairs), &["own/model.json"], &scores, nothing);
 
-    let eval_out = sc.at("eval");
+    let eval_out = sc.path("eval");
     let evaluate = |method: &str, list: &str, extra: &[&str]| {
         let mut a = args(&["evaluate", "--method", method, "--pairs", list]);
         a.extend(args(&[
             "--out",
             &s(&eval_out),
             "--dataset",
-            &s(&sc.at("data")),
+            &s(&sc.path("data")),
         ]));
         a.extend(args(&["--sequence", "00"]));
         a.extend(args(extra));
@@ -311,14 +279,14 @@ fn render_score_and_evaluate_on_broken_scans_checkpoints_and_pairs() {
 #[test]
 fn train_and_reproduce_on_broken_models_and_folders() {
     let sc = Scratch::new();
-    let out = sc.at("run");
+    let out = sc.path("run");
     let model = sc.file("model.json", "{\"encoder\": {\"conv\": \"Gat\"}");
     let train = args(&[
         "train",
         "--dataset",
-        &s(&sc.at("data")),
+        &s(&sc.path("data")),
         "--graphs",
-        &s(&sc.at("graphs")),
+        &s(&sc.path("graphs")),
         "--model",
         &model,
         "--out",
@@ -332,20 +300,26 @@ fn train_and_reproduce_on_broken_models_and_folders() {
 
     let blocker = sc.file("blocker", "a file where a folder should be");
     let reproduce = args(&["reproduce", "--quick", "--out", &format!("{blocker}/work")]);
-    fails(&reproduce, &["blocker"], &sc.at("blocker/work"), nothing);
+    fails(&reproduce, &["blocker"], &sc.path("blocker/work"), nothing);
 }
 
 #[test]
 fn odometry_and_slam_on_broken_scans_sensors_and_checkpoints() {
     let sc = Scratch::new();
-    let out = sc.at("trajectory");
+    let out = sc.path("trajectory");
     let run = |command: &str, extra: &[&str]| {
         let target = if command == "odometry" {
             out.join("poses.txt")
         } else {
             out.clone()
         };
-        let mut a = args(&[command, "--dataset", &s(&sc.at("data")), "--sequence", "00"]);
+        let mut a = args(&[
+            command,
+            "--dataset",
+            &s(&sc.path("data")),
+            "--sequence",
+            "00",
+        ]);
         a.extend(args(&["--out", &s(&target), "--lidar", "vlp16"]));
         a.extend(args(extra));
         a

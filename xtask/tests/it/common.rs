@@ -5,7 +5,7 @@ use semgraph::labels::write_labels;
 use semgraph::math::Iso3;
 use semgraph::poses::write_poses;
 use semgraph::{Label, Scan};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Runs xtask with `args`; panics with its output when it fails.
@@ -107,4 +107,46 @@ pub fn brute_force_max_f1(scores: &[semeval::ScoredPair]) -> f64 {
             2.0 * hits as f64 / (claimed.len() + revisits) as f64
         })
         .fold(0.0, f64::max)
+}
+
+/// A scratch folder with a good 3-frame sequence `00` at `data/` (frames 10 m apart).
+pub struct Scratch {
+    dir: tempfile::TempDir,
+}
+
+impl Scratch {
+    /// A new folder with its dataset.
+    pub fn new() -> Scratch {
+        let dir = tempfile::tempdir().unwrap();
+        write_dataset(&dir.path().join("data"), "00", 3);
+        Scratch { dir }
+    }
+
+    /// A path in the scratch folder, as a string.
+    pub fn at(&self, name: &str) -> String {
+        path_str(&self.path(name))
+    }
+
+    /// A path in the scratch folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// The sequence `00` of the dataset.
+    pub fn sequence(&self) -> semgraph::dataset::SequenceDir {
+        semgraph::dataset::SequenceDir::new(&self.path("data"), "00")
+    }
+
+    /// Writes `bytes` to `name` in the scratch folder; returns its path.
+    pub fn file(&self, name: &str, bytes: impl AsRef<[u8]>) -> String {
+        let path = self.path(name);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, bytes).unwrap();
+        path_str(&path)
+    }
+}
+
+/// A temporary path as a string.
+pub fn path_str(p: &Path) -> String {
+    p.to_str().expect("temp paths are UTF-8").to_string()
 }

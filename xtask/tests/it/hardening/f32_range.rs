@@ -4,21 +4,14 @@
 //! blamed the pair list. Now the graph reader checks after the cast, naming the file and
 //! the node.
 
-use super::{Scratch, args, pairs_json, refused, shared_checkpoint};
-use crate::common::xtask;
+use super::{
+    Scratch, args, graphs_args, pairs_json, refused, score_args, shared_checkpoint, succeeds,
+};
 
 /// Builds the scratch dataset's graphs into `graphs/` and puts `1e39` into frame 1's first
 /// centre; returns that graph's path.
 fn graphs_with_a_huge_centre(sc: &Scratch) -> String {
-    xtask(&[
-        "graphs",
-        "--dataset",
-        &sc.at("data"),
-        "--sequence",
-        "00",
-        "--out",
-        &sc.at("graphs"),
-    ]);
+    succeeds(&graphs_args(sc, "graphs"));
     let path = sc.path("graphs/00/000001.json");
     let mut graph: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
@@ -38,14 +31,7 @@ fn score_refuses_a_centre_beyond_f32_naming_the_file_and_node() {
         pairs_json(r#""nodes": [0, 1], "centers": [[0, 0, 0], [1e39, 0, 0]]"#),
     );
     let out = sc.path("scores.json");
-    let mut a = args(&[
-        "score",
-        "--model",
-        "slc",
-        "--checkpoint",
-        &super::s(&checkpoint),
-    ]);
-    a.extend(args(&["--pairs", &pairs, "--out", &super::s(&out)]));
+    let a = score_args(&super::s(&checkpoint), &pairs, &out);
     refused(&a, &["pairs.json", "node 1", "32-bit float"], &out);
 }
 

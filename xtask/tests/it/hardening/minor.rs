@@ -5,7 +5,9 @@
 //! pair that is not a number, and a graph is refused naming the node: an inverted box by
 //! the graph reader, a class beyond the model's where a graph meets a model.
 
-use super::{Scratch, args, pairs_json, refused, shared_checkpoint, succeeds};
+use super::{
+    Scratch, args, graphs_args, pairs_json, refused, score_args, shared_checkpoint, succeeds,
+};
 use semgraph::Label;
 use semgraph::labels::write_labels;
 
@@ -13,15 +15,7 @@ use semgraph::labels::write_labels;
 fn graphs_warns_of_a_label_file_of_unknown_ids() {
     let sc = Scratch::new();
     write_labels(&sc.sequence().labels(1), &vec![Label::new(1234, 0); 600]).unwrap();
-    let a = args(&[
-        "graphs",
-        "--dataset",
-        &sc.at("data"),
-        "--sequence",
-        "00",
-        "--out",
-        &sc.at("g"),
-    ]);
+    let a = graphs_args(&sc, "g");
     let out = succeeds(&a);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("warning: 1 of the frames"), "{err}");
@@ -72,14 +66,7 @@ fn a_node_class_beyond_the_model_and_an_inverted_box_are_refused() {
         ),
     ] {
         let pairs = sc.file("pairs.json", pairs_json(graph));
-        let mut a = args(&[
-            "score",
-            "--model",
-            "slc",
-            "--checkpoint",
-            &super::s(&checkpoint),
-        ]);
-        a.extend(args(&["--pairs", &pairs, "--out", &super::s(&out)]));
+        let a = score_args(&super::s(&checkpoint), &pairs, &out);
         refused(&a, &["pairs.json", expected], &out);
     }
 }

@@ -15,51 +15,42 @@ mod sequence_names;
 mod special_files;
 mod stale_graphs;
 
-use crate::common::{files_under, write_dataset, xtask_fails};
+use crate::common::path_str as s;
+use crate::common::{Scratch, files_under, xtask_fails};
 use std::path::{Path, PathBuf};
 
-/// A scratch folder with a good 3-frame sequence `00` at `data/` (frames 10 m apart).
-struct Scratch {
-    dir: tempfile::TempDir,
-}
-
-impl Scratch {
-    fn new() -> Scratch {
-        let dir = tempfile::tempdir().unwrap();
-        write_dataset(&dir.path().join("data"), "00", 3);
-        Scratch { dir }
-    }
-
-    /// A path in the scratch folder, as a string.
-    fn at(&self, name: &str) -> String {
-        s(&self.path(name))
-    }
-
-    /// A path in the scratch folder.
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
-    /// The sequence `00` of the dataset.
-    fn sequence(&self) -> semgraph::dataset::SequenceDir {
-        semgraph::dataset::SequenceDir::new(&self.path("data"), "00")
-    }
-
-    /// Writes `bytes` to `name` in the scratch folder; returns its path.
-    fn file(&self, name: &str, bytes: impl AsRef<[u8]>) -> String {
-        let path = self.path(name);
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, bytes).unwrap();
-        s(&path)
-    }
-}
-
-fn s(p: &Path) -> String {
-    p.to_str().expect("temp paths are UTF-8").to_string()
+/// `graphs` on the scratch dataset's sequence `00`, written to `out` in the folder.
+fn graphs_args(sc: &Scratch, out: &str) -> Vec<String> {
+    let (data, out) = (sc.at("data"), sc.at(out));
+    args(&[
+        "graphs",
+        "--dataset",
+        &data,
+        "--sequence",
+        "00",
+        "--out",
+        &out,
+    ])
 }
 
 fn args(words: &[&str]) -> Vec<String> {
     words.iter().map(|w| w.to_string()).collect()
+}
+
+/// `score` of the paper's model from `checkpoint` on the pairs file `pairs`, to `out`.
+fn score_args(checkpoint: &str, pairs: &str, out: &Path) -> Vec<String> {
+    let out = s(out);
+    args(&[
+        "score",
+        "--model",
+        "slc",
+        "--checkpoint",
+        checkpoint,
+        "--pairs",
+        pairs,
+        "--out",
+        &out,
+    ])
 }
 
 /// Runs xtask with `args`, expecting success; returns its output.

@@ -5,7 +5,7 @@
 //! `ModelConfig::check` refuses each, naming the setting, before anything is built or
 //! written.
 
-use super::{Scratch, args, pairs_json, refused};
+use super::{Scratch, args, pairs_json, refused, score_args};
 
 /// `train` with `extra` flags into `run/`; the graphs folder does not exist: the model is
 /// refused before any graph is read.
@@ -70,14 +70,7 @@ fn score_refuses_an_own_checkpoint_of_an_impossible_model() {
         pairs_json(r#""nodes": [0], "centers": [[1, 2, 3]]"#),
     );
     let out = sc.path("scores.json");
-    let mut a = args(&[
-        "score",
-        "--model",
-        "slc",
-        "--checkpoint",
-        &sc.at("own/model"),
-    ]);
-    a.extend(args(&["--pairs", &pairs, "--out", &super::s(&out)]));
+    let a = score_args(&sc.at("own/model"), &pairs, &out);
     refused(&a, &["own/model.json", "encoder.vector_size"], &out);
 }
 

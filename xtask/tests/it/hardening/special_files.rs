@@ -2,7 +2,7 @@
 //! was killed. Now every reader of semgraph opens a path only once it is a regular file (or
 //! a link to one), and refuses a FIFO, a device or a folder, naming it.
 
-use super::{Scratch, args};
+use super::{Scratch, graphs_args};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -20,15 +20,7 @@ fn graphs_refuses_a_fifo_in_velodyne_at_once() {
     let poses = std::fs::read_to_string(sc.sequence().poses()).unwrap();
     let last = poses.lines().last().unwrap().to_string();
     std::fs::write(sc.sequence().poses(), format!("{poses}{last}\n")).unwrap();
-    let a = args(&[
-        "graphs",
-        "--dataset",
-        &sc.at("data"),
-        "--sequence",
-        "00",
-        "--out",
-        &sc.at("g"),
-    ]);
+    let a = graphs_args(&sc, "g");
     let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args(&a)
         .stdout(Stdio::null())
