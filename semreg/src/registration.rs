@@ -81,9 +81,14 @@ impl RegistrationConfig {
     /// Scan-to-map odometry's settings: rounds of up to 8 steps, and no new round once a
     /// round moved the pose by less than 5 mm (and rad) in all. The constant-velocity
     /// prediction usually starts within centimetres of the answer, so two or three rounds
-    /// do; a poor prediction (the first frames, a jolt) gets up to 10.
+    /// do; a poor prediction (a jolt, or the identity for the second scan) gets up to 20.
+    /// With 1 m neighbourhoods a round closes only part of a larger error: from the
+    /// identity, the 1.53 m between the first two scans of real KITTI 02 took 15 rounds
+    /// (10 stopped 0.42 m short, for an ATE of 0.095 m over its first 10 frames instead of
+    /// 0.015 m).
     pub fn odometry() -> RegistrationConfig {
         RegistrationConfig {
+            associations: 20,
             steps: 8,
             settled: 0.005,
             ..RegistrationConfig::default()

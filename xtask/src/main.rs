@@ -12,6 +12,7 @@ mod progress;
 mod registration_args;
 mod render;
 mod reproduce;
+mod scan_stats;
 mod score;
 mod sequence_args;
 mod simulate;
@@ -44,6 +45,9 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Draw a bird's-eye PNG of a labelled scan in the SemanticKITTI colours.
     Render(render::Args),
+    /// What a sequence's labelled scans are made of, frame by frame (JSON): to compare
+    /// simulated scans with real ones.
+    ScanStats(scan_stats::Args),
     /// Score graph pairs with a checkpoint of the paper's model or SGPR.
     Score(score::Args),
     /// Scan-to-map odometry of a sequence (semantic, or F-LOAM-like with --no-semantics).
@@ -68,6 +72,7 @@ fn main() -> anyhow::Result<()> {
         Command::Pairs(args) => pairs::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Render(args) => render::run(args),
+        Command::ScanStats(args) => scan_stats::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Score(args) => score::run(args),
         Command::Odometry(args) => odometry::run(args),

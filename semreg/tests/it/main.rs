@@ -4,6 +4,7 @@
 mod common;
 
 mod deskew;
+mod fast_start;
 mod g2o;
 mod odometry;
 mod pose_graph;

@@ -36,7 +36,7 @@ pub struct Trajectory {
 }
 
 /// A KITTI-like LiDAR-to-camera transform (x forward, y left, z up to the camera's x right,
-/// y down, z forward; the camera 27 cm behind and 8 cm below the Velodyne).
+/// y down, z forward; the camera 27 cm ahead of and 8 cm below the Velodyne).
 pub fn default_tr() -> Iso3 {
     let r = Matrix3::new(0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 1.0, 0.0, 0.0);
     Isometry3::from_parts(

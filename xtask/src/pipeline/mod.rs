@@ -4,7 +4,8 @@
 //! drive the odometry and loop-closure runs ([`trajectories`]), measure ([`measured`]) and
 //! write the tables ([`tables`]), `results.json` ([`results`]),
 //! the plots ([`plots`]) and the log ([`log`]); [`reproduce()`] runs them in order. The
-//! single-list evaluation of `cargo xtask evaluate` is [`evaluate()`].
+//! single-list evaluation of `cargo xtask evaluate` is [`evaluate()`], and what a labelled
+//! scan is made of, to compare simulated scans with real ones, is [`scan_stats`].
 
 pub mod budget;
 pub mod config;
@@ -25,6 +26,7 @@ pub mod plots;
 pub mod prepare;
 pub mod reproduce;
 pub mod results;
+pub mod scan_stats;
 pub mod scores;
 pub mod simulated_scans;
 pub mod slam_output;

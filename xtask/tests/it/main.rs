@@ -8,6 +8,7 @@ mod hardening;
 mod kill_resume;
 mod killed;
 mod odometry;
+mod real_scans;
 mod reproduce_dataset;
 mod reproduce_errors;
 mod reproduce_quick;

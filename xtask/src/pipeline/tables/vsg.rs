@@ -67,7 +67,8 @@ pub fn vsg_ablation_table(measured: &Measured, retrieval: &RetrievalMeasured) ->
          best 25 by matching the semantic graphs (the planar motion that lays the most \
          landmarks of one on landmarks of the same class of the other), and scores each \
          verified candidate by the share of landmarks matched times the chance that the two \
-         scans are within 3 m given the distance the match measures, plus 0.05 of its \
+         scans' cameras are within 3 m given the distance the match measures (to a few \
+         centimetres: its second fit weighs trunks, poles and signs most), plus 0.05 of its \
          graph-attention network's score.",
     );
     t
