@@ -128,6 +128,19 @@ pub fn check_sequence_name(name: &str) -> Result<()> {
 /// # Errors
 /// [`Error::Io`] when `dir` cannot be listed.
 pub fn frame_files(dir: &Path, extension: &str) -> Result<Vec<usize>> {
+    frame_files_of_width(dir, extension, 6)
+}
+
+/// The frame numbers of the files `<number>.<extension>` in `dir` whose number is written
+/// with `width` digits or more (zero-padded), ascending: SemanticKITTI's six, KITTI-360's ten.
+///
+/// # Errors
+/// [`Error::Io`] when `dir` cannot be listed.
+pub(crate) fn frame_files_of_width(
+    dir: &Path,
+    extension: &str,
+    width: usize,
+) -> Result<Vec<usize>> {
     let mut frames = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
         let name = entry.map_err(|e| Error::io(dir, e))?.file_name();
@@ -137,7 +150,7 @@ pub fn frame_files(dir: &Path, extension: &str) -> Result<Vec<usize>> {
             .and_then(|stem| {
                 stem.parse::<usize>()
                     .ok()
-                    .filter(|n| format!("{n:06}") == stem)
+                    .filter(|n| format!("{n:0width$}") == stem)
             });
         frames.extend(frame);
     }

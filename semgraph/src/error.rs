@@ -81,6 +81,25 @@ pub enum Error {
         /// The first setting that differs.
         difference: String,
     },
+    /// A binary file ends before the data its header announces.
+    #[error("{path}: truncated: {len} bytes, {needed} needed")]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// Its size in bytes.
+        len: u64,
+        /// The size its header announces.
+        needed: u64,
+    },
+    /// A pose file has no pose for a frame (KITTI-360 leaves out frames where the car
+    /// stood still).
+    #[error("{path}: no pose for frame {frame}")]
+    NoPose {
+        /// The pose file.
+        path: PathBuf,
+        /// The frame asked for.
+        frame: usize,
+    },
     /// Values that do not fit together (array lengths, class indices, ...).
     #[error("{context}: {reason}")]
     Invalid {

@@ -3,7 +3,8 @@
 //! The crate covers the data side of the pipeline of Yang et al., "LiDAR Loop Closure Detection
 //! using Semantic Graphs with Graph Attention Networks":
 //! - [`scan`], [`labels`], [`poses`], [`calib`] and [`dataset`] read and write the
-//!   SemanticKITTI layout;
+//!   SemanticKITTI layout; [`kitti360`] reads KITTI-360 drives, recovers per-scan labels
+//!   from its annotated windows and writes a drive in the SemanticKITTI layout;
 //! - [`ClassMap`] maps raw labels to learning classes and to graph node classes;
 //! - [`build_graph`] turns a labelled scan into a [`SemanticGraph`] (instances, clusters, boxes,
 //!   edges) and [`ModelInput`] lays a graph out as the networks' fixed-size input;
@@ -49,6 +50,7 @@ mod graph_match;
 mod graph_signature;
 mod input;
 mod io;
+pub mod kitti360;
 pub mod labels;
 pub mod math;
 pub mod pairs;

@@ -2,4 +2,5 @@
 
 mod bad_input;
 mod graph_acceptance;
+mod kitti360;
 mod shared_data;
