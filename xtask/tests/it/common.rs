@@ -150,3 +150,18 @@ impl Scratch {
 pub fn path_str(p: &Path) -> String {
     p.to_str().expect("temp paths are UTF-8").to_string()
 }
+
+/// `xtask graphs` of sequence `00` of the dataset at `dataset`, written to `out`.
+pub fn graphs_args(dataset: &str, out: &str) -> Vec<String> {
+    [
+        "graphs",
+        "--dataset",
+        dataset,
+        "--sequence",
+        "00",
+        "--out",
+        out,
+    ]
+    .map(String::from)
+    .to_vec()
+}

@@ -5,7 +5,7 @@
 //! scores them and a far place with both released checkpoints, `odometry` drives the four frames with and without semantics, `render`
 //! draws one; a damaged copy is refused with the errors simulated input gets.
 
-use crate::common::{Scratch, files_under, path_str, xtask, xtask_fails};
+use crate::common::{Scratch, files_under, graphs_args, path_str, xtask, xtask_fails};
 use std::path::{Path, PathBuf};
 
 /// The real dataset root (holding `sequences/00`), or `None` with a message.
@@ -21,17 +21,14 @@ fn released(name: &str) -> Option<PathBuf> {
 
 /// `xtask graphs` of the real sequence into `out`; returns the sequence's graph folder.
 fn real_graphs(dataset: &Path, out: &Path) -> PathBuf {
-    let (dataset, out_str) = (path_str(dataset), path_str(out));
-    xtask(&[
-        "graphs",
-        "--dataset",
-        &dataset,
-        "--sequence",
-        "00",
-        "--out",
-        &out_str,
-    ]);
+    let args = graphs_args(&path_str(dataset), &path_str(out));
+    xtask(&args.iter().map(String::as_str).collect::<Vec<_>>());
     out.join("00")
+}
+
+/// The real dataset and a scratch folder, or `None` (with a message) without the dataset.
+fn real_and_scratch() -> Option<(PathBuf, Scratch)> {
+    real_dataset().map(|dataset| (dataset, Scratch::new()))
 }
 
 #[test]
@@ -147,10 +144,9 @@ fn real_scans_give_graphs_pairs_and_released_model_scores() {
 
 #[test]
 fn odometry_follows_the_real_frames_with_and_without_semantics() {
-    let Some(dataset) = real_dataset() else {
+    let Some((dataset, sc)) = real_and_scratch() else {
         return;
     };
-    let sc = Scratch::new();
     let dataset = path_str(&dataset);
     let mut forward = Vec::new();
     for variant in [None, Some("--no-semantics")] {
@@ -191,10 +187,9 @@ fn odometry_follows_the_real_frames_with_and_without_semantics() {
 
 #[test]
 fn a_real_scan_renders() {
-    let Some(dataset) = real_dataset() else {
+    let Some((dataset, sc)) = real_and_scratch() else {
         return;
     };
-    let sc = Scratch::new();
     let png = sc.path("scan.png");
     let (dataset, png_str) = (path_str(&dataset), path_str(&png));
     let args = [
@@ -219,10 +214,9 @@ fn a_real_scan_renders() {
 
 #[test]
 fn damaged_real_input_gets_the_errors_of_simulated_input() {
-    let Some(dataset) = real_dataset() else {
+    let Some((dataset, sc)) = real_and_scratch() else {
         return;
     };
-    let sc = Scratch::new();
     let copy = sc.path("real/sequences/00");
     for dir in ["velodyne", "labels"] {
         std::fs::create_dir_all(copy.join(dir)).unwrap();
@@ -237,19 +231,7 @@ fn damaged_real_input_gets_the_errors_of_simulated_input() {
             std::fs::copy(source.join(&name), copy.join(&name)).unwrap();
         }
     }
-    let graphs = |out: &str| {
-        let (data, out) = (sc.at("real"), sc.at(out));
-        xtask_fails(&[
-            "graphs",
-            "--dataset",
-            &data,
-            "--sequence",
-            "00",
-            "--out",
-            &out,
-        ])
-        .1
-    };
+    let graphs = |out: &str| xtask_fails(&graphs_args(&sc.at("real"), &sc.at(out))).1;
     // A scan cut mid-point, then a label file one label short.
     let bin = copy.join("velodyne/000001.bin");
     let bytes = std::fs::read(&bin).unwrap();

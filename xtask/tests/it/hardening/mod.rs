@@ -21,16 +21,7 @@ use std::path::{Path, PathBuf};
 
 /// `graphs` on the scratch dataset's sequence `00`, written to `out` in the folder.
 fn graphs_args(sc: &Scratch, out: &str) -> Vec<String> {
-    let (data, out) = (sc.at("data"), sc.at(out));
-    args(&[
-        "graphs",
-        "--dataset",
-        &data,
-        "--sequence",
-        "00",
-        "--out",
-        &out,
-    ])
+    crate::common::graphs_args(&sc.at("data"), &sc.at(out))
 }
 
 fn args(words: &[&str]) -> Vec<String> {
