@@ -10,7 +10,6 @@
 
 use super::activation::{lrelu, softmax_columns};
 use super::gemm::{Operand, matmul};
-use super::pair_rows::{PairRows, PairRowsMut};
 
 /// The sizes of a GAT layer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -232,15 +231,18 @@ crate::simd::dispatch_wide! {
     ) by_heads(shape.heads) {
         let (heads, c) = (heads_of::<H>(shape), shape.channels);
         let d_out = heads * c;
-        let y = PairRows::new(y, d_out);
         let mut att = Attention::new(shape, chunk.k);
         let mut acc = vec![0f32; d_out];
         for (r, out) in z.chunks_exact_mut(d_out).enumerate() {
             att.of_row(scores, heads, chunk, r, slope);
             // The weights sum to one, so the centre term passes through unchanged.
-            acc.copy_from_slice(y.own(r));
+            acc.copy_from_slice(&y[r * 2 * d_out..r * 2 * d_out + d_out]);
             for (&j, alpha) in att.rows.iter().zip(att.repeated.chunks_exact(d_out)) {
-                add_product(&mut acc, alpha, y.neighbour(j));
+                add_product(
+                    &mut acc,
+                    alpha,
+                    &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
+                );
             }
             for (t, acc_t) in acc.chunks_exact(heads).enumerate() {
                 for (zi, &v) in acc_t.iter().enumerate() {
@@ -309,9 +311,6 @@ crate::simd::dispatch_wide! {
     ) by_heads(shape.heads) {
         let (heads, c, k) = (heads_of::<H>(shape), shape.channels, chunk.k);
         let d_out = heads * c;
-        let y = PairRows::new(saved.y, d_out);
-        let mut g_y = PairRowsMut::new(g_y, d_out);
-        let mut g_scores = PairRowsMut::new(g_scores, heads);
         let mut att = Attention::new(shape, k);
         let mut dot_buffer = vec![0f32; heads];
         let dot = &mut dot_buffer[..heads];
@@ -331,15 +330,20 @@ crate::simd::dispatch_wide! {
                     g_acc[t * heads + zi] = if v >= 0.0 { g } else { g * slope };
                 }
             }
-            add(g_y.own(r), &g_acc);
+            add(&mut g_y[r * 2 * d_out..r * 2 * d_out + d_out], &g_acc);
             for ((&j, alpha), ga) in att
                 .rows
                 .iter()
                 .zip(att.repeated.chunks_exact(d_out))
                 .zip(g_alpha.chunks_exact_mut(heads))
             {
-                piece_dots(ga, &g_acc, y.neighbour(j));
-                add_product(g_y.neighbour(j), alpha, &g_acc);
+                let q = &saved.y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
+                piece_dots(ga, &g_acc, q);
+                add_product(
+                    &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
+                    alpha,
+                    &g_acc,
+                );
             }
             // Softmax over the neighbours, then the score's LeakyReLU.
             piece_dots(dot, &att.alpha, &g_alpha);
@@ -349,8 +353,11 @@ crate::simd::dispatch_wide! {
                 *g = if p >= 0.0 { v } else { v * slope };
             }
             for (&j, ga) in att.rows.iter().zip(g_alpha.chunks_exact(heads)) {
-                add(g_scores.neighbour(j), ga);
-                add(g_scores.own(r), ga);
+                add(
+                    &mut g_scores[j * 2 * heads + heads..(j + 1) * 2 * heads],
+                    ga,
+                );
+                add(&mut g_scores[r * 2 * heads..r * 2 * heads + heads], ga);
             }
         }
     }

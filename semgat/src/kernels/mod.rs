@@ -20,7 +20,6 @@ pub(crate) mod gemm;
 pub(crate) mod knn;
 mod layers;
 mod norm;
-mod pair_rows;
 mod par;
 pub(crate) mod pass;
 pub(crate) mod plan;
