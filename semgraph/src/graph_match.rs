@@ -266,32 +266,12 @@ pub fn match_graphs(a: &SemanticGraph, b: &SemanticGraph, config: &MatchConfig) 
     let Some(coarse) = best_motion else {
         return best;
     };
-    let pairs = one_to_one(
-        &la,
-        &lb,
-        &correspondences,
-        &coarse,
-        config.inlier_radius,
-        config,
-    );
-    let first = refine(&la, &lb, &pairs).unwrap_or(coarse);
-    let close = one_to_one(
-        &la,
-        &lb,
-        &correspondences,
-        &first,
-        config.fit_radius,
-        config,
-    );
-    let fine = refine(&la, &lb, &close).unwrap_or(first);
-    let pairs = one_to_one(
-        &la,
-        &lb,
-        &correspondences,
-        &fine,
-        config.inlier_radius,
-        config,
-    );
+    let matches = |motion: &Motion, radius: f32| {
+        one_to_one(&la, &lb, &correspondences, motion, radius, config)
+    };
+    let first = refine(&la, &lb, &matches(&coarse, config.inlier_radius)).unwrap_or(coarse);
+    let fine = refine(&la, &lb, &matches(&first, config.fit_radius)).unwrap_or(first);
+    let pairs = matches(&fine, config.inlier_radius);
     best.matched = pairs.len();
     best.matched_weight = pairs.iter().map(|&(i, _)| la[i].weight).sum();
     best.yaw = fine.sin.atan2(fine.cos);
