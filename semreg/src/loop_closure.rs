@@ -44,8 +44,9 @@ pub struct LoopClosureConfig {
     /// A candidate must lie more than this far back along the trajectory (m).
     pub min_travel: f64,
     /// A candidate must be within this fraction of the distance travelled since it (SGPR's
-    /// ROS node: 0.02, i.e. the radius grows with the drift that may have accumulated).
-    pub radius_per_travel: f64,
+    /// ROS node: 0.02, i.e. the radius grows with the drift that may have accumulated);
+    /// `None`: anywhere on the map.
+    pub radius_per_travel: Option<f64>,
     /// At most this many candidates are scored (a seeded random subset).
     pub max_candidates: usize,
     /// The best `top_k` candidates are considered...
@@ -71,7 +72,7 @@ impl Default for LoopClosureConfig {
     fn default() -> Self {
         LoopClosureConfig {
             min_travel: 20.0,
-            radius_per_travel: 0.02,
+            radius_per_travel: Some(0.02),
             max_candidates: 64,
             top_k: 3,
             score_threshold: 0.999,
@@ -105,7 +106,7 @@ pub struct LoopConstraint {
 }
 
 /// Candidate keyframes for `query`: more than `min_travel` back along the trajectory and
-/// within `radius_per_travel` of the distance travelled since, a seeded random subset of at
+/// within `radius_per_travel` of the distance travelled since (when set), a seeded random subset of at
 /// most `max_candidates`, ascending.
 ///
 /// `positions` and `travelled` (cumulative path length) hold one entry per keyframe up to
@@ -128,7 +129,7 @@ pub fn loop_candidates(
                 .map(|(a, b)| (a - b).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            since > config.min_travel && d < since * config.radius_per_travel
+            since > config.min_travel && config.radius_per_travel.is_none_or(|r| d < since * r)
         })
         .collect();
     if found.len() > config.max_candidates {

@@ -30,7 +30,7 @@ fn a_scorer_returning_too_few_scores_is_an_error_not_a_silently_skipped_candidat
         // Every earlier keyframe is a candidate from the second metre on.
         loops: LoopClosureConfig {
             min_travel: 0.5,
-            radius_per_travel: 1e3,
+            radius_per_travel: Some(1e3),
             ..LoopClosureConfig::default()
         },
         ..SlamConfig::default()

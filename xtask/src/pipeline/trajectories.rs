@@ -104,6 +104,10 @@ pub struct TrajectoryMeasurement {
     /// optimisation; producing the scans excluded), wall clock on its thread while the
     /// other system and the scan producer run beside it.
     pub scans_per_second: f64,
+    /// The loop detection and verification settings the system ran with; a later run
+    /// drives the system again when its settings differ (or were not recorded).
+    #[serde(default)]
+    pub loop_closure: Option<LoopClosureConfig>,
 }
 
 /// Drives every sequence of the budget (see the module documentation), reusing the
@@ -123,23 +127,34 @@ pub fn measure_trajectories(
     for name in &config.budget.trajectories.sequences {
         let started = Instant::now();
         let path = sequence_out(config, name).join("metrics.json");
-        let (measured, reused) = match read_metrics(&path)? {
-            Some(done)
-                if done.frame_limit == frame_limit && done.systems.len() == System::ALL.len() =>
+        let stored = read_metrics(&path)?
+            .filter(|done| done.frame_limit == frame_limit)
+            .map(|done| done.systems)
+            .unwrap_or_default();
+        let mut measured = Vec::new();
+        let mut to_drive = Vec::new();
+        for system in System::ALL {
+            let settings = recorded(&system_slam_config(config, system, thresholds)?.loops)?;
+            match stored
+                .iter()
+                .find(|m| m.system == system.id() && m.loop_closure.as_ref() == Some(&settings))
             {
-                (done.systems, true)
+                Some(done) => measured.push(done.clone()),
+                None => to_drive.push(system),
             }
-            _ => {
-                let systems = drive_sequence(config, name, thresholds, progress)
-                    .with_context(|| format!("driving sequence {name}"))?;
-                let done = SequenceMetrics {
-                    frame_limit,
-                    systems,
-                };
-                write_json(&path, &done)?;
-                (done.systems, false)
-            }
-        };
+        }
+        let reused = to_drive.is_empty();
+        if !reused {
+            let driven = drive_sequence(config, name, &to_drive, thresholds, progress)
+                .with_context(|| format!("driving sequence {name}"))?;
+            measured.extend(driven);
+            measured.sort_by_key(|m| System::ALL.iter().position(|s| s.id() == m.system));
+            let done = SequenceMetrics {
+                frame_limit,
+                systems: measured.clone(),
+            };
+            write_json(&path, &done)?;
+        }
         let seconds = started.elapsed().as_secs_f64();
         log.record(
             "trajectories",
@@ -153,13 +168,19 @@ pub fn measure_trajectories(
     Ok(all)
 }
 
+/// `settings` as `metrics.json` gives it back (written, then read), so that a recorded
+/// system compares equal to the same settings today, floats included.
+fn recorded(settings: &LoopClosureConfig) -> anyhow::Result<LoopClosureConfig> {
+    Ok(serde_json::from_str(&serde_json::to_string(settings)?)?)
+}
+
 fn sequence_out(config: &ReproduceConfig, name: &str) -> PathBuf {
     config.out.join("trajectories").join(name)
 }
 
 /// `OUT/trajectories/NN/metrics.json`: the systems' measurements and the frame limit they
-/// were driven with (a run with another limit, or from before a system was added, drives
-/// the sequence again).
+/// were driven with (a run with another limit drives the sequence again; a system added,
+/// or run with other loop settings, is driven alone).
 #[derive(Serialize, Deserialize)]
 struct SequenceMetrics {
     frame_limit: Option<usize>,
@@ -178,10 +199,11 @@ fn read_metrics(path: &Path) -> anyhow::Result<Option<SequenceMetrics>> {
 }
 
 /// The scans of sequence `name` (read, or simulated as the run's prepare stage simulates
-/// it, at every frame) through every system.
+/// it, at every frame) through `systems`.
 fn drive_sequence(
     config: &ReproduceConfig,
     name: &str,
+    systems: &[System],
     thresholds: Thresholds,
     progress: Progress,
 ) -> anyhow::Result<Vec<TrajectoryMeasurement>> {
@@ -191,7 +213,7 @@ fn drive_sequence(
             let dir = SequenceDir::new(root, name);
             let scans = DatasetScans::new(dir.clone(), frames, true)?;
             let truth = GroundTruth::of_dataset(&dir, scans.frames())?;
-            drive(config, name, &scans, &truth, thresholds, progress)
+            drive(config, name, systems, &scans, &truth, thresholds, progress)
         }
         source => {
             let trajectory = Trajectory::load(&trajectory_source(source), name)?;
@@ -200,7 +222,7 @@ fn drive_sequence(
             options.frames = frames;
             let scans = SimulatedScans::new(&trajectory, &options)?;
             let truth = scans.ground_truth();
-            drive(config, name, &scans, truth, thresholds, progress)
+            drive(config, name, systems, &scans, truth, thresholds, progress)
         }
     }
 }
@@ -212,13 +234,14 @@ type ScanMessage = (usize, Arc<LabelledScan>);
 struct Finished {
     system: System,
     run: SlamRun,
-    threshold: f32,
+    loop_closure: LoopClosureConfig,
 }
 
-/// Produces the scans on this thread and drives each system on a thread of its own.
+/// Produces the scans on this thread and drives each of `systems` on a thread of its own.
 fn drive<S: ScanSource + Sync>(
     config: &ReproduceConfig,
     name: &str,
+    systems: &[System],
     scans: &S,
     truth: &GroundTruth,
     thresholds: Thresholds,
@@ -229,7 +252,7 @@ fn drive<S: ScanSource + Sync>(
     let finished = std::thread::scope(|scope| -> anyhow::Result<Vec<Finished>> {
         let mut senders = Vec::new();
         let mut workers = Vec::new();
-        for system in System::ALL {
+        for &system in systems {
             let (sender, receiver) = std::sync::mpsc::sync_channel::<ScanMessage>(PREFETCH);
             senders.push(sender);
             workers.push(scope.spawn(move || {
@@ -275,10 +298,11 @@ fn drive<S: ScanSource + Sync>(
                 frames: f.run.result.frames.len(),
                 loops: f.run.result.loops.len(),
                 false_loops: ate.false_loops(FALSE_LOOP_M),
-                score_threshold: f.threshold,
+                score_threshold: f.loop_closure.score_threshold,
                 ate_odometry: rmse(ate.odometry)?,
                 ate_loop_closure: rmse(ate.optimized)?,
                 scans_per_second: f.run.scans_per_second(),
+                loop_closure: Some(recorded(&f.loop_closure)?),
             })
         })
         .collect()
@@ -293,30 +317,27 @@ fn run_system(
 ) -> anyhow::Result<Finished> {
     let semantic =
         || ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default());
-    let (mut scorer, policy, threshold): (Box<dyn LoopScorer>, ClassPolicy, f32) = match system {
+    let (mut scorer, policy): (Box<dyn LoopScorer>, ClassPolicy) = match system {
         System::IscLoam => (
             Box::new(DescriptorScorer::new(ScanContextConfig::intensity())),
             ClassPolicy::geometric(),
-            DescriptorScorer::SCORE_THRESHOLD,
         ),
         System::Ours => {
             let stem = model_stem(config, OURS);
             let scorer = GraphScorer::<CpuBackend>::load(ModelKind::Slc, &stem, config.seed)
                 .with_context(|| format!("loading {}", stem.display()))?;
-            (Box::new(scorer), semantic()?, thresholds.ours)
+            (Box::new(scorer), semantic()?)
         }
         System::Vsg => {
             let stem = model_stem(config, VSG_NETWORK);
             let scorer =
                 VsgScorer::<CpuBackend>::load(&stem, VsgConfig::semantic_kitti(), config.seed)
                     .with_context(|| format!("loading {}", stem.display()))?;
-            (Box::new(scorer), semantic()?, thresholds.vsg)
+            (Box::new(scorer), semantic()?)
         }
     };
-    let mut slam = slam_config(config, threshold)?;
-    if system == System::Vsg {
-        vsg_loop_search(&mut slam.loops);
-    }
+    let slam = system_slam_config(config, system, thresholds)?;
+    let loop_closure = slam.loops;
     let run = run_slam_on(
         received.into_iter().map(Ok),
         slam,
@@ -327,8 +348,27 @@ fn run_system(
     Ok(Finished {
         system,
         run,
-        threshold,
+        loop_closure,
     })
+}
+
+/// `system`'s SLAM settings: [`slam_config`] at its detection threshold, and VSG's own
+/// loop search.
+pub fn system_slam_config(
+    config: &ReproduceConfig,
+    system: System,
+    thresholds: Thresholds,
+) -> anyhow::Result<SlamConfig> {
+    let threshold = match system {
+        System::IscLoam => DescriptorScorer::SCORE_THRESHOLD,
+        System::Ours => thresholds.ours,
+        System::Vsg => thresholds.vsg,
+    };
+    let mut slam = slam_config(config, threshold)?;
+    if system == System::Vsg {
+        vsg_loop_search(&mut slam.loops);
+    }
+    Ok(slam)
 }
 
 /// The score the run's model must give each of the top candidates of a query for them to be
@@ -374,6 +414,27 @@ mod tests {
             positive,
             score,
         }
+    }
+
+    #[test]
+    fn every_systems_loop_settings_come_back_from_metrics_json_as_they_went_in() {
+        // A setting JSON cannot hold (VSG's unbounded search radius once was an infinite
+        // float, written as `null`) would fail here instead of driving VSG on every run.
+        let config = ReproduceConfig::quick("unused");
+        let thresholds = Thresholds {
+            ours: 0.093_575_84,
+            vsg: 0.212_882_58,
+        };
+        for system in System::ALL {
+            let settings = system_slam_config(&config, system, thresholds)
+                .unwrap()
+                .loops;
+            assert_eq!(recorded(&settings).unwrap(), settings, "{}", system.id());
+        }
+        let vsg = system_slam_config(&config, System::Vsg, thresholds).unwrap();
+        assert_eq!(vsg.loops.radius_per_travel, None);
+        assert_eq!(vsg.loops.fitness, super::super::vsg_scorer::VSG_FITNESS);
+        assert_eq!(vsg.loops.cooldown_keyframes, 4);
     }
 
     #[test]

@@ -14,7 +14,7 @@ use semgraph::{
     GraphConfig, LabelledScan, SemanticGraph, build_graph, landmark_signature, match_graphs,
     signature_similarity,
 };
-use semreg::LoopScorer;
+use semreg::{FitnessThresholds, LoopScorer};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -42,13 +42,37 @@ pub struct VsgScorer<B: Backend> {
 /// lighter scan's landmarks matched within the revisit radius.
 pub const VSG_SCORE_THRESHOLD: f32 = 0.33;
 
+/// The acceptance of VSG's loop registrations: at least half of the query's features
+/// inliers, as ISC-LOAM's, and a mean residual of at most 0.18 m instead of its 0.1 m.
+///
+/// The registration of a VSG candidate refines a landmark match, and its gate only has to
+/// reject the false ones. On the training sequences 09 and 10 of the full `--kitti` run,
+/// VSG's best candidate above its threshold was verified 196 times, every time a false one
+/// (no training sequence revisits a place within 3 m): the inlier ratio reached at most
+/// 0.42 and the mean residual never went below 0.186 m, so each bound alone rejects all
+/// of them (`cargo run --release -p xtask --example vsg_fitness_survey`). ISC-LOAM's 0.1 m
+/// rejected true revisits where parked cars and foliage had changed.
+pub const VSG_FITNESS: FitnessThresholds = FitnessThresholds {
+    max_mean_residual: 0.18,
+    min_inlier_ratio: 0.5,
+};
+
 /// The loop search VSG is built for: candidates anywhere on the map more than the minimum
 /// travel back (every one ranked, no radius around the drifting pose estimate, no
-/// subsample), the best verified candidate alone deciding.
+/// subsample), the best verified candidate alone deciding, its registration accepted by
+/// [`VSG_FITNESS`].
+///
+/// After a loop, VSG pauses only until the next loop's submap can begin where this one's
+/// ends (twice the submap's keyframes on each side), not the published 40 keyframes: that
+/// pause guards a descriptor's single check against a burst of false loops from one
+/// ambiguous stretch, and every VSG loop has passed two (the landmark match, then the
+/// registration).
 pub fn vsg_loop_search(loops: &mut semreg::LoopClosureConfig) {
-    loops.radius_per_travel = f64::INFINITY;
+    loops.radius_per_travel = None;
     loops.max_candidates = usize::MAX;
     loops.top_k = 1;
+    loops.fitness = VSG_FITNESS;
+    loops.cooldown_keyframes = 2 * loops.submap_keyframes;
 }
 
 impl<B: Backend> VsgScorer<B> {

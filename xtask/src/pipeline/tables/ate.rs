@@ -3,8 +3,10 @@
 //! KITTI, whole sequences, an i7-7700HQ).
 
 use super::super::trajectories::{FALSE_LOOP_M, System, TrajectoryMeasurement};
+use super::super::vsg_scorer::vsg_loop_search;
 use semeval::paper::PaperTable;
 use semeval::table::{Column, Table};
+use semreg::LoopClosureConfig;
 
 /// The speed column.
 const SPEED: &str = "scans/s";
@@ -64,19 +66,30 @@ pub fn loop_closure_table(measured: &[TrajectoryMeasurement], paper: &PaperTable
             format!("{s} {}", counts.join(" / "))
         })
         .collect();
+    let published = LoopClosureConfig::default();
+    let mut vsg = published;
+    vsg_loop_search(&mut vsg);
     t.push_note(format!(
         "Loops accepted (ISC-LOAM-like / ours / VSG), with those whose frames are more than \
          {FALSE_LOOP_M} m apart in the ground truth (false): {}. Ours detects with the \
          paper's model trained by this run (its top 3 candidates at {} or more: the threshold \
          of its max F1 on the validation sequence, at most the published 0.999); ISC with \
          Intensity Scan Context (similarity {} or more); VSG among every keyframe more than \
-         20 m of travel back (its best candidate at {} or more: the threshold of its max F1 \
+         {} m of travel back (its best candidate at {} or more: the threshold of its max F1 \
          on the validation sequence's true revisits), the registration started from its \
-         match; all verify a candidate by the same registration and fitness test.",
+         match. All verify a candidate by the same registration, which must leave at least \
+         {:.0}% of the query's features inliers and a mean residual of at most {} m ({} m for \
+         VSG); after a loop, a system queries no keyframe for the next {} ({} for VSG).",
         loops.join(", "),
         threshold(measured, System::Ours),
         threshold(measured, System::IscLoam),
+        vsg.min_travel,
         threshold(measured, System::Vsg),
+        published.fitness.min_inlier_ratio * 100.0,
+        published.fitness.max_mean_residual,
+        vsg.fitness.max_mean_residual,
+        published.cooldown_keyframes,
+        vsg.cooldown_keyframes,
     ));
     t
 }
