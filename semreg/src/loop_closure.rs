@@ -106,8 +106,8 @@ pub struct LoopConstraint {
 }
 
 /// Candidate keyframes for `query`: more than `min_travel` back along the trajectory and
-/// within `radius_per_travel` of the distance travelled since (when set), a seeded random subset of at
-/// most `max_candidates`, ascending.
+/// (when `radius_per_travel` is set) within that fraction of the distance travelled since,
+/// a seeded random subset of at most `max_candidates`, ascending.
 ///
 /// `positions` and `travelled` (cumulative path length) hold one entry per keyframe up to
 /// and including `query`.
