@@ -26,7 +26,7 @@ fn training(c: &mut Criterion) {
         group.bench_function(format!("{name}_two_steps_of_128_pairs"), |b| {
             b.iter(|| {
                 let trained = train::<Train>(&run, &device, &mut |_| {}).unwrap();
-                black_box(trained.final_loss())
+                black_box(trained.history.final_loss())
             })
         });
     }

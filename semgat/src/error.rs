@@ -125,6 +125,9 @@ pub enum Error {
     /// An input does not fit the model (wrong layout, missing descriptor, ...).
     #[error("invalid input: {0}")]
     Input(String),
+    /// The device asked for cannot run (see [`crate::Device`]).
+    #[error("device: {0}")]
+    Device(String),
     /// The backend could not read a tensor back (or its values were not floats).
     #[error("a tensor could not be read from the backend: {0}")]
     TensorRead(String),

@@ -6,7 +6,7 @@ use crate::data::GraphBatch;
 use crate::encoder::Encoder;
 use crate::host::to_host;
 use crate::model::{Model, ModelConfig, ModelKind};
-use crate::{Error, Result};
+use crate::{BackendJob, Device, Error, Result};
 use burn::prelude::*;
 use semgraph::graph_file::GraphFile;
 use semgraph::{InputConfig, ModelInput};
@@ -205,22 +205,38 @@ pub fn load_checkpoint<B: Backend>(
     }
 }
 
-/// `cargo xtask score`: scores every pair of `pairs` with the checkpoint and writes
-/// `{"scores": [...], "graph_vectors_1": [[...]], "graph_vectors_2": [[...]]}` to `out`
-/// (atomically), in pair order. Runs on the CPU backend.
+/// `cargo xtask score`: scores every pair of `pairs` with the checkpoint on `device` and
+/// writes `{"scores": [...], "graph_vectors_1": [[...]], "graph_vectors_2": [[...]]}` to `out`
+/// (atomically), in pair order.
 ///
 /// # Errors
-/// Any error reading the checkpoint or the pairs, or writing `out`.
+/// Any error reading the checkpoint or the pairs, or writing `out`; [`Error::Device`] when
+/// `device` cannot run.
 pub fn score_pairs_file(
     kind: ModelKind,
     checkpoint: &Path,
     pairs: &Path,
     out: &Path,
+    device: Device,
 ) -> Result<PairScores> {
-    let device = Default::default();
-    let (model, config) = load_checkpoint::<CpuBackend>(kind, checkpoint, &device)?;
-    let inputs = read_pairs(pairs, &config.encoder.input_config())?;
-    let scores = score_pairs(&model, &config, &inputs, 64, &device)?;
+    struct Job<'a> {
+        kind: ModelKind,
+        checkpoint: &'a Path,
+        pairs: &'a Path,
+    }
+    impl BackendJob for Job<'_> {
+        type Output = Result<PairScores>;
+        fn run<B: Backend>(self, device: &B::Device) -> Result<PairScores> {
+            let (model, config) = load_checkpoint::<B>(self.kind, self.checkpoint, device)?;
+            let inputs = read_pairs(self.pairs, &config.encoder.input_config())?;
+            score_pairs(&model, &config, &inputs, 64, device)
+        }
+    }
+    let scores = device.run(Job {
+        kind,
+        checkpoint,
+        pairs,
+    })??;
     let json = serde_json::to_string(&scores).map_err(|e| Error::Json {
         path: out.to_path_buf(),
         reason: e.to_string(),

@@ -4,11 +4,15 @@
 //! get one rayon thread and one matmul thread, and the memory row gets a process of its own
 //! whose peak resident set is the figure. The workloads are fixed and seeded
 //! ([`rows`]); each is run once untimed, then timed a few times, and the median is kept.
+//! With `--device wgpu`, the rows that run a network (training, encoding) are measured on
+//! wgpu, and only they.
 
 mod rows;
 
+use crate::device_arg::DeviceArg;
 use crate::progress::bar;
 use anyhow::{Context, bail};
+use semgat::Device;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::process::Command;
@@ -23,6 +27,9 @@ pub struct Args {
     /// comparable with the targets.
     #[arg(long)]
     quick: bool,
+    /// Where the training and encoding rows run.
+    #[command(flatten)]
+    device: DeviceArg,
 }
 
 /// Flags of the hidden `cargo xtask bench-row`, run by `bench` in a child process.
@@ -34,6 +41,8 @@ pub struct RowArgs {
     /// Tiny workloads.
     #[arg(long)]
     quick: bool,
+    #[command(flatten)]
+    device: DeviceArg,
 }
 
 /// The figures, one workload each.
@@ -63,6 +72,8 @@ struct Spec {
     figure: &'static str,
     unit: &'static str,
     one_thread: bool,
+    /// Whether the row runs a network, on the device of `--device`.
+    on_device: bool,
     /// The acceptance target and the aim; higher is better unless `lower_is_better`.
     target: f64,
     aim: Option<f64>,
@@ -76,6 +87,7 @@ const SPECS: [Spec; 7] = [
         figure: "training, batch 128, AdamW step included",
         unit: "pairs/s",
         one_thread: false,
+        on_device: true,
         target: 500.0,
         aim: Some(1_000.0),
         lower_is_better: false,
@@ -86,6 +98,7 @@ const SPECS: [Spec; 7] = [
         figure: "encoding, batch 64, 50 nodes",
         unit: "graphs/s",
         one_thread: true,
+        on_device: true,
         target: 2_000.0,
         aim: Some(4_000.0),
         lower_is_better: false,
@@ -96,6 +109,7 @@ const SPECS: [Spec; 7] = [
         figure: "cached comparisons, 1 query vs 65,536",
         unit: "pairs/s",
         one_thread: true,
+        on_device: false,
         target: 10e6,
         aim: Some(20e6),
         lower_is_better: false,
@@ -106,6 +120,7 @@ const SPECS: [Spec; 7] = [
         figure: "build_graph, 120k-point labelled scan",
         unit: "ms",
         one_thread: true,
+        on_device: false,
         target: 10.0,
         aim: Some(5.0),
         lower_is_better: true,
@@ -116,6 +131,7 @@ const SPECS: [Spec; 7] = [
         figure: "HDL-64E scans simulated",
         unit: "scans/s",
         one_thread: true,
+        on_device: false,
         target: 15.0,
         aim: Some(25.0),
         lower_is_better: false,
@@ -126,6 +142,7 @@ const SPECS: [Spec; 7] = [
         figure: "VSG query vs 4,500 stored, 25 verified",
         unit: "ms",
         one_thread: true,
+        on_device: false,
         target: 10.0,
         aim: Some(5.0),
         lower_is_better: true,
@@ -136,6 +153,7 @@ const SPECS: [Spec; 7] = [
         figure: "peak memory, training with 36k pairs",
         unit: "bytes",
         one_thread: false,
+        on_device: false,
         target: 2e9,
         aim: None,
         lower_is_better: true,
@@ -165,12 +183,17 @@ struct Figure {
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let device = args.device.checked()?;
     let exe = std::env::current_exe().context("locating the xtask binary")?;
-    let progress = bar(SPECS.len(), "bench");
-    let mut figures = Vec::with_capacity(SPECS.len());
-    for spec in &SPECS {
+    let specs: Vec<&Spec> = SPECS
+        .iter()
+        .filter(|s| device == Device::Cpu || s.on_device)
+        .collect();
+    let progress = bar(specs.len(), "bench");
+    let mut figures = Vec::with_capacity(specs.len());
+    for spec in specs {
         progress.set_message(spec.key);
-        let measured = measure_in_child(&exe, spec, args.quick)
+        let measured = measure_in_child(&exe, spec, args.quick, device)
             .with_context(|| format!("measuring {}", spec.key))?;
         let meets_target = if spec.lower_is_better {
             measured.value <= spec.target
@@ -191,7 +214,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         progress.inc(1);
     }
     progress.finish_and_clear();
-    let machine = Machine::this();
+    let machine = Machine::this(device)?;
     print_table(&figures, &machine, args.quick);
     if let Some(out) = &args.out {
         let json = report_json(&figures, &machine, args.quick)?;
@@ -205,7 +228,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// Runs the hidden `bench-row`: measures one figure and prints it as JSON.
 pub fn run_row(args: RowArgs) -> anyhow::Result<()> {
-    let value = rows::measure(args.row, args.quick)?;
+    let value = rows::measure(args.row, args.quick, args.device.device)?;
     let measured = Measured {
         value,
         threads: rayon::current_num_threads(),
@@ -214,12 +237,17 @@ pub fn run_row(args: RowArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn measure_in_child(exe: &std::path::Path, spec: &Spec, quick: bool) -> anyhow::Result<Measured> {
+fn measure_in_child(
+    exe: &std::path::Path,
+    spec: &Spec,
+    quick: bool,
+    device: Device,
+) -> anyhow::Result<Measured> {
     let mut command = Command::new(exe);
     let name = clap::ValueEnum::to_possible_value(&spec.row)
         .map(|v| v.get_name().to_string())
         .context("row name")?;
-    command.args(["bench-row", "--row", &name]);
+    command.args(["bench-row", "--row", &name, "--device", device.name()]);
     if quick {
         command.arg("--quick");
     }
@@ -241,14 +269,15 @@ fn measure_in_child(exe: &std::path::Path, spec: &Spec, quick: bool) -> anyhow::
     serde_json::from_str(line).with_context(|| format!("child printed `{line}`"))
 }
 
-/// Threads and CPU of this machine.
+/// Threads and CPU of this machine, and the device of the network rows.
 struct Machine {
     threads: usize,
     cpu_model: String,
+    device: String,
 }
 
 impl Machine {
-    fn this() -> Machine {
+    fn this(device: Device) -> anyhow::Result<Machine> {
         let cpu_model = std::fs::read_to_string("/proc/cpuinfo")
             .ok()
             .and_then(|info| {
@@ -258,10 +287,11 @@ impl Machine {
                     .map(|(_, name)| name.trim().to_string())
             })
             .unwrap_or_else(|| "unknown (no model name in /proc/cpuinfo)".into());
-        Machine {
+        Ok(Machine {
             threads: std::thread::available_parallelism().map_or(1, usize::from),
             cpu_model,
-        }
+            device: device.describe()?,
+        })
     }
 }
 
@@ -277,6 +307,7 @@ fn report_json(
     }
     json.insert("threads".into(), machine.threads.into());
     json.insert("cpu_model".into(), machine.cpu_model.clone().into());
+    json.insert("device".into(), machine.device.clone().into());
     json.insert("quick".into(), quick.into());
     json.insert("optimised".into(), (!cfg!(debug_assertions)).into());
     json.insert("rows".into(), serde_json::to_value(figures)?);
@@ -305,9 +336,10 @@ fn human(x: f64) -> String {
 
 fn print_table(figures: &[Figure], machine: &Machine, quick: bool) {
     println!(
-        "semloop bench on {} ({} threads){}",
+        "semloop bench on {} ({} threads), networks on {}{}",
         machine.cpu_model,
         machine.threads,
+        machine.device,
         if quick {
             ", QUICK workloads: not comparable with the targets"
         } else {

@@ -2,6 +2,7 @@
 //! the library crates.
 
 mod bench;
+mod device_arg;
 mod evaluate;
 mod flag_values;
 mod graphs;

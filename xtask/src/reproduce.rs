@@ -1,12 +1,13 @@
 //! `cargo xtask reproduce`: every place-recognition table of the paper, measured.
 
+use crate::device_arg::DeviceArg;
 use crate::flag_values::{at_least_one, at_least_two, node_count};
 use crate::progress::StageBars;
 use anyhow::Context;
-use burn::backend::Autodiff;
-use semgat::{CpuBackend, ModelKind};
+use burn::tensor::backend::AutodiffBackend;
+use semgat::{AutodiffJob, ModelKind};
 use std::path::PathBuf;
-use xtask::pipeline::{DataSource, ReproduceConfig, reproduce, shared_released};
+use xtask::pipeline::{DataSource, ReproduceConfig, Reproduction, reproduce, shared_released};
 
 /// Flags of `cargo xtask reproduce`.
 #[derive(clap::Args)]
@@ -69,10 +70,28 @@ pub struct Args {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
+    /// Where the models are trained (scoring runs on the CPU).
+    #[command(flatten)]
+    device: DeviceArg,
+}
+
+/// The run on the training device's backend.
+struct Job<'a> {
+    config: &'a ReproduceConfig,
+    bars: &'a StageBars,
+}
+
+impl AutodiffJob for Job<'_> {
+    type Output = anyhow::Result<Reproduction>;
+
+    fn run<B: AutodiffBackend>(self, device: &B::Device) -> Self::Output {
+        reproduce::<B>(self.config, device, &|s, d, t| self.bars.update(s, d, t))
+    }
 }
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let device = args.device.checked()?;
     let source = match (&args.dataset, &args.kitti) {
         (Some(root), _) => DataSource::Dataset {
             root: root.clone(),
@@ -149,9 +168,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .collect();
     }
     let bars = StageBars::default();
-    let done = reproduce::<Autodiff<CpuBackend>>(&config, &Default::default(), &|s, d, t| {
-        bars.update(s, d, t)
-    });
+    let done = device.train(Job {
+        config: &config,
+        bars: &bars,
+    })?;
     bars.finish();
     let done = done?;
     if let Some(t) = done.tables.first() {

@@ -1,5 +1,6 @@
 //! `cargo xtask score`: score graph pairs with a checkpoint of a published model.
 
+use crate::device_arg::DeviceArg;
 use crate::model_arg::ModelArg;
 use anyhow::Context;
 use std::path::PathBuf;
@@ -19,13 +20,16 @@ pub struct Args {
     /// Output JSON: `{"scores", "graph_vectors_1", "graph_vectors_2"}` in pair order.
     #[arg(long)]
     out: PathBuf,
+    #[command(flatten)]
+    device: DeviceArg,
 }
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let scores =
-        semgat::score_pairs_file(args.model.kind(), &args.checkpoint, &args.pairs, &args.out)
-            .with_context(|| format!("scoring {}", args.pairs.display()))?;
+    let device = args.device.checked()?;
+    let (kind, checkpoint) = (args.model.kind(), &args.checkpoint);
+    let scores = semgat::score_pairs_file(kind, checkpoint, &args.pairs, &args.out, device)
+        .with_context(|| format!("scoring {}", args.pairs.display()))?;
     eprintln!(
         "scored {} pairs -> {}",
         scores.scores.len(),

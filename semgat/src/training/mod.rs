@@ -40,7 +40,7 @@ pub use draw::draw_pair;
 pub use loss::binary_cross_entropy;
 pub use pairs::{GraphPair, GraphPairs};
 pub use progress::{BestEpoch, EpochReport, Progress, StepReport};
-pub use run::{Run, Trained, train};
+pub use run::{History, Run, Trained, train, train_on};
 pub use seeds::step_seed;
 pub use state::RunFolder;
 pub use validation::{Validation, ValidationMetric, ValidationSet, validation_scores};

@@ -8,7 +8,7 @@ use super::state::{RunFolder, RunState};
 use super::validation::{ValidationSet, validation_scores};
 use crate::data::Geometry;
 use crate::model::{Model, ModelConfig};
-use crate::{Error, Result};
+use crate::{AutodiffJob, Device, Error, Result};
 use burn::module::AutodiffModule;
 use burn::tensor::backend::AutodiffBackend;
 use std::time::Instant;
@@ -69,13 +69,20 @@ pub struct Trained<B: AutodiffBackend> {
     pub model: Model<B>,
     /// The model of the best epoch (the last epoch's without validation).
     pub best_model: Model<B>,
+    /// The epochs and the best of them.
+    pub history: History,
+}
+
+/// What a training run went through, whatever backend ran it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct History {
     /// The best epoch, when validated.
     pub best: Option<BestEpoch>,
     /// One report per epoch (a resumed run's earlier epochs included).
     pub epochs: Vec<EpochReport>,
 }
 
-impl<B: AutodiffBackend> Trained<B> {
+impl History {
     /// Mean binary cross-entropy of the last epoch.
     pub fn final_loss(&self) -> f64 {
         self.epochs.last().map_or(f64::NAN, |e| e.mean_loss)
@@ -161,9 +168,34 @@ pub fn train<B: AutodiffBackend>(
     Ok(Trained {
         best_model: session.best_model.unwrap_or_else(|| session.model.clone()),
         model: session.model,
-        best: session.best,
-        epochs: session.history,
+        history: History {
+            best: session.best,
+            epochs: session.history,
+        },
     })
+}
+
+/// [`train`] on the backend of `device`, for callers that do not name one: the models are
+/// in the run's folder (its `best/`), the history is returned.
+///
+/// # Errors
+/// The errors of [`train`], and [`Error::Device`] when `device` cannot run.
+pub fn train_on(
+    run: &Run<'_>,
+    device: Device,
+    observer: &mut dyn FnMut(&Progress),
+) -> Result<History> {
+    struct Job<'r, 'a, 'o> {
+        run: &'r Run<'a>,
+        observer: &'o mut dyn FnMut(&Progress),
+    }
+    impl AutodiffJob for Job<'_, '_, '_> {
+        type Output = Result<History>;
+        fn run<B: AutodiffBackend>(self, device: &B::Device) -> Result<History> {
+            train::<B>(self.run, device, self.observer).map(|t| t.history)
+        }
+    }
+    device.train(Job { run, observer })?
 }
 
 /// Checks that `set` has pairs and that its graphs fit `config`: every node class has its

@@ -1,11 +1,11 @@
 //! The host kernel of cached comparisons against the exact pairwise formula
 //! (`Comparator::forward`), on random weights and on the released checkpoints.
 
-use crate::common::reference;
+use crate::common::{RELEASED, reference};
 use burn::prelude::*;
 use burn::tensor::Distribution;
 use semgat::inference::{load_checkpoint, read_pairs};
-use semgat::{Comparator, ComparatorConfig, CpuBackend, ModelKind, score_pairs};
+use semgat::{Comparator, ComparatorConfig, CpuBackend, score_pairs};
 use serde_json::Value;
 
 /// The bound on |cached - exact| in score that this file checks (see BENCHMARKS.md).
@@ -164,18 +164,7 @@ fn host_kernel_matches_the_exact_formula_on_random_weights() {
 #[test]
 fn host_kernel_matches_the_exact_formula_on_the_released_checkpoints() {
     let device = Default::default();
-    for (kind, checkpoint, vectors) in [
-        (
-            ModelKind::Slc,
-            "checkpoints/slc_fusion_best.pth",
-            "vectors/slc_fusion_pairs.json",
-        ),
-        (
-            ModelKind::Sgpr,
-            "checkpoints/sgpr_model.pth",
-            "vectors/sgpr_pairs.json",
-        ),
-    ] {
+    for (kind, checkpoint, vectors) in RELEASED {
         let (Some(ckpt), Some(file)) = (reference(checkpoint), reference(vectors)) else {
             return;
         };

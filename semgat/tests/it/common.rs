@@ -12,6 +12,21 @@ pub fn reference(rel: &str) -> Option<PathBuf> {
     shared().map(|s| s.join("reference").join(rel))
 }
 
+/// The released checkpoints and the pairs the published code scored with each, under
+/// `shared/reference/`.
+pub const RELEASED: [(semgat::ModelKind, &str, &str); 2] = [
+    (
+        semgat::ModelKind::Slc,
+        "checkpoints/slc_fusion_best.pth",
+        "vectors/slc_fusion_pairs.json",
+    ),
+    (
+        semgat::ModelKind::Sgpr,
+        "checkpoints/sgpr_model.pth",
+        "vectors/sgpr_pairs.json",
+    ),
+];
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use semgraph::ModelInput;

@@ -21,17 +21,18 @@ use semgat::{
 use semgraph::ModelInput;
 
 type Train = Autodiff<CpuBackend>;
-type Gradients = Vec<(String, Option<Vec<f64>>)>;
+/// Every float parameter's gradient (in float64) by path; `None` where it has none.
+pub type Gradients = Vec<(String, Option<Vec<f64>>)>;
 
 /// Every float parameter's gradient, by path.
-struct Collect<'a> {
-    grads: &'a <Train as AutodiffBackend>::Gradients,
+struct Collect<'a, B: AutodiffBackend> {
+    grads: &'a B::Gradients,
     path: Vec<String>,
     out: Gradients,
 }
 
-impl ModuleVisitor<Train> for Collect<'_> {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<Train, D>>) {
+impl<B: AutodiffBackend> ModuleVisitor<B> for Collect<'_, B> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<B, D>>) {
         let grad = param.grad(self.grads).map(|g| {
             g.into_data()
                 .convert::<f64>()
@@ -50,15 +51,16 @@ impl ModuleVisitor<Train> for Collect<'_> {
     }
 }
 
-/// A batch of pairs: the first graphs, the second graphs, the labels.
-struct Pairs<'a> {
+/// A batch of pairs: the first graphs, the second graphs (labelled 0, 1, 0, ...).
+pub struct Pairs<'a> {
     first: Vec<&'a ModelInput>,
     second: Vec<&'a ModelInput>,
 }
 
-/// The loss of one batch and every parameter's gradient, with the inputs in `dtype`.
-fn loss_and_grads(
-    model: &Model<Train>,
+/// The loss of one batch and every parameter's gradient, with the inputs in `dtype`, on
+/// the backend of `model` (its default device).
+pub fn loss_and_grads<B: AutodiffBackend>(
+    model: &Model<B>,
     config: &ModelConfig,
     pairs: &Pairs<'_>,
     kernels: Kernels,
@@ -67,7 +69,7 @@ fn loss_and_grads(
 ) -> (f64, Gradients) {
     let device = Default::default();
     let batch = |graphs: &[&ModelInput]| {
-        let g = GraphBatch::<Train>::new(graphs, config.encoder.geometry, &device).unwrap();
+        let g = GraphBatch::<B>::new(graphs, config.encoder.geometry, &device).unwrap();
         GraphBatch {
             geometry: g.geometry.map(|t| t.cast(dtype)),
             centroid: g.centroid.cast(dtype),
@@ -77,9 +79,8 @@ fn loss_and_grads(
     let (g1, g2) = (batch(&pairs.first), batch(&pairs.second));
     let labels: Vec<f32> = (0..pairs.first.len()).map(|i| (i % 2) as f32).collect();
     let (scores, _, _) = model.forward_with(&g1, &g2, kernels, seed);
-    let targets =
-        Tensor::<Train, 1>::from_data(TensorData::new(labels, [pairs.first.len()]), &device)
-            .cast(dtype);
+    let targets = Tensor::<B, 1>::from_data(TensorData::new(labels, [pairs.first.len()]), &device)
+        .cast(dtype);
     let loss = binary_cross_entropy(scores, targets);
     let value: f64 = loss.clone().into_scalar().elem();
     let grads = loss.backward();
@@ -98,7 +99,7 @@ fn norm(v: impl Iterator<Item = f64>) -> f64 {
 
 /// The largest relative error (in norm) of `got` against `want` over the parameters, and
 /// where it is.
-fn worst(got: &Gradients, want: &Gradients) -> (f64, String) {
+pub fn worst(got: &Gradients, want: &Gradients) -> (f64, String) {
     let mut worst = (0.0, String::new());
     for ((path, g), (_, w)) in got.iter().zip(want) {
         let (Some(g), Some(w)) = (g, w) else {
@@ -166,7 +167,12 @@ fn check(
     );
 }
 
-fn random_pairs(config: &ModelConfig, seed: u64, count: usize) -> Vec<(ModelInput, ModelInput)> {
+/// `count` pairs of random graphs that fit `config`.
+pub fn random_pairs(
+    config: &ModelConfig,
+    seed: u64,
+    count: usize,
+) -> Vec<(ModelInput, ModelInput)> {
     let mut r = rng(seed);
     let n = config.encoder.node_num;
     (0..count)
@@ -179,7 +185,8 @@ fn random_pairs(config: &ModelConfig, seed: u64, count: usize) -> Vec<(ModelInpu
         .collect()
 }
 
-fn pairs(list: &[(ModelInput, ModelInput)]) -> Pairs<'_> {
+/// The pairs of `list` as a batch.
+pub fn pairs(list: &[(ModelInput, ModelInput)]) -> Pairs<'_> {
     Pairs {
         first: list.iter().map(|p| &p.0).collect(),
         second: list.iter().map(|p| &p.1).collect(),

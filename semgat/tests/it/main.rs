@@ -8,3 +8,5 @@ mod parity;
 mod training;
 mod variants;
 mod vsg;
+#[cfg(feature = "wgpu")]
+mod wgpu;

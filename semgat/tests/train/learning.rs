@@ -43,7 +43,7 @@ fn training_beats_chance_on_held_out_places() {
         &validation_scores(&untrained_model, &model, &validation_pairs, 1, &device).unwrap(),
         &labels,
     );
-    let best = trained.best.expect("validated every epoch");
+    let best = trained.history.best.expect("validated every epoch");
     eprintln!(
         "held-out max F1 {:.3} (epoch {}), chance {chance:.3}, untrained {untrained:.3}; \
          per epoch (loss, max F1): {per_epoch:.3?}",
@@ -58,6 +58,6 @@ fn training_beats_chance_on_held_out_places() {
         best.validation.max_f1 > untrained + 0.1,
         "untrained {untrained}"
     );
-    let (first_loss, last_loss) = (per_epoch[0].0, trained.final_loss());
+    let (first_loss, last_loss) = (per_epoch[0].0, trained.history.final_loss());
     assert!(last_loss < first_loss, "loss {first_loss} -> {last_loss}");
 }

@@ -81,7 +81,7 @@ fn trains_one_epoch(model: &ModelConfig, set: &GraphPairs) {
     let device = Default::default();
     let init = model.init::<Train>(&device);
     let trained = train::<Train>(&Run::new(model, &settings, set), &device, &mut |_| {}).unwrap();
-    assert!(trained.final_loss().is_finite());
+    assert!(trained.history.final_loss().is_finite());
     assert_ne!(weights(&init), weights(&trained.model), "the weights moved");
 }
 

@@ -50,9 +50,9 @@ fn a_resumed_run_ends_with_the_weights_of_an_uninterrupted_one() {
 
     assert_eq!(weights(&whole.model), weights(&resumed.model));
     assert_eq!(weights(&whole.best_model), weights(&resumed.best_model));
-    assert_eq!(whole.best, resumed.best);
+    assert_eq!(whole.history.best, resumed.history.best);
     let losses = |t: &semgat::training::Trained<Train>| -> Vec<(f64, Option<f64>)> {
-        let e = t.epochs.iter();
+        let e = t.history.epochs.iter();
         e.map(|e| (e.mean_loss, e.validation.map(|v| v.max_f1)))
             .collect()
     };

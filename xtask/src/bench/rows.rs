@@ -2,22 +2,23 @@
 
 use super::Row;
 use anyhow::Context;
-use burn::backend::Autodiff;
 use burn::prelude::*;
-use semgat::training::{GraphPairs, Run, TrainingConfig};
+use semgat::training::{GraphPairs, Run, TrainingConfig, train_on};
 use semgat::vsg::VsgIndex;
-use semgat::{CpuBackend, ModelConfig};
+use semgat::{BackendJob, CpuBackend, Device, ModelConfig};
+use semgraph::ModelInput;
 use semgraph::synthetic::{random_inputs, suburban_scan};
 use semgraph::{GraphConfig, build_graph};
 use semsim::{LidarConfig, Trajectory, World, WorldConfig, simulate_scan};
 use std::hint::black_box;
 use std::time::Instant;
 
-/// Measures one figure (in its unit: per second, milliseconds or bytes).
-pub fn measure(row: Row, quick: bool) -> anyhow::Result<f64> {
+/// Measures one figure (in its unit: per second, milliseconds or bytes); training and
+/// encoding on `device`.
+pub fn measure(row: Row, quick: bool, device: Device) -> anyhow::Result<f64> {
     match row {
-        Row::Train => train_pairs_per_s(quick),
-        Row::Encode => encode_graphs_per_s(quick),
+        Row::Train => train_pairs_per_s(quick, device),
+        Row::Encode => encode_graphs_per_s(quick, device),
         Row::Compare => compare_per_s(quick),
         Row::GraphBuild => graph_build_ms(quick),
         Row::Simulate => sim_scans_per_s(quick),
@@ -63,11 +64,11 @@ const TRAIN_GRAPH_NODES: usize = 60;
 
 /// One epoch of the recipe's entry point over `pairs` in batches of `batch` (node
 /// subsampling and augmentation redrawn, AdamW step included), the paper's model.
-fn train_epoch(pairs: &GraphPairs, batch: usize) -> anyhow::Result<()> {
+fn train_epoch(pairs: &GraphPairs, batch: usize, device: Device) -> anyhow::Result<()> {
     let config = ModelConfig::paper();
     let training = TrainingConfig::new().with_epochs(1).with_batch_size(batch);
     let run = Run::new(&config, &training, pairs);
-    semgat::training::train::<Autodiff<CpuBackend>>(&run, &Default::default(), &mut |_| {})?;
+    train_on(&run, device, &mut |_| {})?;
     Ok(())
 }
 
@@ -76,10 +77,10 @@ fn train_workload(batch: usize, steps: usize, seed: u64) -> GraphPairs {
     GraphPairs::random(batch * steps, 2 * batch * steps, TRAIN_GRAPH_NODES, seed)
 }
 
-fn train_pairs_per_s(quick: bool) -> anyhow::Result<f64> {
+fn train_pairs_per_s(quick: bool, device: Device) -> anyhow::Result<f64> {
     let (batch, steps, reps) = if quick { (4, 1, 1) } else { (128, 4, 2) };
     let pairs = train_workload(batch, steps, 1);
-    let seconds = median_seconds(reps, || train_epoch(&pairs, batch))?;
+    let seconds = median_seconds(reps, || train_epoch(&pairs, batch, device))?;
     Ok(pairs.len() as f64 / seconds)
 }
 
@@ -94,7 +95,7 @@ fn train_peak_rss_bytes(quick: bool) -> anyhow::Result<f64> {
         (36_000, 5_000, 128, 2)
     };
     let held = GraphPairs::random(count, graphs, TRAIN_GRAPH_NODES, 2);
-    train_epoch(&train_workload(batch, steps, 3), batch)?;
+    train_epoch(&train_workload(batch, steps, 3), batch, Device::Cpu)?;
     black_box(&held);
     peak_rss_bytes()
 }
@@ -111,21 +112,32 @@ fn peak_rss_bytes() -> anyhow::Result<f64> {
     Ok(kib * 1024.0)
 }
 
-fn encode_graphs_per_s(quick: bool) -> anyhow::Result<f64> {
+fn encode_graphs_per_s(quick: bool, device: Device) -> anyhow::Result<f64> {
+    /// The paper's untrained model encoding `inputs`, `reps` times after one untimed run.
+    struct Encode {
+        inputs: Vec<ModelInput>,
+        reps: usize,
+    }
+    impl BackendJob for Encode {
+        type Output = anyhow::Result<f64>;
+        fn run<B: Backend>(self, device: &B::Device) -> anyhow::Result<f64> {
+            let config = ModelConfig::paper();
+            let model = config.init::<B>(device);
+            let batch = self.inputs.len();
+            median_seconds(self.reps, || {
+                black_box(
+                    model
+                        .encoder
+                        .encode(&self.inputs, &config.encoder, batch, device)?,
+                );
+                Ok(())
+            })
+        }
+    }
     let (batch, reps) = if quick { (4, 1) } else { (64, 15) };
-    let device = Default::default();
-    let config = ModelConfig::paper();
-    let model = config.init::<CpuBackend>(&device);
-    let n = config.encoder.node_num;
+    let n = ModelConfig::paper().encoder.node_num;
     let inputs = random_inputs(batch, n, n.min(50), 1);
-    let seconds = median_seconds(reps, || {
-        black_box(
-            model
-                .encoder
-                .encode(&inputs, &config.encoder, batch, &device)?,
-        );
-        Ok(())
-    })?;
+    let seconds = device.run(Encode { inputs, reps })??;
     Ok(batch as f64 / seconds)
 }
 

@@ -131,8 +131,8 @@ pub fn train_models<B: AutodiffBackend>(
             serde_json::json!({
                 "training_pairs": sets.training.len(),
                 "validation_pairs": sets.validation.len(),
-                "epochs": trained.epochs,
-                "best": trained.best,
+                "epochs": trained.history.epochs,
+                "best": trained.history.best,
             }),
         )?;
     }

@@ -3,21 +3,18 @@
 mod display;
 mod summary;
 
+use crate::device_arg::DeviceArg;
 use crate::flag_values::sequence_name;
 use crate::pairs::{GenerationArgs, sequence_pairs};
 use anyhow::{Context, bail};
-use burn::backend::Autodiff;
 use display::Shown;
-use semgat::training::{GraphPairs, Recipe, Run, ValidationSet, train};
-use semgat::{CpuBackend, ModelConfig};
+use semgat::ModelConfig;
+use semgat::training::{GraphPairs, Recipe, Run, ValidationSet, train_on};
 use semgraph::dataset::SequenceDir;
 use std::path::PathBuf;
 use std::time::Instant;
 use summary::Summary;
 use xtask::pipeline::validation_metric;
-
-/// The backend training runs on.
-pub(crate) type TrainBackend = Autodiff<CpuBackend>;
 
 /// The recipes, as flags.
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -80,11 +77,14 @@ pub struct Args {
     /// augmentation, dropout).
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    #[command(flatten)]
+    device: DeviceArg,
 }
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
+    let device = args.device.checked()?;
     let recipe = match args.recipe {
         RecipeArg::Paper => Recipe::Paper,
         RecipeArg::Released => Recipe::Released,
@@ -141,11 +141,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })
         .in_folder(&args.out, args.resume);
     let mut shown = Shown::default();
-    let trained = train::<TrainBackend>(&run, &Default::default(), &mut |p| shown.show(p))
+    let history = train_on(&run, device, &mut |p| shown.show(p))
         .with_context(|| format!("training into {}", args.out.display()))?;
     shown.finish();
 
-    let summary = Summary::of(&args, (&run, &validation_set), &trained, source, started)?;
+    let summary = Summary::of(&args, (&run, &validation_set), &history, source, started)?;
     summary.write(&args.out)?;
     println!("{}", summary.line(&args.out));
     Ok(())

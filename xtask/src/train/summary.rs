@@ -1,7 +1,7 @@
 //! `OUT/summary.json`: what a training run did, with the validation set's chance level.
 
-use super::{Args, TrainBackend};
-use semgat::training::{GraphPairs, Run, Trained, TrainingConfig, Validation};
+use super::Args;
+use semgat::training::{GraphPairs, History, Run, TrainingConfig, Validation};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -36,14 +36,14 @@ impl<'a> Summary<'a> {
     pub fn of(
         args: &'a Args,
         (run, validation): (&Run<'a>, &GraphPairs),
-        trained: &Trained<TrainBackend>,
+        history: &History,
         pair_source: String,
         started: Instant,
     ) -> anyhow::Result<Self> {
         let positives = validation.positives();
         let chance = semeval::Chance::of(positives, validation.len() - positives);
         // Each epoch's training time is its pairs over its rate (validation excluded).
-        let training_seconds: f64 = trained
+        let training_seconds: f64 = history
             .epochs
             .iter()
             .map(|e| run.pairs.len() as f64 / e.pairs_per_second)
@@ -63,11 +63,11 @@ impl<'a> Summary<'a> {
                 max_f1: chance.max_f1,
                 average_precision: chance.average_precision,
             },
-            best_epoch: trained.best.map(|b| b.epoch),
-            best_validation: trained.best.map(|b| b.validation),
-            epochs: trained.epochs.len(),
-            final_loss: trained.final_loss(),
-            pairs_per_second: (run.pairs.len() * trained.epochs.len()) as f64 / training_seconds,
+            best_epoch: history.best.map(|b| b.epoch),
+            best_validation: history.best.map(|b| b.validation),
+            epochs: history.epochs.len(),
+            final_loss: history.final_loss(),
+            pairs_per_second: (run.pairs.len() * history.epochs.len()) as f64 / training_seconds,
             seconds: started.elapsed().as_secs_f64(),
         })
     }

@@ -130,6 +130,40 @@ fn reproduce_with_no_epochs_exits_non_zero_and_writes_nothing() {
 }
 
 #[test]
+fn a_device_the_build_lacks_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out_arg = out_dir.display().to_string();
+    let run = |device: &str| {
+        Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args([
+                "reproduce",
+                "--quick",
+                "--device",
+                device,
+                "--out",
+                &out_arg,
+            ])
+            .output()
+            .unwrap()
+    };
+    let unknown = run("tpu");
+    assert!(!unknown.status.success());
+    let err = String::from_utf8_lossy(&unknown.stderr);
+    assert!(err.contains("`tpu` is not a device"), "{err}");
+    if !cfg!(feature = "wgpu") {
+        let out = run("wgpu");
+        assert_eq!(out.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--device wgpu") && err.contains("`wgpu` feature"),
+            "{err}"
+        );
+    }
+    assert!(!out_dir.exists());
+}
+
+#[test]
 fn bench_quick_writes_every_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bench.json");
