@@ -2,6 +2,7 @@
 //! Scan Context / ISC / Semantic Scan Context (on scans), under a pair list or the retrieval
 //! protocol, and write the scores and `metrics.json`.
 
+use crate::device_arg::DeviceArg;
 use crate::model_arg::ModelArg;
 use crate::progress::StageBars;
 use anyhow::{Context, bail};
@@ -91,6 +92,9 @@ pub struct Args {
     /// Worker threads for the descriptors (0: all cores).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
+    /// Where a network (`--checkpoint`) runs.
+    #[command(flatten)]
+    device: DeviceArg,
 }
 
 /// Runs the command.
@@ -175,6 +179,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         target,
         detector,
         poses: sequence.map(|s| s.with_labels_dir("labels")),
+        device: args.device.checked()?,
     };
     let bars = StageBars::default();
     let evaluated = evaluate(&job, &|s, d, t| bars.update(s, d, t));

@@ -1,14 +1,16 @@
 //! `cargo xtask slam`: odometry, loop closure with the paper's network and pose-graph
 //! optimisation of a sequence; trajectories, loops, the g2o graph and the ATE of both.
 
+use crate::device_arg::DeviceArg;
 use crate::flag_values::{at_least_one, unit_interval};
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
 use anyhow::Context;
+use burn::prelude::Backend;
 use clap::ValueEnum;
 use semeval::ScanContextConfig;
-use semgat::ModelKind;
 use semgat::vsg::VsgConfig;
+use semgat::{BackendJob, Device, ModelKind};
 use semgraph::write_folder_atomic;
 use semreg::{LoopScorer, SlamConfig, run_slam};
 use serde_json::json;
@@ -64,6 +66,9 @@ pub struct Args {
     /// Seed of candidate and node sampling.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Where a network scorer runs.
+    #[command(flatten)]
+    device: DeviceArg,
 }
 
 /// Runs the command. The folder's files are written together, or none of them.
@@ -73,7 +78,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let input = reg.input(true)?;
     let frames = input.scans.frames().to_vec();
     let truth = &input.truth;
-    let mut scorer = loop_scorer(args.scorer, args.checkpoint.as_deref(), args.seed)?;
+    let device = args.device.checked()?;
+    let mut scorer = loop_scorer(args.scorer, args.checkpoint.as_deref(), args.seed, device)?;
     let mut config = SlamConfig {
         odometry: reg.odometry_config()?,
         keyframe_every: args.keyframe_every,
@@ -143,13 +149,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The loop scorer of `choice`; a network loads `checkpoint` (default: its released one).
+/// The loop scorer of `choice`; a network loads `checkpoint` (default: its released one)
+/// on `device`.
 fn loop_scorer(
     choice: Scorer,
     checkpoint: Option<&Path>,
     seed: u64,
+    device: Device,
 ) -> anyhow::Result<Box<dyn LoopScorer>> {
-    let (kind, released) = match choice {
+    let network = match choice {
         Scorer::Isc => {
             return Ok(Box::new(DescriptorScorer::new(
                 ScanContextConfig::intensity(),
@@ -164,24 +172,64 @@ fn loop_scorer(
             let Some(checkpoint) = checkpoint else {
                 anyhow::bail!("--scorer vsg needs --checkpoint: a record of its network");
             };
-            let stem = checkpoint.with_extension("");
-            let scorer =
-                VsgScorer::<semgat::CpuBackend>::load(&stem, VsgConfig::semantic_kitti(), seed)
-                    .with_context(|| format!("loading {}", checkpoint.display()))?;
-            return Ok(Box::new(scorer));
+            Network::Vsg(checkpoint.to_path_buf())
         }
-        Scorer::Slc => (ModelKind::Slc, "slc_fusion_best.pth"),
-        Scorer::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
+        Scorer::Slc | Scorer::Sgpr => {
+            let (kind, released) = match choice {
+                Scorer::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
+                _ => (ModelKind::Slc, "slc_fusion_best.pth"),
+            };
+            let checkpoint = checkpoint.map_or_else(
+                || {
+                    semgraph::shared::shared_dir()
+                        .join("reference/checkpoints")
+                        .join(released)
+                },
+                Path::to_path_buf,
+            );
+            Network::Graph(kind, checkpoint)
+        }
     };
-    let checkpoint = checkpoint.map_or_else(
-        || {
-            semgraph::shared::shared_dir()
-                .join("reference/checkpoints")
-                .join(released)
-        },
-        Path::to_path_buf,
-    );
-    let scorer = GraphScorer::<semgat::CpuBackend>::load(kind, &checkpoint, seed)
-        .with_context(|| format!("loading {}", checkpoint.display()))?;
-    Ok(Box::new(scorer))
+    let path = network.checkpoint().to_path_buf();
+    device
+        .run(LoadScorer { network, seed })
+        .context("--device")?
+        .with_context(|| format!("loading {}", path.display()))
+}
+
+/// A network scorer to load: the paper's or SGPR's from a checkpoint, or VSG's network.
+enum Network {
+    Graph(ModelKind, PathBuf),
+    Vsg(PathBuf),
+}
+
+impl Network {
+    fn checkpoint(&self) -> &Path {
+        match self {
+            Network::Graph(_, path) | Network::Vsg(path) => path,
+        }
+    }
+}
+
+/// Loads a network scorer on the device's backend.
+struct LoadScorer {
+    network: Network,
+    seed: u64,
+}
+
+impl BackendJob for LoadScorer {
+    type Output = anyhow::Result<Box<dyn LoopScorer>>;
+
+    fn run<B: Backend>(self, _device: &B::Device) -> Self::Output {
+        Ok(match self.network {
+            Network::Graph(kind, checkpoint) => {
+                Box::new(GraphScorer::<B>::load(kind, &checkpoint, self.seed)?)
+            }
+            Network::Vsg(checkpoint) => {
+                let stem = checkpoint.with_extension("");
+                let config = VsgConfig::semantic_kitti();
+                Box::new(VsgScorer::<B>::load(&stem, config, self.seed)?)
+            }
+        })
+    }
 }

@@ -9,6 +9,7 @@ use super::network::{NetworkScorer, load_model};
 use super::scores::CachedDetector;
 use super::vsg_scores::VsgCache;
 use anyhow::{Context, bail};
+use burn::prelude::Backend;
 use rayon::prelude::*;
 use semeval::retrieval::{RetrievalEvaluation, RetrievalProtocol, Retrieved, write_retrieved};
 use semeval::{
@@ -16,7 +17,7 @@ use semeval::{
     describe_pair_frames, pair_frames, retrieve_descriptors, score_descriptor_pairs, write_scores,
 };
 use semgat::vsg::VsgConfig;
-use semgat::{CpuBackend, ModelKind};
+use semgat::{BackendJob, Device, ModelKind};
 use semgraph::SemanticGraph;
 use semgraph::dataset::SequenceDir;
 use semgraph::graph_file::read_graph;
@@ -85,6 +86,8 @@ pub struct EvaluationJob {
     /// The sequence whose `poses.txt` labels the pairs; `None`: the scored sequence's own
     /// (for a network: the poses stored in its graph files).
     pub poses: Option<SequenceDir>,
+    /// Where a network runs.
+    pub device: Device,
 }
 
 /// The content of `metrics.json` for a pair list.
@@ -159,28 +162,38 @@ fn evaluate_pairs(
             kind,
             graphs,
             seed,
-        } => with_scorer(checkpoint, *kind, *seed, |scorer| {
-            let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
-            let set = label(&source, &list, &job_poses(job, &graphs)?)?;
-            let scores = scorer.score(&graphs, &source, &set.pairs, &|done, total| {
-                progress("encode", done, total)
-            })?;
-            Ok((scores, set))
-        })?,
+        } => {
+            let read = || -> anyhow::Result<(Graphs, PairSet)> {
+                let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
+                let set = label(&source, &list, &job_poses(job, &graphs)?)?;
+                Ok((graphs, set))
+            };
+            let work = ScorePairs {
+                read: &read,
+                source: &source,
+                progress: &|done, total| progress("encode", done, total),
+            };
+            with_scorer(checkpoint, *kind, *seed, job.device, work)?
+        }
         Detector::Vsg {
             checkpoint,
             graphs,
             seed,
             config,
-        } => with_scorer(checkpoint, None, *seed, |scorer| {
-            let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
-            let set = label(&source, &list, &job_poses(job, &graphs)?)?;
-            let frames = pair_frames(&set.pairs);
-            let cache = VsgCache::new(scorer, config.clone(), &graphs, &frames, &|done, total| {
-                progress("encode", done, total)
-            })?;
-            Ok((cache.score_pairs(&source, &set.pairs)?, set))
-        })?,
+        } => {
+            let read = || -> anyhow::Result<(Graphs, Vec<usize>, PairSet)> {
+                let graphs = read_frame_graphs(&source, &list, graphs, progress)?;
+                let set = label(&source, &list, &job_poses(job, &graphs)?)?;
+                Ok((graphs, pair_frames(&set.pairs), set))
+            };
+            let work = IndexVsg {
+                config: config.clone(),
+                read: &read,
+                progress: &|done, total| progress("encode", done, total),
+            };
+            let (cache, set) = with_scorer(checkpoint, None, *seed, job.device, work)?;
+            (cache.score_pairs(&source, &set.pairs)?, set)
+        }
         Detector::Descriptor { options, sequence } => {
             let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
             let set = label(&source, &list, &poses)?;
@@ -218,37 +231,36 @@ fn evaluate_retrieval(
             kind,
             graphs: dir,
             seed,
-        } => with_scorer(checkpoint, *kind, *seed, |scorer| {
-            let SequenceGraphs {
-                source,
-                frames,
-                graphs,
-                poses,
-            } = sequence_graphs(job, dir, progress)?;
-            let vectors = scorer.encode_frames(&graphs, &frames, &|done, total| {
-                progress("encode", done, total)
-            })?;
-            let retrieved = scorer.retrieve_cached(&vectors, &source, protocol)?;
-            Ok((source, frames, poses, retrieved))
-        })?,
+        } => {
+            let read = || sequence_graphs(job, dir, progress);
+            let work = RetrieveByNetwork {
+                read: &read,
+                protocol,
+                progress: &|done, total| progress("encode", done, total),
+            };
+            let (sequence, retrieved) = with_scorer(checkpoint, *kind, *seed, job.device, work)?;
+            (sequence.source, sequence.frames, sequence.poses, retrieved)
+        }
         Detector::Vsg {
             checkpoint,
             graphs: dir,
             seed,
             config,
-        } => with_scorer(checkpoint, None, *seed, |scorer| {
-            let SequenceGraphs {
-                source,
-                frames,
-                graphs,
-                poses,
-            } = sequence_graphs(job, dir, progress)?;
-            let cache = VsgCache::new(scorer, config.clone(), &graphs, &frames, &|done, total| {
-                progress("encode", done, total)
-            })?;
-            let retrieved = cache.retrieve(&source, protocol)?;
-            Ok((source, frames, poses, retrieved))
-        })?,
+        } => {
+            let read = || -> anyhow::Result<(Graphs, Vec<usize>, SequenceGraphs)> {
+                let mut sequence = sequence_graphs(job, dir, progress)?;
+                let graphs = std::mem::take(&mut sequence.graphs);
+                Ok((graphs, sequence.frames.clone(), sequence))
+            };
+            let work = IndexVsg {
+                config: config.clone(),
+                read: &read,
+                progress: &|done, total| progress("encode", done, total),
+            };
+            let (cache, sequence) = with_scorer(checkpoint, None, *seed, job.device, work)?;
+            let retrieved = cache.retrieve(&sequence.source, protocol)?;
+            (sequence.source, sequence.frames, sequence.poses, retrieved)
+        }
         Detector::Descriptor { options, sequence } => {
             let source = sequence.root.display().to_string();
             let poses = job.poses.as_ref().unwrap_or(sequence).camera_poses()?;
@@ -271,22 +283,103 @@ fn evaluate_retrieval(
     Ok(Evaluated::Retrieval { retrieved, metrics })
 }
 
-/// Loads the model of `checkpoint` (checked to be `kind` when given) and hands `f` its
-/// scorer on the CPU.
-fn with_scorer<T>(
+/// What [`with_scorer`] does with a network, written once for any backend.
+trait ScorerWork {
+    /// What the work returns.
+    type Output;
+    /// Does the work with `scorer`.
+    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output>;
+}
+
+/// Loads the model of `checkpoint` (checked to be `kind` when given) on `device` and hands
+/// `work` its scorer.
+fn with_scorer<W: ScorerWork>(
     checkpoint: &Path,
     kind: Option<ModelKind>,
     seed: u64,
-    f: impl FnOnce(&NetworkScorer<'_, CpuBackend>) -> anyhow::Result<T>,
-) -> anyhow::Result<T> {
-    let device = Default::default();
-    let (model, config) = load_model::<CpuBackend>(checkpoint, kind, &device)?;
-    f(&NetworkScorer {
-        model: &model,
-        config: &config,
+    device: Device,
+    work: W,
+) -> anyhow::Result<W::Output> {
+    struct Job<'a, W> {
+        checkpoint: &'a Path,
+        kind: Option<ModelKind>,
+        seed: u64,
+        work: W,
+    }
+    impl<W: ScorerWork> BackendJob for Job<'_, W> {
+        type Output = anyhow::Result<W::Output>;
+        fn run<B: Backend>(self, device: &B::Device) -> Self::Output {
+            let (model, config) = load_model::<B>(self.checkpoint, self.kind, device)?;
+            self.work.run(&NetworkScorer {
+                model: &model,
+                config: &config,
+                seed: self.seed,
+                device,
+            })
+        }
+    }
+    let job = Job {
+        checkpoint,
+        kind,
         seed,
-        device: &device,
-    })
+        work,
+    };
+    device.run(job).context("--device")?
+}
+
+/// Graphs by frame.
+type Graphs = BTreeMap<usize, SemanticGraph>;
+
+/// A pair list's scores: the graphs and labelled pairs read (once the model has loaded),
+/// each graph encoded once, the pairs compared from the cache.
+struct ScorePairs<'a> {
+    read: &'a dyn Fn() -> anyhow::Result<(Graphs, PairSet)>,
+    source: &'a str,
+    progress: &'a dyn Fn(usize, usize),
+}
+
+impl ScorerWork for ScorePairs<'_> {
+    type Output = (Vec<f64>, PairSet);
+    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
+        let (graphs, set) = (self.read)()?;
+        let scores = scorer.score(&graphs, self.source, &set.pairs, self.progress)?;
+        Ok((scores, set))
+    }
+}
+
+/// A retrieval run of the network alone: the sequence's graphs read, every frame encoded,
+/// then compared from the cache.
+struct RetrieveByNetwork<'a> {
+    read: &'a dyn Fn() -> anyhow::Result<SequenceGraphs>,
+    protocol: &'a RetrievalProtocol,
+    progress: &'a dyn Fn(usize, usize),
+}
+
+impl ScorerWork for RetrieveByNetwork<'_> {
+    type Output = (SequenceGraphs, Vec<Retrieved>);
+    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
+        let sequence = (self.read)()?;
+        let vectors = scorer.encode_frames(&sequence.graphs, &sequence.frames, self.progress)?;
+        let retrieved = scorer.retrieve_cached(&vectors, &sequence.source, self.protocol)?;
+        Ok((sequence, retrieved))
+    }
+}
+
+/// VSG's index of the frames `read` gives, with the network's graph vectors; the rest of
+/// what it read comes back beside the index.
+struct IndexVsg<'a, T> {
+    config: VsgConfig,
+    read: &'a dyn Fn() -> anyhow::Result<(Graphs, Vec<usize>, T)>,
+    progress: &'a dyn Fn(usize, usize),
+}
+
+impl<T> ScorerWork for IndexVsg<'_, T> {
+    type Output = (VsgCache, T);
+    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
+        let (graphs, frames, rest) = (self.read)()?;
+        let cache = VsgCache::new(scorer, self.config, &graphs, &frames, self.progress)?;
+        Ok((cache, rest))
+    }
 }
 
 /// Every graph of a sequence folder, with what a retrieval run needs beside them.

@@ -25,6 +25,11 @@ fn every_command_has_help() {
         let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();
         assert!(help.contains("Usage"), "{command}: {help}");
     }
+    // Every command that encodes, scores or trains takes the device.
+    for command in ["score", "train", "evaluate", "slam", "bench", "reproduce"] {
+        let help = String::from_utf8(xtask(&[command, "--help"]).stdout).unwrap();
+        assert!(help.contains("--device <DEVICE>"), "{command}: {help}");
+    }
     let help = String::from_utf8(xtask(&["evaluate", "--help"]).stdout).unwrap();
     for flag in [
         "--graphs",
