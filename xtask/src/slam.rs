@@ -157,6 +157,18 @@ fn loop_scorer(
     seed: u64,
     device: Device,
 ) -> anyhow::Result<Box<dyn LoopScorer>> {
+    // The paper's model or SGPR: `checkpoint`, else the released one in the shared folder.
+    let graph_network = |kind: ModelKind, released: &str| {
+        let checkpoint = checkpoint.map_or_else(
+            || {
+                semgraph::shared::shared_dir()
+                    .join("reference/checkpoints")
+                    .join(released)
+            },
+            Path::to_path_buf,
+        );
+        Network::Graph(kind, checkpoint)
+    };
     let network = match choice {
         Scorer::Isc => {
             return Ok(Box::new(DescriptorScorer::new(
@@ -174,21 +186,8 @@ fn loop_scorer(
             };
             Network::Vsg(checkpoint.to_path_buf())
         }
-        Scorer::Slc | Scorer::Sgpr => {
-            let (kind, released) = match choice {
-                Scorer::Sgpr => (ModelKind::Sgpr, "sgpr_model.pth"),
-                _ => (ModelKind::Slc, "slc_fusion_best.pth"),
-            };
-            let checkpoint = checkpoint.map_or_else(
-                || {
-                    semgraph::shared::shared_dir()
-                        .join("reference/checkpoints")
-                        .join(released)
-                },
-                Path::to_path_buf,
-            );
-            Network::Graph(kind, checkpoint)
-        }
+        Scorer::Slc => graph_network(ModelKind::Slc, "slc_fusion_best.pth"),
+        Scorer::Sgpr => graph_network(ModelKind::Sgpr, "sgpr_model.pth"),
     };
     let path = network.checkpoint().to_path_buf();
     device
