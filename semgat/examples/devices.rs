@@ -8,9 +8,8 @@
 //! `cargo run -p semgat --example devices` (the CPU; wgpu reports why it cannot run)
 //! `cargo run -p semgat --features wgpu --example devices` (both)
 
-use burn::tensor::backend::Backend;
 use semgat::training::{GraphPairs, Run, TrainingConfig, train_on};
-use semgat::{BackendJob, CpuBackend, Device, ModelConfig, checkpoint};
+use semgat::{BackendJob, CpuBackend, Device, FusedBackend, ModelConfig, checkpoint};
 use semgraph::ModelInput;
 use std::path::Path;
 use std::time::Instant;
@@ -26,7 +25,7 @@ struct Encode<'a> {
 impl BackendJob for Encode<'_> {
     type Output = semgat::Result<(Vec<Vec<f32>>, f64)>;
 
-    fn run<B: Backend>(self, device: &B::Device) -> Self::Output {
+    fn run<B: FusedBackend>(self, device: &B::Device) -> Self::Output {
         let (model, config) = checkpoint::load::<B>(self.stem, device)?;
         let batch = self.inputs.len();
         let vectors = model

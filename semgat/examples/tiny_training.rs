@@ -70,7 +70,7 @@ fn pairs(places: &[Vec<(u8, [f32; 3])>], count: usize, rng: &mut ChaCha8Rng) -> 
 }
 
 /// The mean score of the revisits and of the non-revisits among `pairs`.
-fn mean_scores<B: burn::prelude::Backend>(
+fn mean_scores<B: semgat::FusedBackend>(
     model: &Model<B>,
     config: &ModelConfig,
     pairs: &[(ModelInput, ModelInput)],

@@ -168,8 +168,7 @@ impl<B: Backend> Branch<B> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernels {
     /// The whole encoder on fused host kernels, forward and backward (one custom autodiff
-    /// operation under `Autodiff<CpuBackend>`, and `Autodiff<GpuBackend>` with the `wgpu`
-    /// feature; inference on any backend). Falls back to [`Kernels::TensorOps`] where it
+    /// operation under `Autodiff<X>`; inference on any backend). Falls back to [`Kernels::TensorOps`] where it
     /// does not apply.
     Fused,
     /// Everything as burn tensor ops (the reference implementation).
@@ -178,9 +177,10 @@ pub enum Kernels {
 
 impl Kernels {
     /// [`Kernels::Fused`] where it applies: inference on any backend, training on the
-    /// autodiff backends it is registered for; else [`Kernels::TensorOps`].
-    pub fn auto<B: Backend>(device: &B::Device) -> Self {
-        if !B::ad_enabled(device) || crate::fused::differentiable::<B>() {
+    /// backends that record it ([`crate::FusedBackend::records_fused`]); else
+    /// [`Kernels::TensorOps`].
+    pub fn auto<B: crate::FusedBackend>(device: &B::Device) -> Self {
+        if !B::ad_enabled(device) || B::records_fused() {
             Kernels::Fused
         } else {
             Kernels::TensorOps

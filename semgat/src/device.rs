@@ -7,13 +7,12 @@
 //! hands it to the [`Device`] it was given:
 //!
 //! ```
-//! use burn::tensor::backend::Backend;
-//! use semgat::{BackendJob, Device, ModelConfig};
+//! use semgat::{BackendJob, Device, FusedBackend, ModelConfig};
 //!
 //! struct CountParameters;
 //! impl BackendJob for CountParameters {
 //!     type Output = usize;
-//!     fn run<B: Backend>(self, device: &B::Device) -> usize {
+//!     fn run<B: FusedBackend>(self, device: &B::Device) -> usize {
 //!         use burn::module::Module;
 //!         ModelConfig::paper().init::<B>(device).num_params()
 //!     }
@@ -24,7 +23,7 @@
 //! ```
 
 use crate::{Error, Result};
-use burn::tensor::backend::{AutodiffBackend, Backend};
+use crate::{FusedAutodiffBackend, FusedBackend};
 use std::fmt;
 use std::str::FromStr;
 
@@ -44,7 +43,7 @@ pub trait BackendJob {
     /// What the job returns.
     type Output;
     /// Runs the job on backend `B`.
-    fn run<B: Backend>(self, device: &B::Device) -> Self::Output;
+    fn run<B: FusedBackend>(self, device: &B::Device) -> Self::Output;
 }
 
 /// Training generic over the autodiff backend, run by [`Device::train`].
@@ -52,7 +51,7 @@ pub trait AutodiffJob {
     /// What the job returns.
     type Output;
     /// Runs the job on autodiff backend `B`.
-    fn run<B: AutodiffBackend>(self, device: &B::Device) -> Self::Output;
+    fn run<B: FusedAutodiffBackend>(self, device: &B::Device) -> Self::Output;
 }
 
 impl Device {

@@ -166,7 +166,7 @@ pub struct Encoder<B: Backend> {
     pub dropout: f64,
 }
 
-impl<B: Backend> Encoder<B> {
+impl<B: crate::FusedBackend> Encoder<B> {
     /// Node embeddings of a batch of graphs as burn tensor ops (the reference).
     ///
     /// # Shapes

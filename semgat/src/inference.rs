@@ -30,7 +30,7 @@ pub(crate) fn rows<B: Backend>(t: Tensor<B, 2>) -> Result<Vec<Vec<f32>>> {
     Ok(data.chunks(cols.max(1)).map(<[f32]>::to_vec).collect())
 }
 
-impl<B: Backend> Encoder<B> {
+impl<B: crate::FusedBackend> Encoder<B> {
     /// Encodes graphs into graph vectors, `batch_size` graphs per forward pass.
     ///
     /// # Errors
@@ -116,7 +116,7 @@ pub struct PairScores {
 /// # Errors
 /// [`Error::Input`] when inputs do not fit the model; [`Error::TensorRead`] when the results
 /// cannot be read back.
-pub fn score_pairs<B: Backend>(
+pub fn score_pairs<B: crate::FusedBackend>(
     model: &Model<B>,
     config: &ModelConfig,
     pairs: &[(ModelInput, ModelInput)],
@@ -226,7 +226,7 @@ pub fn score_pairs_file(
     }
     impl BackendJob for Job<'_> {
         type Output = Result<PairScores>;
-        fn run<B: Backend>(self, device: &B::Device) -> Result<PairScores> {
+        fn run<B: crate::FusedBackend>(self, device: &B::Device) -> Result<PairScores> {
             let (model, config) = load_checkpoint::<B>(self.kind, self.checkpoint, device)?;
             let inputs = read_pairs(self.pairs, &config.encoder.input_config())?;
             score_pairs(&model, &config, &inputs, 64, device)

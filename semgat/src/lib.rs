@@ -71,6 +71,7 @@ pub use edge_conv::{EdgeConv, EdgeConvConfig};
 pub use edge_order::EdgeOrder;
 pub use encoder::{Encoder, EncoderConfig, Fusion, FusionConv};
 pub use error::{Error, Result};
+pub use fused::{FusedAutodiffBackend, FusedBackend};
 pub use gat::{GatConv, GatConvConfig};
 #[cfg(feature = "wgpu")]
 pub use inference::GpuBackend;

@@ -81,7 +81,7 @@ pub struct Model<B: Backend> {
     pub comparator: Comparator<B>,
 }
 
-impl<B: Backend> Model<B> {
+impl<B: crate::FusedBackend> Model<B> {
     /// Scores pairs of graphs: both batches are encoded (as one batch) and compared row by row
     /// ([`Kernels::auto`], no dropout).
     ///

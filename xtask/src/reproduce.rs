@@ -4,7 +4,7 @@ use crate::device_arg::DeviceArg;
 use crate::flag_values::{at_least_one, at_least_two, node_count};
 use crate::progress::StageBars;
 use anyhow::Context;
-use burn::tensor::backend::AutodiffBackend;
+use semgat::FusedAutodiffBackend;
 use semgat::{AutodiffJob, ModelKind};
 use std::path::PathBuf;
 use xtask::pipeline::{DataSource, ReproduceConfig, Reproduction, reproduce, shared_released};
@@ -84,7 +84,7 @@ struct Job<'a> {
 impl AutodiffJob for Job<'_> {
     type Output = anyhow::Result<Reproduction>;
 
-    fn run<B: AutodiffBackend>(self, device: &B::Device) -> Self::Output {
+    fn run<B: FusedAutodiffBackend>(self, device: &B::Device) -> Self::Output {
         reproduce::<B>(self.config, device, &|s, d, t| self.bars.update(s, d, t))
     }
 }

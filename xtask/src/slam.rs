@@ -6,9 +6,9 @@ use crate::flag_values::{at_least_one, unit_interval};
 use crate::progress::bar;
 use crate::registration_args::RegistrationArgs;
 use anyhow::Context;
-use burn::prelude::Backend;
 use clap::ValueEnum;
 use semeval::ScanContextConfig;
+use semgat::FusedBackend;
 use semgat::vsg::VsgConfig;
 use semgat::{BackendJob, Device, ModelKind};
 use semgraph::write_folder_atomic;
@@ -219,7 +219,7 @@ struct LoadScorer {
 impl BackendJob for LoadScorer {
     type Output = anyhow::Result<Box<dyn LoopScorer>>;
 
-    fn run<B: Backend>(self, _device: &B::Device) -> Self::Output {
+    fn run<B: FusedBackend>(self, _device: &B::Device) -> Self::Output {
         Ok(match self.network {
             Network::Graph(kind, checkpoint) => {
                 Box::new(GraphScorer::<B>::load(kind, &checkpoint, self.seed)?)

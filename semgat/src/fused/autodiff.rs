@@ -5,14 +5,13 @@
 //! parameters.
 //!
 //! The operation is generic over the inner backend (data makes a round trip through the
-//! host); it is registered for `Autodiff<CpuBackend>` and, with the `wgpu` feature,
-//! `Autodiff<GpuBackend>`.
+//! host); [`super::FusedBackend`] registers it for `Autodiff<X>`.
 
-use crate::dropout::Dropout;
+use super::backend::RecordedCall;
+use crate::Result;
 use crate::host::to_host;
-use crate::kernels::pass::{self, Forward, HostInput, RunningStats, Stats};
+use crate::kernels::pass::{self, Forward, RunningStats, Stats};
 use crate::kernels::plan::Plan;
-use crate::{Error, Result};
 use burn::backend::Autodiff;
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
@@ -20,49 +19,7 @@ use burn::backend::autodiff::grads::Gradients;
 use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
 use burn::prelude::*;
 use burn::tensor::TensorPrimitive;
-use burn::tensor::ops::FloatTensor;
-use std::any::{Any, TypeId};
 use std::sync::Arc;
-
-/// Whether `B` is `Autodiff<X>` (default checkpointing).
-fn is<B: Backend, X: Backend>() -> bool {
-    TypeId::of::<B>() == TypeId::of::<Autodiff<X>>()
-}
-
-/// Whether the fused encoder is differentiable on `B`.
-pub(crate) fn supported<B: Backend>() -> bool {
-    #[cfg(feature = "wgpu")]
-    if is::<B, crate::GpuBackend>() {
-        return true;
-    }
-    is::<B, crate::CpuBackend>()
-}
-
-/// `value` as `U`, which must be the same type as `T`.
-fn cast<T: 'static, U: 'static>(value: T) -> Result<U> {
-    (Box::new(value) as Box<dyn Any>)
-        .downcast::<U>()
-        .map(|b| *b)
-        .map_err(|_| Error::TensorRead("internal: backend types differ".into()))
-}
-
-/// The graph vectors of `input` from the flat parameters `flat`, recorded in `B`'s autodiff
-/// graph, and the batch norms' batch statistics. `None` when `B` is not supported.
-pub(crate) fn encode<B: Backend>(
-    flat: Tensor<B, 1>,
-    plan: Plan,
-    input: &HostInput,
-    dropout: Option<Dropout>,
-) -> Option<Result<(Tensor<B, 2>, Vec<RunningStats>)>> {
-    #[cfg(feature = "wgpu")]
-    if is::<B, crate::GpuBackend>() {
-        return Some(encode_on::<B, crate::GpuBackend>(
-            flat, plan, input, dropout,
-        ));
-    }
-    is::<B, crate::CpuBackend>()
-        .then(|| encode_on::<B, crate::CpuBackend>(flat, plan, input, dropout))
-}
 
 /// What the backward pass needs: the plan, the parameters and the batch's activations.
 struct Saved {
@@ -104,13 +61,18 @@ impl<X: Backend> Backward<X, 1> for EncoderBackward {
     }
 }
 
-fn encode_on<B: Backend, X: Backend>(
-    flat: Tensor<B, 1>,
-    plan: Plan,
-    input: &HostInput,
-    dropout: Option<Dropout>,
-) -> Result<(Tensor<B, 2>, Vec<RunningStats>)> {
-    let flat: FloatTensor<Autodiff<X>> = cast(flat.into_primitive().tensor())?;
+/// The graph vectors of `call` from the flat parameters `flat`, recorded in `Autodiff<X>`'s
+/// graph as one operation, and the batch norms' batch statistics.
+pub(super) fn encode<X: Backend>(
+    flat: Tensor<Autodiff<X>, 1>,
+    call: RecordedCall<'_>,
+) -> Result<(Tensor<Autodiff<X>, 2>, Vec<RunningStats>)> {
+    let RecordedCall {
+        plan,
+        input,
+        dropout,
+    } = call;
+    let flat = flat.into_primitive().tensor();
     let inner = Tensor::<X, 1>::from_primitive(TensorPrimitive::Float(flat.primitive.clone()));
     let device = inner.device();
     let params = to_host(inner)?;
@@ -133,7 +95,6 @@ fn encode_on<B: Backend, X: Backend>(
         OpsKind::Tracked(prep) => prep.finish(Arc::new(Saved { plan, params, tape }), out),
         OpsKind::UnTracked(prep) => prep.finish(out),
     };
-    let out: FloatTensor<B> = cast(out)?;
     Ok((
         Tensor::from_primitive(TensorPrimitive::Float(out)),
         batch_stats,

@@ -1,20 +1,21 @@
 //! The encoder on the fused kernels ([`crate::kernels`]), as burn sees it: the batch read to
 //! the host, the parameters flattened, the vectors handed back, and in training one custom
-//! autodiff operation (see [`autodiff`]); in inference (a backend without autodiff) the
-//! kernels run directly.
+//! autodiff operation (see [`autodiff`]) on the backends that record it ([`FusedBackend`]);
+//! in inference (a backend without autodiff) the kernels run directly.
 
 mod autodiff;
+mod backend;
 
-use crate::Result;
 use crate::data::GraphBatch;
 use crate::dropout::Dropout;
 use crate::host::to_host;
 use crate::kernels::pass::{self, Dims, HostInput, RunningStats, Stats};
 use crate::kernels::plan::Plan;
+use crate::{Error, Result};
 use burn::nn::BatchNorm;
 use burn::prelude::*;
 
-pub(crate) use autodiff::supported as differentiable;
+pub use backend::{FusedAutodiffBackend, FusedBackend, Recorded, RecordedCall};
 
 /// The encoder's parameters in plan order, and its batch norms in norm order.
 pub(crate) struct Parts<'a, B: Backend> {
@@ -26,9 +27,9 @@ pub(crate) struct Parts<'a, B: Backend> {
 
 /// The graph vectors of `input` on the fused kernels for an encoder laid out as `plan` and
 /// `parts` ([`crate::encoder_plan`]), differentiable when `B` records gradients (batch
-/// statistics, running statistics updated as burn's `BatchNorm` does); `None` when the
-/// autodiff backend is not covered.
-pub(crate) fn encode<B: Backend>(
+/// statistics, running statistics updated as burn's `BatchNorm` does); `None` when `B`
+/// records gradients but not of the fused kernels ([`FusedBackend::records_fused`]).
+pub(crate) fn encode<B: FusedBackend>(
     plan: Plan,
     parts: Parts<'_, B>,
     input: &GraphBatch<B>,
@@ -36,19 +37,27 @@ pub(crate) fn encode<B: Backend>(
 ) -> Option<Result<Tensor<B, 2>>> {
     let device = input.centroid.device();
     let training = B::ad_enabled(&device);
-    if training && !differentiable::<B>() {
+    if training && !B::records_fused() {
         return None;
     }
     Some((|| {
         let host = read_input(input)?;
         let flat = Tensor::cat(parts.params, 0);
         if training {
-            let (vectors, stats) =
-                autodiff::encode(flat, plan, &host, dropout).unwrap_or_else(|| {
-                    Err(crate::Error::TensorRead(
-                        "internal: backend not covered".into(),
+            let call = RecordedCall {
+                plan,
+                input: &host,
+                dropout,
+            };
+            // `records_fused` holds, so the backend records the call.
+            let (vectors, stats) = B::encode_recorded(flat, call).map_or_else(
+                || {
+                    Err(Error::TensorRead(
+                        "internal: backend records nothing".into(),
                     ))
-                })?;
+                },
+                |Recorded(recorded)| recorded,
+            )?;
             for (norm, stats) in parts.norms.iter().zip(stats) {
                 update_running(norm, stats, &device);
             }

@@ -10,7 +10,6 @@ use crate::data::Geometry;
 use crate::model::{Model, ModelConfig};
 use crate::{AutodiffJob, Device, Error, Result};
 use burn::module::AutodiffModule;
-use burn::tensor::backend::AutodiffBackend;
 use std::time::Instant;
 
 /// One training run: the model, the settings, the pairs, and optionally a validation set and
@@ -64,7 +63,7 @@ impl<'a> Run<'a> {
 
 /// A trained model and its history.
 #[derive(Debug)]
-pub struct Trained<B: AutodiffBackend> {
+pub struct Trained<B: crate::FusedAutodiffBackend> {
     /// The model after the last epoch.
     pub model: Model<B>,
     /// The model of the best epoch (the last epoch's without validation).
@@ -102,7 +101,7 @@ impl History {
 /// when the folder's checkpoint is of another model, settings or data (or a fresh run would
 /// overwrite it), [`Error::Diverged`] when the loss stops being finite, and the errors of
 /// reading and writing checkpoints. Nothing is written before the first epoch ends.
-pub fn train<B: AutodiffBackend>(
+pub fn train<B: crate::FusedAutodiffBackend>(
     run: &Run<'_>,
     device: &B::Device,
     observer: &mut dyn FnMut(&Progress),
@@ -191,7 +190,7 @@ pub fn train_on(
     }
     impl AutodiffJob for Job<'_, '_, '_> {
         type Output = Result<History>;
-        fn run<B: AutodiffBackend>(self, device: &B::Device) -> Result<History> {
+        fn run<B: crate::FusedAutodiffBackend>(self, device: &B::Device) -> Result<History> {
             train::<B>(self.run, device, self.observer).map(|t| t.history)
         }
     }

@@ -9,12 +9,12 @@ use super::run::Run;
 use super::seeds::{Stream, derive, step_seed};
 use super::state::DataIdentity;
 use super::validation::Validation;
+use crate::FusedAutodiffBackend;
 use crate::model::Model;
 use crate::{Error, Result};
 use burn::optim::adaptor::OptimizerAdaptor;
 use burn::optim::{AdamW, AdamWConfig, GradientsParams, Optimizer};
 use burn::prelude::*;
-use burn::tensor::backend::AutodiffBackend;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -50,7 +50,7 @@ fn adamw(training: &TrainingConfig) -> AdamWConfig {
 pub(crate) type AdamWOptimizer<B> = OptimizerAdaptor<AdamW, Model<B>, B>;
 
 /// A run in memory: the model, AdamW's state and what the finished epochs reported.
-pub(crate) struct Session<B: AutodiffBackend> {
+pub(crate) struct Session<B: FusedAutodiffBackend> {
     /// The model.
     pub model: Model<B>,
     /// AdamW and its moments.
@@ -67,7 +67,7 @@ pub(crate) struct Session<B: AutodiffBackend> {
     pub steps: usize,
 }
 
-impl<B: AutodiffBackend> Session<B> {
+impl<B: FusedAutodiffBackend> Session<B> {
     /// A fresh session (weights initialised from the seed), or the one checkpointed in the
     /// run's folder when resuming.
     pub(crate) fn start(run: &Run<'_>, device: &B::Device) -> Result<Self> {
@@ -140,7 +140,7 @@ impl<B: AutodiffBackend> Session<B> {
 /// Trains epoch `epoch` (from 0) of `run`: shuffles the pairs, draws them in batches of
 /// which there are `steps`, and takes an AdamW step on each. Returns the model and the mean
 /// loss. (The model is passed by value so that the optimiser can update its tensors in place.)
-pub(crate) fn train_epoch<B: AutodiffBackend>(
+pub(crate) fn train_epoch<B: FusedAutodiffBackend>(
     mut model: Model<B>,
     optimizer: &mut AdamWOptimizer<B>,
     run: &Run<'_>,
@@ -184,7 +184,7 @@ pub(crate) fn train_epoch<B: AutodiffBackend>(
 
 /// The scores of one training step's forward pass; with a dropout seed (a model with
 /// dropout), the encoder's masks are drawn from it, a function of (seed, epoch, step).
-fn forward_step<B: AutodiffBackend>(
+fn forward_step<B: FusedAutodiffBackend>(
     model: &Model<B>,
     batch: &DrawnBatch<B>,
     dropout_seed: Option<u64>,

@@ -6,7 +6,6 @@ use super::draw::validation_input;
 use super::pairs::GraphPairs;
 use crate::Result;
 use crate::model::{Model, ModelConfig};
-use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Graphs encoded per forward pass.
@@ -42,7 +41,7 @@ pub struct ValidationSet<'a> {
 ///
 /// # Errors
 /// [`crate::Error::Input`] when the graphs do not fit the model.
-pub fn validation_scores<B: Backend>(
+pub fn validation_scores<B: crate::FusedBackend>(
     model: &Model<B>,
     config: &ModelConfig,
     set: &GraphPairs,

@@ -59,7 +59,7 @@ pub struct Pairs<'a> {
 
 /// The loss of one batch and every parameter's gradient, with the inputs in `dtype`, on
 /// the backend of `model` (its default device).
-pub fn loss_and_grads<B: AutodiffBackend>(
+pub fn loss_and_grads<B: AutodiffBackend + semgat::FusedBackend>(
     model: &Model<B>,
     config: &ModelConfig,
     pairs: &Pairs<'_>,

@@ -110,6 +110,8 @@ fn fused_kernels_match_the_tensor_ops() {
     let _autodiff = crate::common::autodiff_lock();
     let device = Default::default();
     for config in grid() {
+        // Weights of the test's own seed, not of whichever test seeded burn's generator last.
+        CpuBackend::seed(&device, 3);
         let model = config.init::<CpuBackend>(&device);
         let g = batch(&config, 3, &device);
         let fused = model.encoder.forward_with(&g, Kernels::Fused);

@@ -13,8 +13,8 @@ use burn::prelude::*;
 use burn::tensor::DType;
 use semgat::inference::{load_checkpoint, read_pairs};
 use semgat::{
-    BackendJob, ComparatorConfig, CpuBackend, Device, EncoderConfig, Error, GpuBackend, GraphBatch,
-    Kernels, ModelConfig, ModelKind, checkpoint,
+    BackendJob, ComparatorConfig, CpuBackend, Device, EncoderConfig, Error, FusedBackend,
+    GpuBackend, GraphBatch, Kernels, ModelConfig, ModelKind, checkpoint,
 };
 use std::path::Path;
 
@@ -24,7 +24,7 @@ const INFERENCE_BOUND: f64 = 1e-4;
 const TRAINING_BOUND: f64 = 1e-3;
 
 /// Scores and graph vectors (both graphs of every pair, in order) of a released checkpoint.
-fn released_outputs<B: Backend>(
+fn released_outputs<B: FusedBackend>(
     kind: ModelKind,
     checkpoint: &Path,
     pairs_file: &Path,
@@ -148,7 +148,7 @@ struct CountParameters;
 
 impl BackendJob for CountParameters {
     type Output = usize;
-    fn run<B: Backend>(self, device: &B::Device) -> usize {
+    fn run<B: FusedBackend>(self, device: &B::Device) -> usize {
         use burn::module::Module;
         ModelConfig::paper().init::<B>(device).num_params()
     }

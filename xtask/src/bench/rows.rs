@@ -5,7 +5,7 @@ use anyhow::Context;
 use burn::prelude::*;
 use semgat::training::{GraphPairs, Run, TrainingConfig, train_on};
 use semgat::vsg::VsgIndex;
-use semgat::{BackendJob, CpuBackend, Device, ModelConfig};
+use semgat::{BackendJob, CpuBackend, Device, FusedBackend, ModelConfig};
 use semgraph::ModelInput;
 use semgraph::synthetic::{random_inputs, suburban_scan};
 use semgraph::{GraphConfig, build_graph};
@@ -120,7 +120,7 @@ fn encode_graphs_per_s(quick: bool, device: Device) -> anyhow::Result<f64> {
     }
     impl BackendJob for Encode {
         type Output = anyhow::Result<f64>;
-        fn run<B: Backend>(self, device: &B::Device) -> anyhow::Result<f64> {
+        fn run<B: FusedBackend>(self, device: &B::Device) -> anyhow::Result<f64> {
             let config = ModelConfig::paper();
             let model = config.init::<B>(device);
             let batch = self.inputs.len();

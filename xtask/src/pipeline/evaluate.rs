@@ -9,13 +9,13 @@ use super::network::{NetworkScorer, load_model};
 use super::scores::CachedDetector;
 use super::vsg_scores::VsgCache;
 use anyhow::{Context, bail};
-use burn::prelude::Backend;
 use rayon::prelude::*;
 use semeval::retrieval::{RetrievalEvaluation, RetrievalProtocol, Retrieved, write_retrieved};
 use semeval::{
     DescribeOptions, Evaluation, ScoredPair, check_classes, check_pair_frames, describe_frames,
     describe_pair_frames, pair_frames, retrieve_descriptors, score_descriptor_pairs, write_scores,
 };
+use semgat::FusedBackend;
 use semgat::vsg::VsgConfig;
 use semgat::{BackendJob, Device, ModelKind};
 use semgraph::SemanticGraph;
@@ -288,7 +288,7 @@ trait ScorerWork {
     /// What the work returns.
     type Output;
     /// Does the work with `scorer`.
-    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output>;
+    fn run<B: FusedBackend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output>;
 }
 
 /// Loads the model of `checkpoint` (checked to be `kind` when given) on `device` and hands
@@ -308,7 +308,7 @@ fn with_scorer<W: ScorerWork>(
     }
     impl<W: ScorerWork> BackendJob for Job<'_, W> {
         type Output = anyhow::Result<W::Output>;
-        fn run<B: Backend>(self, device: &B::Device) -> Self::Output {
+        fn run<B: FusedBackend>(self, device: &B::Device) -> Self::Output {
             let (model, config) = load_model::<B>(self.checkpoint, self.kind, device)?;
             self.work.run(&NetworkScorer {
                 model: &model,
@@ -340,7 +340,7 @@ struct ScorePairs<'a> {
 
 impl ScorerWork for ScorePairs<'_> {
     type Output = (Vec<f64>, PairSet);
-    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
+    fn run<B: FusedBackend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
         let (graphs, set) = (self.read)()?;
         let scores = scorer.score(&graphs, self.source, &set.pairs, self.progress)?;
         Ok((scores, set))
@@ -357,7 +357,7 @@ struct RetrieveByNetwork<'a> {
 
 impl ScorerWork for RetrieveByNetwork<'_> {
     type Output = (SequenceGraphs, Vec<Retrieved>);
-    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
+    fn run<B: FusedBackend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
         let sequence = (self.read)()?;
         let vectors = scorer.encode_frames(&sequence.graphs, &sequence.frames, self.progress)?;
         let retrieved = scorer.retrieve_cached(&vectors, &sequence.source, self.protocol)?;
@@ -375,7 +375,7 @@ struct IndexVsg<'a, T> {
 
 impl<T> ScorerWork for IndexVsg<'_, T> {
     type Output = (VsgCache, T);
-    fn run<B: Backend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
+    fn run<B: FusedBackend>(self, scorer: &NetworkScorer<'_, B>) -> anyhow::Result<Self::Output> {
         let (graphs, frames, rest) = (self.read)()?;
         let cache = VsgCache::new(scorer, self.config, &graphs, &frames, self.progress)?;
         Ok((cache, rest))

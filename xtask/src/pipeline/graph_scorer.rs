@@ -3,14 +3,14 @@
 
 use super::keyframes::{Keyframes, scorer_error};
 use super::network::frame_input;
-use burn::prelude::Backend;
+use semgat::FusedBackend;
 use semgat::{Model, ModelConfig, ModelKind};
 use semgraph::{GraphConfig, LabelledScan, build_graph};
 use semreg::LoopScorer;
 use std::path::Path;
 
 /// A [`LoopScorer`] on a released checkpoint (or the project's own record).
-pub struct GraphScorer<B: Backend> {
+pub struct GraphScorer<B: FusedBackend> {
     model: Model<B>,
     config: ModelConfig,
     graphs: GraphConfig,
@@ -19,7 +19,7 @@ pub struct GraphScorer<B: Backend> {
     seed: u64,
 }
 
-impl<B: Backend> GraphScorer<B> {
+impl<B: FusedBackend> GraphScorer<B> {
     /// Loads the model of `kind` from `checkpoint`; graphs with more nodes than the model
     /// takes are sampled with `seed` and the keyframe number.
     pub fn load(kind: ModelKind, checkpoint: &Path, seed: u64) -> anyhow::Result<GraphScorer<B>> {
@@ -36,7 +36,7 @@ impl<B: Backend> GraphScorer<B> {
     }
 }
 
-impl<B: Backend> LoopScorer for GraphScorer<B> {
+impl<B: FusedBackend> LoopScorer for GraphScorer<B> {
     fn add_keyframe(&mut self, keyframe: usize, scan: &LabelledScan) -> semreg::Result<()> {
         self.vectors.add(keyframe, || {
             let graph = build_graph(scan, &self.graphs, None);

@@ -2,9 +2,9 @@
 //! encoded once, and each pair is scored from the cached graph vectors.
 
 use anyhow::{Context, bail};
-use burn::prelude::Backend;
 use semeval::retrieval::{RetrievalProtocol, Retrieved};
 use semeval::{check_pair_frames, missing_frame, pair_frames};
+use semgat::FusedBackend;
 use semgat::inference::load_checkpoint;
 use semgat::{EncoderConfig, Model, ModelConfig, ModelKind};
 use semgraph::pairs::LabelledPair;
@@ -33,7 +33,7 @@ pub fn frame_input(
 }
 
 /// A model ready to score pairs of graphs.
-pub struct NetworkScorer<'a, B: Backend> {
+pub struct NetworkScorer<'a, B: FusedBackend> {
     /// The network.
     pub model: &'a Model<B>,
     /// Its configuration.
@@ -44,7 +44,7 @@ pub struct NetworkScorer<'a, B: Backend> {
     pub device: &'a B::Device,
 }
 
-impl<B: Backend> NetworkScorer<'_, B> {
+impl<B: FusedBackend> NetworkScorer<'_, B> {
     /// Scores every pair: each graph is encoded once ([`NetworkScorer::encode_pair_frames`]),
     /// then the pairs are compared from the cache ([`NetworkScorer::score_cached_pairs`]).
     ///
@@ -194,7 +194,7 @@ impl<B: Backend> NetworkScorer<'_, B> {
 /// # Errors
 /// The checkpoint's own errors (a missing or unexpected key names a checkpoint of another
 /// model); a record whose configuration is not the published `kind` it was asked for.
-pub fn load_model<B: Backend>(
+pub fn load_model<B: FusedBackend>(
     checkpoint: &Path,
     kind: Option<ModelKind>,
     device: &B::Device,

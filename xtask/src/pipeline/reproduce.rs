@@ -38,10 +38,10 @@ use super::vsg_scores::{
     SIGNATURE_ONLY, score_signatures, score_vsg, vsg_detection_threshold, vsg_methods,
 };
 use anyhow::Context;
-use burn::tensor::backend::AutodiffBackend;
 use semeval::paper::PaperTables;
 use semeval::ssc_paper::SscTables;
 use semeval::table::Table;
+use semgat::FusedAutodiffBackend;
 use semgat::ModelKind;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -94,7 +94,7 @@ pub const SETTINGS_RECORD: &str = "reproduce.json";
 /// # Errors
 /// Bad input before anything is written (see [`validate`]); the first error of any stage,
 /// naming its file.
-pub fn reproduce<B: AutodiffBackend>(
+pub fn reproduce<B: FusedAutodiffBackend>(
     config: &ReproduceConfig,
     device: &B::Device,
     progress: Progress,

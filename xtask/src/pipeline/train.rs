@@ -10,8 +10,8 @@ use super::log::RunLog;
 use super::models::{ModelSpec, TrainingPairs, trained_as};
 use super::prepare::{PreparedSequence, sequence_dir};
 use anyhow::{Context, bail};
-use burn::tensor::backend::AutodiffBackend;
 use semeval::PrCurve;
+use semgat::FusedAutodiffBackend;
 use semgat::checkpoint;
 use semgat::training::{
     GraphPairs, Progress as TrainingProgress, Run, Validation, ValidationSet, train,
@@ -63,7 +63,7 @@ struct PairSets {
 ///
 /// # Errors
 /// Training, graph-reading and checkpoint errors naming their file.
-pub fn train_models<B: AutodiffBackend>(
+pub fn train_models<B: FusedAutodiffBackend>(
     config: &ReproduceConfig,
     specs: &[ModelSpec],
     sequences: &BTreeMap<String, PreparedSequence>,

@@ -5,8 +5,8 @@
 
 use super::keyframes::{Keyframes, scorer_error};
 use super::network::frame_input;
-use burn::prelude::Backend;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use semgat::FusedBackend;
 use semgat::vsg::{Verified, VsgConfig};
 use semgat::{Model, ModelConfig, checkpoint};
 use semgraph::math::Iso3;
@@ -26,7 +26,7 @@ struct Described {
 }
 
 /// A [`LoopScorer`] running VSG with a trained network.
-pub struct VsgScorer<B: Backend> {
+pub struct VsgScorer<B: FusedBackend> {
     model: Model<B>,
     model_config: ModelConfig,
     config: VsgConfig,
@@ -75,7 +75,7 @@ pub fn vsg_loop_search(loops: &mut semreg::LoopClosureConfig) {
     loops.cooldown_keyframes = 2 * loops.submap_keyframes;
 }
 
-impl<B: Backend> VsgScorer<B> {
+impl<B: FusedBackend> VsgScorer<B> {
     /// Loads the network saved at `stem` (the project's record); graphs with more nodes than
     /// the network takes are sampled with `seed` and the keyframe number.
     ///
@@ -98,7 +98,7 @@ impl<B: Backend> VsgScorer<B> {
     }
 }
 
-impl<B: Backend> LoopScorer for VsgScorer<B> {
+impl<B: FusedBackend> LoopScorer for VsgScorer<B> {
     fn add_keyframe(&mut self, keyframe: usize, scan: &LabelledScan) -> semreg::Result<()> {
         self.keyframes.add(keyframe, || {
             let graph = build_graph(scan, &self.graphs, None);

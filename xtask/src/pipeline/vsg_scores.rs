@@ -14,10 +14,10 @@ use super::prepare::{PreparedSequence, sequence_dir};
 use super::scores::{CachedDetector, PairList, score_and_log, scores_path};
 use super::train::revisit_pairs;
 use anyhow::Context;
-use burn::prelude::Backend;
 use rayon::prelude::*;
 use semeval::retrieval::{RetrievalProtocol, Retrieved};
 use semeval::{Evaluation, ScoredPair, pair_frames, read_scores, write_scores};
+use semgat::FusedBackend;
 use semgat::vsg::{Ranking, VsgConfig, VsgIndex};
 use semgraph::calib::read_calib;
 use semgraph::pairs::LabelledPair;
@@ -91,7 +91,7 @@ impl VsgCache {
     ///
     /// # Errors
     /// A frame without a graph; network errors; settings that do not check.
-    pub fn new<B: Backend>(
+    pub fn new<B: FusedBackend>(
         scorer: &NetworkScorer<'_, B>,
         config: VsgConfig,
         graphs: &BTreeMap<usize, SemanticGraph>,
