@@ -9,7 +9,6 @@
 use crate::common::{RELEASED, reference, seeded_model};
 use crate::gradients::{loss_and_grads, pairs, random_pairs, worst};
 use burn::backend::Autodiff;
-use burn::prelude::*;
 use burn::tensor::DType;
 use semgat::inference::{load_checkpoint, read_pairs};
 use semgat::{
