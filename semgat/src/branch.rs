@@ -168,8 +168,8 @@ impl<B: Backend> Branch<B> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernels {
     /// The whole encoder on fused host kernels, forward and backward (one custom autodiff
-    /// operation under `Autodiff<X>`; inference on any backend). Falls back to [`Kernels::TensorOps`] where it
-    /// does not apply.
+    /// operation under `Autodiff<X>`; inference on any backend). Falls back to
+    /// [`Kernels::TensorOps`] where it does not apply.
     Fused,
     /// Everything as burn tensor ops (the reference implementation).
     TensorOps,
