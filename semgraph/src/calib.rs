@@ -3,7 +3,7 @@
 
 use crate::io::{read_text, write_atomic};
 use crate::math::Iso3;
-use crate::poses::{parse_pose, pose_to_row};
+use crate::poses::{format_numbers, parse_pose, pose_to_row};
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -34,11 +34,8 @@ pub fn read_calib(path: &Path) -> Result<Iso3> {
 /// # Errors
 /// [`Error::Io`] naming the file.
 pub fn write_calib(path: &Path, tr: &Iso3) -> Result<()> {
-    let row: Vec<String> = pose_to_row(tr)
-        .iter()
-        .map(|v| format!("{v:.12e}"))
-        .collect();
-    write_atomic(path, format!("Tr: {}\n", row.join(" ")).as_bytes())
+    let row = format_numbers(&pose_to_row(tr));
+    write_atomic(path, format!("Tr: {row}\n").as_bytes())
 }
 
 /// Converts camera-frame poses to LiDAR poses: `Tr^-1 * P * Tr`.

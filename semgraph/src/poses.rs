@@ -54,6 +54,13 @@ pub fn pose_to_row(pose: &Iso3) -> [f64; 12] {
     std::array::from_fn(|i| m[(i / 4, i % 4)])
 }
 
+/// The numbers of one line of a pose or calibration file, to 12 significant digits (more
+/// than an `f64` pose row needs to come back within [`ROTATION_TOLERANCE`] of itself).
+pub(crate) fn format_numbers(values: &[f64]) -> String {
+    let numbers: Vec<String> = values.iter().map(|v| format!("{v:.12e}")).collect();
+    numbers.join(" ")
+}
+
 /// Parses `n` whitespace-separated numbers from one line of `path`.
 pub(crate) fn parse_numbers<const N: usize>(
     path: &Path,

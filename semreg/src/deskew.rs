@@ -13,6 +13,7 @@ use crate::cloud::LabelledCloud;
 use crate::features::Features;
 use crate::math::{Iso3, Vec6, exp, log};
 use nalgebra::Point3;
+use semgraph::math::sweep_fraction;
 use serde::{Deserialize, Serialize};
 
 /// Whether and how the odometry deskews a scan.
@@ -24,12 +25,6 @@ pub enum Deskew {
     /// centred on the timestamp (one sweep per frame). The default.
     #[default]
     ConstantVelocity,
-}
-
-/// The sweep fraction `u ∈ [-½, ½]` from the scan's timestamp at which the point `p` was
-/// measured.
-pub fn sweep_fraction(p: &[f32; 3]) -> f32 {
-    -p[1].atan2(p[0]) / std::f32::consts::TAU
 }
 
 /// `features` moved to the scan's timestamp when the sensor moved by `motion`
@@ -61,15 +56,6 @@ fn deskew_cloud(cloud: &LabelledCloud, xi: &Vec6) -> LabelledCloud {
 mod tests {
     use super::*;
     use crate::math::Vec3;
-
-    #[test]
-    fn the_sweep_runs_clockwise_from_behind_through_the_front() {
-        assert_eq!(sweep_fraction(&[10.0, 0.0, 0.0]), 0.0);
-        // Left of the sensor is measured a quarter sweep before the timestamp, right after.
-        assert!((sweep_fraction(&[0.0, 10.0, 0.0]) + 0.25).abs() < 1e-6);
-        assert!((sweep_fraction(&[0.0, -10.0, 0.0]) - 0.25).abs() < 1e-6);
-        assert!((sweep_fraction(&[-10.0, 1e-3, 0.0]) + 0.5).abs() < 1e-4);
-    }
 
     /// A point measured from the pose at its own time, `T(u) = exp(u ξ)` (the timestamp's
     /// pose the identity), deskews to where the timestamp's pose sees it.

@@ -60,7 +60,7 @@ mod uncertainty;
 
 pub use cloud::LabelledCloud;
 pub use correspondence::{LabelIndex, Line, Plane, fit_line, fit_plane};
-pub use deskew::{Deskew, deskewed, sweep_fraction};
+pub use deskew::{Deskew, deskewed};
 pub use error::{Error, Result};
 pub use features::{FeatureConfig, Features, extract_features};
 pub use fitness::{Fitness, FitnessThresholds};

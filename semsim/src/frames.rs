@@ -3,7 +3,7 @@
 
 use crate::body::SensorPath;
 use crate::noise::mix;
-use crate::scan::{SimulatedScan, simulate_sweep};
+use crate::scan::{SimulatedScan, simulate_scan, simulate_sweep};
 use crate::sequence::SequenceOptions;
 use crate::trajectory::Trajectory;
 use crate::world::World;
@@ -79,6 +79,20 @@ impl FrameSimulator {
             &self.path,
             frame,
             mix(seed ^ 0x5ca9) ^ frame as u64,
+        )
+    }
+
+    /// The scan of frame `frame` as a sensor standing still at [`FrameSimulator::sensor_pose`]
+    /// would take it, every column from that pose at the frame's time: the points of a map
+    /// built from scans (KITTI-360's annotated windows), free of motion distortion. Its
+    /// noise has a seed of its own, apart from [`FrameSimulator::scan`]'s.
+    pub fn scan_at_rest(&self, frame: usize) -> SimulatedScan {
+        simulate_scan(
+            &self.world,
+            &self.options.lidar,
+            &self.sensor_pose(frame),
+            SensorPath::frame_time(frame) as f32,
+            mix(self.options.world.seed ^ 0x7e57) ^ frame as u64,
         )
     }
 }

@@ -17,6 +17,8 @@
 //! - [`predict_labels`]: corrupts labels the way a segmentation network does;
 //! - [`simulate_sequence`]: writes a whole sequence, in parallel and resumably;
 //!   [`FrameSimulator`] gives its scans one by one without writing them;
+//! - [`simulate_kitti360`]: writes a drive in the KITTI-360 layout, annotated windows
+//!   included;
 //! - [`render_bev`]: a bird's-eye PNG coloured by the SemanticKITTI colour map.
 //!
 //! The phenomena of real scans that make place recognition and odometry hard are modelled,
@@ -50,6 +52,7 @@ mod classes;
 mod error;
 mod frames;
 mod ground;
+mod kitti360;
 mod labels_noise;
 mod lidar;
 mod noise;
@@ -69,6 +72,9 @@ mod world;
 pub use body::{BodyMotion, FRAME_RATE, SensorPath};
 pub use error::{Error, Result};
 pub use frames::FrameSimulator;
+pub use kitti360::{
+    Kitti360Options, Kitti360Report, kitti360_class, simulate_kitti360, simulator_calibration,
+};
 pub use labels_noise::{PredictionConfig, predict_labels};
 pub use lidar::LidarConfig;
 pub use phenomena::Phenomenon;

@@ -18,6 +18,9 @@ use semgraph::poses::write_poses;
 use std::ops::Range;
 use std::path::PathBuf;
 
+/// Name of the file that records the settings a folder was simulated with.
+pub(crate) const SETTINGS_FILE: &str = "semsim.json";
+
 /// Name of the folder of predicted labels inside a sequence.
 pub const PREDICTIONS_DIR: &str = "predictions";
 
@@ -84,7 +87,7 @@ pub struct SequenceReport {
 /// The settings a sequence folder was simulated with (`semsim.json`): which phenomena
 /// were on, and every parameter (the doc comments of the structs name their sources).
 #[derive(serde::Serialize)]
-struct Provenance {
+pub(crate) struct Provenance {
     trajectory: String,
     /// Each phenomenon and whether it was on.
     phenomena: std::collections::BTreeMap<String, bool>,
@@ -93,6 +96,24 @@ struct Provenance {
     world: WorldConfig,
     lidar: LidarConfig,
     body_motion: BodyMotion,
+}
+
+impl Provenance {
+    /// The settings of a simulation of `trajectory` with `options`.
+    pub(crate) fn of(trajectory: &Trajectory, options: &SequenceOptions) -> Provenance {
+        let timestamp = options.lidar.motion_distortion.timestamp.name();
+        Provenance {
+            trajectory: trajectory.name.clone(),
+            phenomena: Phenomenon::ALL
+                .iter()
+                .map(|p| (p.name().to_owned(), options.phenomenon(*p)))
+                .collect(),
+            scan_timestamp: format!("{timestamp} of the sweep"),
+            world: options.world.clone(),
+            lidar: options.lidar.clone(),
+            body_motion: options.body_motion.clone(),
+        }
+    }
 }
 
 /// Simulates the frames of `trajectory` chosen by `options` and writes them with
@@ -121,19 +142,10 @@ pub fn simulate_sequence(
     let simulator = FrameSimulator::new(trajectory, options)?;
     let dir = SequenceDir::new(&options.out, &options.sequence);
     let _lock = semgraph::lock_output(&dir.root)?;
-    let timestamp = options.lidar.motion_distortion.timestamp.name();
-    let provenance = Provenance {
-        trajectory: trajectory.name.clone(),
-        phenomena: Phenomenon::ALL
-            .iter()
-            .map(|p| (p.name().to_owned(), options.phenomenon(*p)))
-            .collect(),
-        scan_timestamp: format!("{timestamp} of the sweep"),
-        world: options.world.clone(),
-        lidar: options.lidar.clone(),
-        body_motion: options.body_motion.clone(),
-    };
-    semgraph::settings::check_or_record(&dir.root.join("semsim.json"), &provenance)?;
+    semgraph::settings::check_or_record(
+        &dir.root.join(SETTINGS_FILE),
+        &Provenance::of(trajectory, options),
+    )?;
     let sensor_poses: Vec<_> = (0..simulator.len())
         .map(|k| simulator.sensor_pose(k))
         .collect();

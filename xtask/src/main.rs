@@ -6,6 +6,7 @@ mod device_arg;
 mod evaluate;
 mod flag_values;
 mod graphs;
+mod kitti360;
 mod model_arg;
 mod odometry;
 mod pairs;
@@ -42,6 +43,9 @@ enum Command {
     Pairs(pairs::Args),
     /// Simulate a SemanticKITTI-layout sequence along a KITTI (or generated) trajectory.
     Simulate(simulate::Args),
+    /// KITTI-360: simulate a drive in its layout, or write a drive as a SemanticKITTI-layout
+    /// sequence with labels recovered from its annotated windows.
+    Kitti360(kitti360::Args),
     /// Run the main job: simulate, build graphs and pairs, train, evaluate, report.
     Reproduce(reproduce::Args),
     /// Draw a bird's-eye PNG of a labelled scan in the SemanticKITTI colours.
@@ -72,6 +76,7 @@ fn main() -> anyhow::Result<()> {
         Command::Graphs(args) => graphs::run(args),
         Command::Pairs(args) => pairs::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Kitti360(args) => kitti360::run(args),
         Command::Render(args) => render::run(args),
         Command::ScanStats(args) => scan_stats::run(args),
         Command::Reproduce(args) => reproduce::run(args),

@@ -13,12 +13,23 @@ use std::path::PathBuf;
 /// Flags of `cargo xtask simulate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Sequence, e.g. `00` (its KITTI poses, or a generated loop).
-    #[arg(long, value_parser = sequence_name)]
-    sequence: String,
     /// Dataset root to write; the sequence goes to `OUT/sequences/NN`.
     #[arg(long)]
     out: PathBuf,
+    /// Also write RangeNet++-like predicted labels to `predictions/`.
+    #[arg(long)]
+    predicted_labels: bool,
+    #[command(flatten)]
+    simulation: SimulationArgs,
+}
+
+/// What to simulate: the trajectory, its frames, the world and the sensor (the flags
+/// `simulate` and `kitti360 simulate` share).
+#[derive(clap::Args)]
+pub struct SimulationArgs {
+    /// Sequence, e.g. `00` (its KITTI poses, or a generated loop).
+    #[arg(long, value_parser = sequence_name)]
+    pub sequence: String,
     /// Simulate every S-th frame.
     #[arg(long, default_value_t = 1, value_parser = at_least_one)]
     stride: usize,
@@ -38,9 +49,6 @@ pub struct Args {
     /// Sensor: `hdl64`, `hdl32`, `vlp16`, `os1-64`, or a JSON file of `semsim::LidarConfig`.
     #[arg(long, default_value = "hdl64")]
     lidar: String,
-    /// Also write RangeNet++-like predicted labels to `predictions/`.
-    #[arg(long)]
-    predicted_labels: bool,
     /// Trajectory: `kitti` (the ground truth in `--kitti`), `generated` (a built-in loop),
     /// or `auto` (kitti when its poses are there).
     #[arg(long, default_value = "auto")]
@@ -52,6 +60,45 @@ pub struct Args {
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
+}
+
+impl SimulationArgs {
+    /// The trajectory and the options of simulating its chosen frames into `out`, with the
+    /// frames they choose (at least one).
+    ///
+    /// # Errors
+    /// An unknown sensor or phenomenon, a missing trajectory, a frame range outside it, or
+    /// no frame to simulate.
+    pub fn options(
+        &self,
+        out: &std::path::Path,
+    ) -> anyhow::Result<(Trajectory, SequenceOptions, Vec<usize>)> {
+        let lidar = LidarConfig::from_name_or_file(&self.lidar)
+            .with_context(|| format!("--lidar {}", self.lidar))?;
+        let trajectory = load_trajectory(&self.trajectory, self.kitti.clone(), &self.sequence)?;
+        check_frames_within(&self.frames, trajectory.len(), &trajectory.name)?;
+        let mut options = SequenceOptions {
+            stride: self.stride,
+            frames: self.frames.clone(),
+            world: WorldConfig {
+                seed: self.seed,
+                ..WorldConfig::default()
+            },
+            lidar,
+            jobs: self.jobs,
+            ..SequenceOptions::new(out, &self.sequence)
+        };
+        set_phenomena(&mut options, &self.phenomena)?;
+        let frames = options.frame_list(trajectory.len());
+        if frames.is_empty() {
+            bail!(
+                "no frames to simulate: {} has {} poses",
+                trajectory.name,
+                trajectory.len()
+            );
+        }
+        Ok((trajectory, options, frames))
+    }
 }
 
 /// The trajectory of `sequence`: `kitti` (the ground truth in `kitti`, default
@@ -93,32 +140,10 @@ pub fn set_phenomena(options: &mut SequenceOptions, list: &str) -> anyhow::Resul
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let lidar = LidarConfig::from_name_or_file(&args.lidar)
-        .with_context(|| format!("--lidar {}", args.lidar))?;
-    let trajectory = load_trajectory(&args.trajectory, args.kitti.clone(), &args.sequence)?;
-    check_frames_within(&args.frames, trajectory.len(), &trajectory.name)?;
-    let mut options = SequenceOptions {
-        stride: args.stride,
-        frames: args.frames.clone(),
-        world: WorldConfig {
-            seed: args.seed,
-            ..WorldConfig::default()
-        },
-        lidar,
-        predicted_labels: args.predicted_labels,
-        jobs: args.jobs,
-        ..SequenceOptions::new(&args.out, &args.sequence)
-    };
-    set_phenomena(&mut options, &args.phenomena)?;
-    let frames = options.frame_list(trajectory.len());
-    if frames.is_empty() {
-        bail!(
-            "no frames to simulate: {} has {} poses",
-            trajectory.name,
-            trajectory.len()
-        );
-    }
-    let progress = bar(frames.len(), &format!("simulate {}", args.sequence));
+    let (trajectory, mut options, frames) = args.simulation.options(&args.out)?;
+    options.predicted_labels = args.predicted_labels;
+    let sequence = &args.simulation.sequence;
+    let progress = bar(frames.len(), &format!("simulate {sequence}"));
     let start = std::time::Instant::now();
     let report = simulate_sequence(&trajectory, &options, &|_| progress.inc(1))?;
     progress.finish_and_clear();
@@ -130,7 +155,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         report.points / report.written.max(1),
         report.skipped,
         report.written as f64 / secs.max(1e-9),
-        args.out.join("sequences").join(&args.sequence).display()
+        args.out.join("sequences").join(sequence).display()
     );
     Ok(())
 }

@@ -2,9 +2,9 @@
 //! `calibration/calib_cam_to_pose.txt` (each camera to the GPS/IMU pose frame), and the
 //! LiDAR-to-IMU transform they give.
 
-use crate::io::read_text;
+use crate::io::{read_text, write_atomic};
 use crate::math::Iso3;
-use crate::poses::parse_pose;
+use crate::poses::{format_numbers, parse_pose, pose_to_row};
 use crate::{Error, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -41,6 +41,34 @@ impl Calibration {
             cam0_to_pose,
             cam_to_pose: cam_to_pose_map,
         })
+    }
+
+    /// The calibration of a car with camera 0 only: `cam_to_pose` holds `image_00` alone.
+    pub fn with_camera_0(cam0_to_velo: Iso3, cam0_to_pose: Iso3) -> Calibration {
+        Calibration {
+            cam0_to_velo,
+            cam0_to_pose,
+            cam_to_pose: BTreeMap::from([(CAMERA_0.to_string(), cam0_to_pose)]),
+        }
+    }
+
+    /// Writes both calibration files (atomically) in the form [`Calibration::read`] reads:
+    /// `cam_to_velo` one line of 12 numbers, `cam_to_pose` one `NAME: 12 numbers` line per
+    /// camera of [`Calibration::cam_to_pose`], `image_00` first and from
+    /// [`Calibration::cam0_to_pose`].
+    ///
+    /// # Errors
+    /// [`Error::Io`] naming the file.
+    pub fn write(&self, cam_to_velo: &Path, cam_to_pose: &Path) -> Result<()> {
+        let line =
+            |name: &str, pose: &Iso3| format!("{name}: {}\n", format_numbers(&pose_to_row(pose)));
+        let mut cameras = line(CAMERA_0, &self.cam0_to_pose);
+        for (name, pose) in self.cam_to_pose.iter().filter(|(n, _)| *n != CAMERA_0) {
+            cameras.push_str(&line(name, pose));
+        }
+        let velo = format!("{}\n", format_numbers(&pose_to_row(&self.cam0_to_velo)));
+        write_atomic(cam_to_velo, velo.as_bytes())?;
+        write_atomic(cam_to_pose, cameras.as_bytes())
     }
 
     /// The Velodyne to IMU transform: `cam0_to_pose * cam0_to_velo^-1`, so that a LiDAR pose
@@ -112,6 +140,35 @@ mod tests {
         let err =
             cam_to_pose_from_str(Path::new("c.txt"), "1 0 0 1 0 1 0 2 0 0 1 3\n").unwrap_err();
         assert!(err.to_string().starts_with("c.txt:1:"), "{err}");
+    }
+
+    #[test]
+    fn written_calibration_reads_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let pose = |x: f64, yaw: f64| {
+            Iso3::new(
+                nalgebra::Vector3::new(x, 0.5, -0.7),
+                nalgebra::Vector3::z() * yaw,
+            )
+        };
+        let mut calibration = Calibration::with_camera_0(pose(0.3, 0.2), pose(1.5, -1.1));
+        calibration
+            .cam_to_pose
+            .insert("image_01".into(), pose(1.0, 0.4));
+        let (velo, cams) = (dir.path().join("v.txt"), dir.path().join("p.txt"));
+        calibration.write(&velo, &cams).unwrap();
+        let back = Calibration::read(&velo, &cams).unwrap();
+        assert_eq!(back.cam_to_pose.len(), 2);
+        for (a, b) in [
+            (back.cam0_to_velo, calibration.cam0_to_velo),
+            (back.cam0_to_pose, calibration.cam0_to_pose),
+            (
+                back.cam_to_pose["image_01"],
+                calibration.cam_to_pose["image_01"],
+            ),
+        ] {
+            assert!((a.to_homogeneous() - b.to_homogeneous()).abs().max() < 1e-11);
+        }
     }
 
     #[test]

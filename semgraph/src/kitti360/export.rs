@@ -2,7 +2,7 @@
 //! recovered from the annotated windows.
 
 use super::Drive;
-use super::labels::{AnnotatedWindow, RecoveryConfig, recover_labels};
+use super::labels::{AnnotatedWindow, RecoveryConfig, ScanPose, recover_labels};
 use super::windows::WindowKind;
 use crate::Result;
 use crate::calib::{camera_poses, write_calib};
@@ -33,13 +33,15 @@ pub struct ExportSummary {
 
 /// Writes `drive` as the SemanticKITTI-layout sequence `sequence`: each scan that has a
 /// LiDAR pose and a static window covering its frame, renumbered from 0 in frame order, as
-/// `velodyne/NNNNNN.bin` and `labels/NNNNNN.label` (see [`recover_labels`]); `calib.txt`
+/// `velodyne/NNNNNN.bin` and `labels/NNNNNN.label` (see [`recover_labels`], each point from
+/// the pose of its time in the sweep when `config.compensate_motion`); `calib.txt`
 /// with `Tr` = `cam0_to_velo^-1` (LiDAR to camera 0); `poses.txt`, the camera-0 poses
 /// relative to the first frame written (`Tr * L0^-1 * Li * Tr^-1` for LiDAR poses `Li`), so
 /// that [`SequenceDir::lidar_poses`] gives back the LiDAR poses relative to the first; and
 /// [`FRAMES_FILE`], the KITTI-360 frame of each line. Windows are read when the first frame
 /// they cover comes, and dropped after their last. Every file is written atomically, the
-/// pose files last; the folder as a whole is not.
+/// pose files last; the folder as a whole is not. `progress` is called once per scan file
+/// of the drive.
 ///
 /// # Errors
 /// Those of the drive's readers ([`Drive::lidar_poses`], [`Drive::windows`],
@@ -49,6 +51,7 @@ pub fn export_sequence(
     drive: &Drive,
     sequence: &SequenceDir,
     config: &RecoveryConfig,
+    progress: &dyn Fn(usize),
 ) -> Result<ExportSummary> {
     let lidar = drive.lidar_poses()?;
     let tr = drive.calibration()?.cam0_to_velo.inverse();
@@ -58,6 +61,7 @@ pub fn export_sequence(
     let mut next_window = 0;
     let mut lidar_poses: Vec<Iso3> = Vec::new();
     for frame in drive.frames()? {
+        progress(frame);
         let Ok(&pose) = lidar.get(frame) else {
             summary.without_pose += 1;
             continue;
@@ -78,7 +82,12 @@ pub fn export_sequence(
             continue;
         }
         let scan = drive.read_scan(frame)?;
-        let labels = recover_labels(&scan, &pose, frame, &loaded, config)?;
+        let scan_pose = if config.compensate_motion {
+            ScanPose::sweep(&lidar, frame)?
+        } else {
+            ScanPose::Fixed(pose)
+        };
+        let labels = recover_labels(&scan, &scan_pose, frame, &loaded, config)?;
         let index = summary.frames.len();
         scan.write(&sequence.velodyne(index))?;
         write_labels(&sequence.labels(index), &labels)?;

@@ -1,11 +1,13 @@
 //! Per-scan labels from KITTI-360's annotated windows: each scan point, moved into the world
-//! by the LiDAR pose, takes the label of the nearest annotated point within a radius, among
-//! the windows that cover the frame; farther points are unlabelled (0).
+//! by the LiDAR pose it was measured from ([`ScanPose`]), takes the label of the nearest
+//! annotated point within a radius, among the windows that cover the frame; farther points
+//! are unlabelled (0).
 
+use super::FramePoses;
 use super::ply::{PlyWindow, read_ply_window};
 use super::windows::{WindowFile, WindowKind};
 use crate::labels::Label;
-use crate::math::Iso3;
+use crate::math::{Iso3, sweep_fraction};
 use crate::scan::Scan;
 use crate::{Error, Result};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -23,6 +25,10 @@ pub struct RecoveryConfig {
     /// A dynamic point labels the frames within this many frames of its `timestamp`; 0, only
     /// the frame it was seen in (a moving car is somewhere else one frame later).
     pub dynamic_frames: usize,
+    /// Move each point into the world from the pose of its own time in the sweep
+    /// ([`ScanPose::sweep`]), not from the frame's pose: KITTI-360's raw scans are not
+    /// motion-compensated, and its windows are. On by default.
+    pub compensate_motion: bool,
 }
 
 impl Default for RecoveryConfig {
@@ -30,6 +36,65 @@ impl Default for RecoveryConfig {
         RecoveryConfig {
             radius: 0.5,
             dynamic_frames: 0,
+            compensate_motion: true,
+        }
+    }
+}
+
+/// The LiDAR pose (LiDAR to world) a scan's points were measured from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ScanPose {
+    /// Every point from one pose: a still sensor, or a scan already motion-compensated.
+    Fixed(Iso3),
+    /// A spinning sensor's sweep: the point at sweep fraction `u` ([`sweep_fraction`]) was
+    /// measured from the pose at the frame's timestamp, `at`, interpolated towards the
+    /// previous frame's (`u < 0`) or the next frame's (`u > 0`) by `|u|`, the rotation
+    /// slerped and the translation lerped.
+    Sweep {
+        /// The previous frame's pose.
+        previous: Iso3,
+        /// The frame's pose, at the scan's timestamp.
+        at: Iso3,
+        /// The next frame's pose.
+        next: Iso3,
+    },
+}
+
+impl ScanPose {
+    /// The sweep of `frame` from the frame poses: [`ScanPose::Sweep`] when the frames before
+    /// and after have poses, else [`ScanPose::Fixed`] at the frame's pose (KITTI-360 has no
+    /// pose where the car stood still, so a frame without neighbours barely moved).
+    ///
+    /// # Errors
+    /// [`Error::NoPose`] when `frame` has no pose.
+    pub fn sweep(poses: &FramePoses, frame: usize) -> Result<ScanPose> {
+        let at = *poses.get(frame)?;
+        let neighbour = |f: Option<usize>| f.and_then(|f| poses.get(f).ok()).copied();
+        Ok(
+            match (
+                neighbour(frame.checked_sub(1)),
+                neighbour(frame.checked_add(1)),
+            ) {
+                (Some(previous), Some(next)) => ScanPose::Sweep { previous, at, next },
+                _ => ScanPose::Fixed(at),
+            },
+        )
+    }
+
+    /// The world position of the scan point `p`.
+    pub fn to_world(&self, p: &[f32; 3]) -> nalgebra::Point3<f64> {
+        let point = nalgebra::Point3::from(p.map(f64::from));
+        match self {
+            ScanPose::Fixed(pose) => pose * point,
+            ScanPose::Sweep { previous, at, next } => {
+                let u = f64::from(sweep_fraction(p));
+                let pose = if u < 0.0 {
+                    at.lerp_slerp(previous, -u)
+                } else {
+                    at.lerp_slerp(next, u)
+                };
+                pose * point
+            }
         }
     }
 }
@@ -163,7 +228,7 @@ fn build_tree(xyz: &[[f32; 3]]) -> Result<Tree, String> {
     Tree::new_from_slice(xyz).map_err(|e| format!("cannot index its points: {e}"))
 }
 
-/// Labels the points of `scan`, taken at `frame` from `lidar_pose` (LiDAR to world), from
+/// Labels the points of `scan`, taken at `frame` from `pose` (see [`ScanPose`]), from
 /// the annotated windows that cover the frame (others in `windows` are skipped): each point,
 /// moved into the world, takes the label of the nearest annotated point within
 /// `config.radius` (static points, and dynamic points seen within `config.dynamic_frames`
@@ -174,7 +239,7 @@ fn build_tree(xyz: &[[f32; 3]]) -> Result<Tree, String> {
 /// [`Error::Invalid`] naming a dynamic window whose points of the frame cannot be indexed.
 pub fn recover_labels(
     scan: &Scan,
-    lidar_pose: &Iso3,
+    pose: &ScanPose,
     frame: usize,
     windows: &[AnnotatedWindow],
     config: &RecoveryConfig,
@@ -188,7 +253,7 @@ pub fn recover_labels(
         .xyz
         .par_iter()
         .map(|p| {
-            let q = lidar_pose * nalgebra::Point3::from(p.map(f64::from));
+            let q = pose.to_world(p);
             let q = [q.x, q.y, q.z].map(|v| v as f32);
             sources
                 .iter()
@@ -230,7 +295,7 @@ mod tests {
             xyz: vec![[0.1, 0.0, 0.0], [10.1, 0.0, 0.0]],
             remission: vec![0.0; 2],
         };
-        let pose = Iso3::identity();
+        let pose = ScanPose::Fixed(Iso3::identity());
         let labels = |frame, dynamic_frames| {
             let config = RecoveryConfig {
                 dynamic_frames,
@@ -242,6 +307,42 @@ mod tests {
         assert_eq!(labels(13, 0), [Label(0), Label::new(26, 2)]);
         assert_eq!(labels(12, 1), [Label::new(26, 1), Label::new(26, 2)]);
         assert_eq!(labels(21, 1), [Label(0), Label(0)]);
+    }
+
+    #[test]
+    fn a_sweep_point_is_moved_from_the_pose_of_its_own_time() {
+        // One metre a frame along x, yawing 0.2 rad a frame; frame 5 has no neighbours.
+        let pose = |k: f64| {
+            Iso3::new(
+                nalgebra::Vector3::new(k, 0.0, 0.0),
+                nalgebra::Vector3::z() * 0.2 * k,
+            )
+        };
+        let poses = FramePoses::new(
+            "poses.txt",
+            [0, 1, 2, 5]
+                .map(|k| (k, pose(k as f64)))
+                .into_iter()
+                .collect(),
+        );
+        let sweep = ScanPose::sweep(&poses, 1).unwrap();
+        // Ahead is measured at the timestamp; left a quarter sweep before, right after.
+        for (p, u) in [
+            ([4.0, 0.0, 0.0], 0.0),
+            ([0.0, 3.0, 0.0], -0.25),
+            ([0.0, -3.0, 1.0], 0.25),
+        ] {
+            let at = pose(1.0 + u) * nalgebra::Point3::from(p.map(f64::from));
+            assert!((sweep.to_world(&p) - at).norm() < 1e-6, "{p:?}");
+        }
+        assert_eq!(
+            ScanPose::sweep(&poses, 5).unwrap(),
+            ScanPose::Fixed(pose(5.0))
+        );
+        assert!(matches!(
+            ScanPose::sweep(&poses, 3),
+            Err(Error::NoPose { frame: 3, .. })
+        ));
     }
 
     #[test]

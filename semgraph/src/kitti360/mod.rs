@@ -11,19 +11,21 @@
 //!   [`read_ply_window`]).
 //!
 //! KITTI-360 labels points of the accumulated windows, not of the scans. [`recover_labels`]
-//! gives each scan point the label of the nearest annotated point within 0.5 m, and
+//! gives each scan point, moved into the world from the pose of its time in the sweep
+//! ([`ScanPose`]), the label of the nearest annotated point within 0.5 m, and
 //! [`export_sequence`] writes a drive in the SemanticKITTI layout, which the rest of the
 //! crate reads (with [`crate::ClassMap::kitti360`]).
 //!
 //! ```no_run
-//! use semgraph::kitti360::{AnnotatedWindow, Drive, RecoveryConfig, recover_labels};
+//! use semgraph::kitti360::{AnnotatedWindow, Drive, RecoveryConfig, ScanPose, recover_labels};
 //! let drive = Drive::new("KITTI-360".as_ref(), "2013_05_28_drive_0000_sync")?;
 //! let poses = drive.lidar_poses()?;
 //! let frame = 250;
 //! let windows = drive.windows()?.into_iter().filter(|w| w.covers(frame));
 //! let windows = windows.map(AnnotatedWindow::read).collect::<semgraph::Result<Vec<_>>>()?;
 //! let scan = drive.read_scan(frame)?;
-//! let labels = recover_labels(&scan, poses.get(frame)?, frame, &windows, &RecoveryConfig::default())?;
+//! let pose = ScanPose::sweep(&poses, frame)?;
+//! let labels = recover_labels(&scan, &pose, frame, &windows, &RecoveryConfig::default())?;
 //! assert_eq!(labels.len(), scan.len());
 //! # Ok::<(), semgraph::Error>(())
 //! ```
@@ -37,10 +39,11 @@ mod windows;
 
 pub use calib::{CAMERA_0, Calibration, cam_to_pose_from_str, cam_to_velo_from_str};
 pub use export::{ExportSummary, FRAMES_FILE, export_sequence};
-pub use labels::{AnnotatedWindow, RecoveryConfig, recover_labels};
+pub use labels::{AnnotatedWindow, RecoveryConfig, ScanPose, recover_labels};
 pub use ply::{PlyWindow, kitti360_label, read_ply_window, write_ply_window};
 pub use poses::{
     FramePoses, camera_poses_from_str, imu_poses_from_str, read_camera_poses, read_imu_poses,
+    write_camera_poses, write_imu_poses,
 };
 pub use windows::{WindowFile, WindowKind};
 

@@ -3,9 +3,9 @@
 //! 4x4 row-major camera-0-to-world matrix). Frames where the car stood still have no line, so
 //! the frame numbers are sparse.
 
-use crate::io::read_text;
+use crate::io::{read_text, write_atomic};
 use crate::math::Iso3;
-use crate::poses::{parse_numbers, parse_pose, pose_from_row};
+use crate::poses::{format_numbers, parse_numbers, parse_pose, pose_from_row, pose_to_row};
 use crate::{Error, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -114,6 +114,40 @@ pub fn read_camera_poses(path: &Path) -> Result<FramePoses> {
     camera_poses_from_str(path, &read_text(path)?)
 }
 
+/// Writes `poses.txt` (atomically): a line per frame of `poses`, its index and the 12
+/// numbers of the 3x4 row-major pose, as [`read_imu_poses`] reads them.
+///
+/// # Errors
+/// [`Error::Io`] naming the file.
+pub fn write_imu_poses(path: &Path, poses: &FramePoses) -> Result<()> {
+    write_frame_lines(path, poses, |pose| pose_to_row(pose).to_vec())
+}
+
+/// Writes `cam0_to_world.txt` (atomically): a line per frame of `poses`, its index and the
+/// 16 numbers of the 4x4 row-major matrix, as [`read_camera_poses`] reads them.
+///
+/// # Errors
+/// [`Error::Io`] naming the file.
+pub fn write_camera_poses(path: &Path, poses: &FramePoses) -> Result<()> {
+    write_frame_lines(path, poses, |pose| {
+        let m = pose.to_homogeneous();
+        (0..16).map(|i| m[(i / 4, i % 4)]).collect()
+    })
+}
+
+/// Writes a line per frame: its index and the numbers `numbers` gives for its pose.
+fn write_frame_lines(
+    path: &Path,
+    poses: &FramePoses,
+    numbers: impl Fn(&Iso3) -> Vec<f64>,
+) -> Result<()> {
+    let text: String = poses
+        .iter()
+        .map(|(frame, pose)| format!("{frame} {}\n", format_numbers(&numbers(pose))))
+        .collect();
+    write_atomic(path, text.as_bytes())
+}
+
 /// Splits each non-blank line into its frame index and the rest, which `pose` parses.
 fn frame_lines(
     path: &Path,
@@ -175,6 +209,34 @@ mod tests {
             let err = imu_poses_from_str(Path::new("poses.txt"), text).unwrap_err();
             assert!(matches!(err, Error::Parse { line: 2, .. }), "{err}");
             assert!(err.to_string().contains(needle), "{err}");
+        }
+    }
+
+    #[test]
+    fn written_pose_files_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let pose = |k: f64| {
+            Iso3::new(
+                nalgebra::Vector3::new(k, -2.0 * k, 0.3),
+                nalgebra::Vector3::new(0.1, -0.2, k),
+            )
+        };
+        let poses = FramePoses::new("p", BTreeMap::from([(4, pose(1.0)), (9, pose(-2.5))]));
+        let (imu, cam) = (
+            dir.path().join("poses.txt"),
+            dir.path().join("cam0_to_world.txt"),
+        );
+        write_imu_poses(&imu, &poses).unwrap();
+        write_camera_poses(&cam, &poses).unwrap();
+        for back in [
+            read_imu_poses(&imu).unwrap(),
+            read_camera_poses(&cam).unwrap(),
+        ] {
+            assert_eq!(back.len(), 2);
+            for ((f, a), (g, b)) in back.iter().zip(poses.iter()) {
+                assert_eq!(f, g);
+                assert!((a.to_homogeneous() - b.to_homogeneous()).abs().max() < 1e-11);
+            }
         }
     }
 

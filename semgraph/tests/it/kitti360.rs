@@ -422,7 +422,12 @@ fn labels_are_recovered_on_a_synthetic_drive_and_written_as_a_semantickitti_sequ
 
     let out = dir.path().join("semantickitti");
     let sequence = SequenceDir::new(&out, "kitti360_00");
-    let summary = export_sequence(&drive, &sequence, &RecoveryConfig::default()).unwrap();
+    // Each scan is taken from one pose (no sweep), so no motion is compensated.
+    let config = RecoveryConfig {
+        compensate_motion: false,
+        ..RecoveryConfig::default()
+    };
+    let summary = export_sequence(&drive, &sequence, &config, &|_| {}).unwrap();
     assert_eq!(summary.frames, [0, 1, 3, 4]);
     assert_eq!((summary.without_pose, summary.without_window), (1, 0));
 

@@ -1,8 +1,9 @@
 //! Integration tests of semsim, one binary: files and resuming, the acceptance figures on
-//! KITTI 00, revisits, predicted labels.
+//! KITTI 00, revisits, predicted labels, the KITTI-360 layout.
 
 mod acceptance;
 mod files;
+mod kitti360;
 mod predictions;
 mod revisit;
 

@@ -12,6 +12,7 @@ fn every_command_has_help() {
         "graphs",
         "pairs",
         "simulate",
+        "kitti360",
         "render",
         "score",
         "reproduce",

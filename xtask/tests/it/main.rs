@@ -7,6 +7,7 @@ mod evaluate;
 mod hardening;
 mod kill_resume;
 mod killed;
+mod kitti360;
 mod odometry;
 mod real_scans;
 mod reproduce_dataset;
