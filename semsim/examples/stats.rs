@@ -1,8 +1,8 @@
 //! Simulates some frames of a sequence and prints points, class mix, graph nodes (per scan
 //! and per node class) and time per scan:
-//! `cargo run -p semsim --release --example stats -- [SEQ] [STRIDE] [COUNT] [PHENOMENA]`
-//! (PHENOMENA: `all` (default), `none` or a list such as `ray-drop,terrain`; `VERBOSE=1`
-//! prints every scan).
+//! `cargo run -p semsim --release --example stats -- [SEQ] [STRIDE] [COUNT] [PHENOMENA] [SEED]`
+//! (PHENOMENA: `all` (default), `none` or a list such as `ray-drop,terrain`; SEED: the
+//! world's, 0 by default; `VERBOSE=1` prints every scan).
 
 use semgraph::{ClassMap, GraphConfig, LabelledScan, build_graph};
 use semsim::{
@@ -19,6 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let on = Phenomenon::parse_list(args.get(4).map_or("all", String::as_str))?;
     let mut options = SequenceOptions::new("unused", seq);
     options.set_phenomena(&on);
+    options.world.seed = args.get(5).map_or(Ok(0), |s| s.parse())?;
     let shared = semgraph::shared::shared_dir();
     let source = if shared.join("kitti/poses").is_dir() {
         TrajectorySource::Kitti(shared.join("kitti"))
