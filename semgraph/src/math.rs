@@ -28,6 +28,8 @@ pub(crate) fn is_finite_point(p: &[f32; 3]) -> bool {
 /// // Left of the sensor is measured a quarter sweep before the timestamp, right after.
 /// assert!((sweep_fraction(&[0.0, 10.0, 0.0]) + 0.25).abs() < 1e-6);
 /// assert!((sweep_fraction(&[0.0, -10.0, 0.0]) - 0.25).abs() < 1e-6);
+/// // Just left of straight behind: the start of the sweep.
+/// assert!((sweep_fraction(&[-10.0, 1e-3, 0.0]) + 0.5).abs() < 1e-4);
 /// ```
 pub fn sweep_fraction(p: &[f32; 3]) -> f32 {
     -p[1].atan2(p[0]) / std::f32::consts::TAU

@@ -162,11 +162,10 @@ pub fn simulate_kitti360(
     let simulator = FrameSimulator::new(trajectory, &options.simulation)?;
     let _lock = semgraph::lock_output(&options.root)?;
     let calibration = simulator_calibration(trajectory);
+    // `check_or_record` writes atomically, which creates the folder.
     let record = drive
         .imu_poses_file()
         .with_file_name(crate::sequence::SETTINGS_FILE);
-    std::fs::create_dir_all(record.parent().unwrap_or(&options.root))
-        .map_err(|e| Error::io(&record, e))?;
     semgraph::settings::check_or_record(
         &record,
         &Kitti360Provenance {
@@ -219,7 +218,7 @@ pub fn simulate_kitti360(
         if complete {
             continue;
         }
-        let dynamic = dynamic_window(moving.into_inner().unwrap_or_else(|e| e.into_inner()));
+        let dynamic = dynamic_window(by_frame(moving));
         let at_rest: Vec<usize> = (start..=end).step_by(options.window_scan_every).collect();
         let statics = static_window(&simulator, &at_rest, options)?;
         report.window_points += statics.xyz.len() + dynamic.xyz.len();
@@ -297,9 +296,7 @@ fn static_window(
         lock(&scans).push((frame, points));
         Ok::<_, Error>(Some(0))
     })?;
-    let mut scans = scans.into_inner().unwrap_or_else(|e| e.into_inner());
-    scans.sort_by_key(|(frame, _)| *frame);
-    let points = scans.into_iter().flat_map(|(_, points)| points);
+    let points = by_frame(scans).into_iter().flat_map(|(_, points)| points);
     let (xyz, labels) = voxel_centroids(points, options.window_voxel)
         .into_iter()
         .unzip();
@@ -310,23 +307,27 @@ fn static_window(
     })
 }
 
-/// A dynamic window: each frame's moving points, stamped with the frame, in frame order.
-fn dynamic_window(mut frames: Vec<(usize, WorldPoints)>) -> PlyWindow {
-    frames.sort_by_key(|(frame, _)| *frame);
-    let mut window = PlyWindow {
-        timestamps: Some(Vec::new()),
-        ..PlyWindow::default()
-    };
+/// A dynamic window: each frame's moving points (`frames` in frame order), stamped with
+/// the frame.
+fn dynamic_window(frames: Vec<(usize, WorldPoints)>) -> PlyWindow {
+    let mut window = PlyWindow::default();
+    let mut stamps = Vec::new();
     for (frame, points) in frames {
         for (p, label) in points {
             window.xyz.push(p);
             window.labels.push(label);
-            if let Some(stamps) = window.timestamps.as_mut() {
-                stamps.push(frame as i64);
-            }
+            stamps.push(frame as i64);
         }
     }
+    window.timestamps = Some(stamps);
     window
+}
+
+/// What the workers collected frame by frame, in frame order (they push in any order).
+fn by_frame<T>(collected: Mutex<Vec<(usize, T)>>) -> Vec<(usize, T)> {
+    let mut frames = collected.into_inner().unwrap_or_else(|e| e.into_inner());
+    frames.sort_by_key(|(frame, _)| *frame);
+    frames
 }
 
 /// Locks a mutex, taking its value even if a worker panicked while holding it.
