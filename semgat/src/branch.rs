@@ -177,10 +177,10 @@ pub enum Kernels {
 
 impl Kernels {
     /// [`Kernels::Fused`] where it applies: inference on any backend, training on the
-    /// backends that record it ([`crate::FusedBackend::records_fused`]); else
+    /// backends that record it (`Autodiff` over any [`crate::FusedBackend`]); else
     /// [`Kernels::TensorOps`].
     pub fn auto<B: crate::FusedBackend>(device: &B::Device) -> Self {
-        if !B::ad_enabled(device) || B::records_fused() {
+        if !B::ad_enabled(device) || B::fused_recorder().is_some() {
             Kernels::Fused
         } else {
             Kernels::TensorOps

@@ -123,13 +123,29 @@ pub fn score_pairs<B: crate::FusedBackend>(
     batch_size: usize,
     device: &B::Device,
 ) -> Result<PairScores> {
+    let kernels = crate::Kernels::auto::<B>(device);
+    score_pairs_with(model, config, pairs, batch_size, kernels, device)
+}
+
+/// [`score_pairs`] on the encoder kernels `kernels`.
+///
+/// # Errors
+/// As [`score_pairs`].
+pub fn score_pairs_with<B: crate::FusedBackend>(
+    model: &Model<B>,
+    config: &ModelConfig,
+    pairs: &[(ModelInput, ModelInput)],
+    batch_size: usize,
+    kernels: crate::Kernels,
+    device: &B::Device,
+) -> Result<PairScores> {
     let mut out = PairScores::default();
     for chunk in pairs.chunks(batch_size.max(1)) {
         let first: Vec<&ModelInput> = chunk.iter().map(|p| &p.0).collect();
         let second: Vec<&ModelInput> = chunk.iter().map(|p| &p.1).collect();
         let g1 = GraphBatch::new(&first, config.encoder.geometry, device)?;
         let g2 = GraphBatch::new(&second, config.encoder.geometry, device)?;
-        let (scores, e1, e2) = model.forward(&g1, &g2);
+        let (scores, e1, e2) = model.forward_with(&g1, &g2, kernels, None);
         out.scores.extend(to_host(scores)?);
         out.graph_vectors_1.extend(rows(e1)?);
         out.graph_vectors_2.extend(rows(e2)?);

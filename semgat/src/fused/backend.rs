@@ -19,20 +19,19 @@ use burn::tensor::backend::AutodiffBackend;
 /// feature) and `Autodiff` over any of them implement it; another burn backend opts in with
 /// `impl semgat::FusedBackend for MyBackend {}`, which trains with burn tensor ops.
 pub trait FusedBackend: Backend {
-    /// Whether training on this backend records the fused encoder as one autodiff
-    /// operation (otherwise training runs the encoder as burn tensor ops). Default: no.
-    fn records_fused() -> bool {
-        false
-    }
-
-    /// The graph vectors of `call` from the flat parameters `flat`, recorded in this
-    /// backend's autodiff graph; `None` where [`FusedBackend::records_fused`] is false.
+    /// The operation that records the fused encoder in this backend's autodiff graph, where
+    /// training on it can; `None` (the default): training runs the encoder as burn tensor
+    /// ops.
     #[doc(hidden)]
-    fn encode_recorded(flat: Tensor<Self, 1>, call: RecordedCall<'_>) -> Option<Recorded<Self>> {
-        let _ = (flat, call);
+    fn fused_recorder() -> Option<FusedRecorder<Self>> {
         None
     }
 }
+
+/// Encodes a [`RecordedCall`] from the flat parameters, recorded in the backend's autodiff
+/// graph ([`FusedBackend::fused_recorder`]).
+#[doc(hidden)]
+pub type FusedRecorder<B> = fn(Tensor<B, 1>, RecordedCall<'_>) -> Recorded<B>;
 
 /// A backend the networks train on: burn's autodiff backend over a [`FusedBackend`]
 /// (validation runs on the inner backend).
@@ -43,7 +42,7 @@ impl<B> FusedAutodiffBackend for B where
 {
 }
 
-/// What [`FusedBackend::encode_recorded`] encodes: the encoder's layout, the batch on the
+/// What a [`FusedRecorder`] encodes: the encoder's layout, the batch on the
 /// host and its dropout.
 #[doc(hidden)]
 pub struct RecordedCall<'a> {
@@ -52,7 +51,7 @@ pub struct RecordedCall<'a> {
     pub(super) dropout: Option<Dropout>,
 }
 
-/// What [`FusedBackend::encode_recorded`] returns: the graph vectors, recorded, and the batch
+/// What a [`FusedRecorder`] returns: the graph vectors, recorded, and the batch
 /// norms' batch statistics (or why the batch could not be read).
 #[doc(hidden)]
 pub struct Recorded<B: Backend>(pub(super) Result<(Tensor<B, 2>, Vec<RunningStats>)>);
@@ -63,11 +62,7 @@ impl FusedBackend for crate::CpuBackend {}
 impl FusedBackend for crate::GpuBackend {}
 
 impl<X: FusedBackend> FusedBackend for Autodiff<X> {
-    fn records_fused() -> bool {
-        true
-    }
-
-    fn encode_recorded(flat: Tensor<Self, 1>, call: RecordedCall<'_>) -> Option<Recorded<Self>> {
-        Some(Recorded(autodiff::encode(flat, call)))
+    fn fused_recorder() -> Option<FusedRecorder<Self>> {
+        Some(|flat, call| Recorded(autodiff::encode(flat, call)))
     }
 }

@@ -6,12 +6,12 @@
 mod autodiff;
 mod backend;
 
+use crate::Result;
 use crate::data::GraphBatch;
 use crate::dropout::Dropout;
 use crate::host::to_host;
 use crate::kernels::pass::{self, Dims, HostInput, RunningStats, Stats};
 use crate::kernels::plan::Plan;
-use crate::{Error, Result};
 use burn::nn::BatchNorm;
 use burn::prelude::*;
 
@@ -28,7 +28,7 @@ pub(crate) struct Parts<'a, B: Backend> {
 /// The graph vectors of `input` on the fused kernels for an encoder laid out as `plan` and
 /// `parts` ([`crate::encoder_plan`]), differentiable when `B` records gradients (batch
 /// statistics, running statistics updated as burn's `BatchNorm` does); `None` when `B`
-/// records gradients but not of the fused kernels ([`FusedBackend::records_fused`]).
+/// records gradients but not of the fused kernels ([`FusedBackend::fused_recorder`]).
 pub(crate) fn encode<B: FusedBackend>(
     plan: Plan,
     parts: Parts<'_, B>,
@@ -36,28 +36,22 @@ pub(crate) fn encode<B: FusedBackend>(
     dropout: Option<Dropout>,
 ) -> Option<Result<Tensor<B, 2>>> {
     let device = input.centroid.device();
-    let training = B::ad_enabled(&device);
-    if training && !B::records_fused() {
-        return None;
-    }
+    let recorder = match (B::ad_enabled(&device), B::fused_recorder()) {
+        (false, _) => None,
+        (true, Some(record)) => Some(record),
+        (true, None) => return None,
+    };
     Some((|| {
         let host = read_input(input)?;
         let flat = Tensor::cat(parts.params, 0);
-        if training {
+        if let Some(record) = recorder {
             let call = RecordedCall {
                 plan,
                 input: &host,
                 dropout,
             };
-            // `records_fused` holds, so the backend records the call.
-            let (vectors, stats) = B::encode_recorded(flat, call).map_or_else(
-                || {
-                    Err(Error::TensorRead(
-                        "internal: backend records nothing".into(),
-                    ))
-                },
-                |Recorded(recorded)| recorded,
-            )?;
+            let Recorded(recorded) = record(flat, call);
+            let (vectors, stats) = recorded?;
             for (norm, stats) in parts.norms.iter().zip(stats) {
                 update_running(norm, stats, &device);
             }

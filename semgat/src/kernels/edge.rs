@@ -7,6 +7,7 @@
 use super::activation::lrelu;
 use super::gat::Chunk;
 use super::gemm::{Operand, matmul};
+use super::halves::{Halves, HalvesMut};
 use super::norm::{NormGrad, NormMap, grad_at_map};
 use crate::dropout::Mask;
 
@@ -28,12 +29,13 @@ pub(crate) fn edge_sums(y: &[f32], chunk: Chunk<'_>, centre: &[f32], power: u8) 
     let d_out = centre.len();
     let mut sums = vec![0f64; d_out];
     let mut row = vec![0f32; d_out];
-    for r in 0..y.len() / (2 * d_out) {
+    let rows = y.len() / (2 * d_out);
+    let y = Halves::new(y, d_out);
+    for r in 0..rows {
         row.fill(0.0);
-        let p = &y[r * 2 * d_out..r * 2 * d_out + d_out];
+        let p = y.centre(r);
         for m in 0..chunk.k {
-            let j = chunk.neighbour(r, m);
-            let q = &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
+            let q = y.neighbour(chunk.neighbour(r, m));
             for c in 0..d_out {
                 let d = (p[c] + q[c]) - centre[c];
                 row[c] += if power == 1 { d } else { d * d };
@@ -59,16 +61,16 @@ crate::simd::dispatch_wide! {
         argmax: &mut [u16],
     ) {
         let d_out = map.scale.len();
+        let y = Halves::new(y, d_out);
         for (r, (o, am)) in out
             .chunks_exact_mut(d_out)
             .zip(argmax.chunks_exact_mut(d_out))
             .enumerate()
         {
             o.fill(f32::NEG_INFINITY);
-            let p = &y[r * 2 * d_out..r * 2 * d_out + d_out];
+            let p = y.centre(r);
             for m in 0..chunk.k {
-                let j = chunk.neighbour(r, m);
-                let q = &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
+                let q = y.neighbour(chunk.neighbour(r, m));
                 for c in 0..d_out {
                     let v = lrelu((p[c] + q[c]) * map.scale[c] + map.shift[c], slope);
                     if v > o[c] {
@@ -89,7 +91,7 @@ crate::simd::dispatch_wide! {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn winner_grad(
-    y: &[f32],
+    y: Halves<'_>,
     chunk: Chunk<'_>,
     map: &NormMap,
     argmax: &[u16],
@@ -101,7 +103,7 @@ fn winner_grad(
 ) -> (f32, f32) {
     let d_out = map.scale.len();
     let j = chunk.neighbour(r, argmax[r * d_out + c] as usize);
-    let x = y[r * 2 * d_out + c] + y[j * 2 * d_out + d_out + c];
+    let x = y.centre(r)[c] + y.neighbour(j)[c];
     let g_v = grad_at_map(g_out, x * map.scale[c] + map.shift[c], factor, slope);
     (g_v, map.standard(x, c))
 }
@@ -117,6 +119,7 @@ pub(crate) fn grad_sums(
     mask: Option<(&Mask, usize)>,
 ) -> (Vec<f64>, Vec<f64>) {
     let d_out = map.scale.len();
+    let y = Halves::new(y, d_out);
     let (mut gb, mut gg) = (vec![0f64; d_out], vec![0f64; d_out]);
     for (e, &g) in g_out.iter().enumerate() {
         let (r, c) = (e / d_out, e % d_out);
@@ -187,6 +190,7 @@ crate::simd::dispatch_wide! {
         g_y: &mut [f32],
     ) {
         let d_out = map.scale.len();
+        let (y, mut g_y) = (Halves::new(y, d_out), HalvesMut::new(g_y, d_out));
         let mut winner = vec![0f32; d_out];
         let mut g_edge = vec![0f32; d_out];
         for r in 0..g_out.len() / d_out {
@@ -197,8 +201,9 @@ crate::simd::dispatch_wide! {
             }
             for m in 0..chunk.k {
                 let j = chunk.neighbour(r, m);
+                let (p, q) = (y.centre(r), y.neighbour(j));
                 for c in 0..d_out {
-                    let x = y[r * 2 * d_out + c] + y[j * 2 * d_out + d_out + c];
+                    let x = p[c] + q[c];
                     let g_v = if argmax[r * d_out + c] as usize == m {
                         winner[c]
                     } else {
@@ -206,16 +211,10 @@ crate::simd::dispatch_wide! {
                     };
                     g_edge[c] = grad.input(g_v, map.standard(x, c), c);
                 }
-                for (o, &g) in g_y[r * 2 * d_out..r * 2 * d_out + d_out]
-                    .iter_mut()
-                    .zip(&g_edge)
-                {
+                for (o, &g) in g_y.centre(r).iter_mut().zip(&g_edge) {
                     *o += g;
                 }
-                for (o, &g) in g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out]
-                    .iter_mut()
-                    .zip(&g_edge)
-                {
+                for (o, &g) in g_y.neighbour(j).iter_mut().zip(&g_edge) {
                     *o += g;
                 }
             }

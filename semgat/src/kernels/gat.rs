@@ -10,6 +10,7 @@
 
 use super::activation::{lrelu, softmax_columns};
 use super::gemm::{Operand, matmul};
+use super::halves::{Halves, HalvesMut};
 
 /// The sizes of a GAT layer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -196,13 +197,11 @@ impl Attention {
     #[inline(always)]
     fn of_row(&mut self, scores: &[f32], heads: usize, chunk: Chunk<'_>, r: usize, slope: f32) {
         chunk.neighbour_rows(r, &mut self.rows);
+        let scores = Halves::new(scores, heads);
         for (&j, pre) in self.rows.iter().zip(self.pre.chunks_exact_mut(heads)) {
-            pre.copy_from_slice(&scores[j * 2 * heads + heads..(j + 1) * 2 * heads]);
+            pre.copy_from_slice(scores.neighbour(j));
         }
-        repeat(
-            &mut self.centre,
-            &scores[r * 2 * heads..r * 2 * heads + heads],
-        );
+        repeat(&mut self.centre, scores.centre(r));
         add(&mut self.pre, &self.centre);
         for (a, &p) in self.alpha.iter_mut().zip(&self.pre) {
             *a = lrelu(p, slope);
@@ -231,18 +230,15 @@ crate::simd::dispatch_wide! {
     ) by_heads(shape.heads) {
         let (heads, c) = (heads_of::<H>(shape), shape.channels);
         let d_out = heads * c;
+        let y = Halves::new(y, d_out);
         let mut att = Attention::new(shape, chunk.k);
         let mut acc = vec![0f32; d_out];
         for (r, out) in z.chunks_exact_mut(d_out).enumerate() {
             att.of_row(scores, heads, chunk, r, slope);
             // The weights sum to one, so the centre term passes through unchanged.
-            acc.copy_from_slice(&y[r * 2 * d_out..r * 2 * d_out + d_out]);
+            acc.copy_from_slice(y.centre(r));
             for (&j, alpha) in att.rows.iter().zip(att.repeated.chunks_exact(d_out)) {
-                add_product(
-                    &mut acc,
-                    alpha,
-                    &y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
-                );
+                add_product(&mut acc, alpha, y.neighbour(j));
             }
             for (t, acc_t) in acc.chunks_exact(heads).enumerate() {
                 for (zi, &v) in acc_t.iter().enumerate() {
@@ -317,6 +313,8 @@ crate::simd::dispatch_wide! {
         let mut g_acc = vec![0f32; d_out];
         let mut g_alpha = vec![0f32; k * heads];
         let mut dots = vec![0f32; k * heads];
+        let y = Halves::new(saved.y, d_out);
+        let (mut g_y, mut g_scores) = (HalvesMut::new(g_y, d_out), HalvesMut::new(g_scores, heads));
         for (r, (gz, zr)) in g_z
             .chunks_exact(d_out)
             .zip(saved.z.chunks_exact(d_out))
@@ -330,20 +328,15 @@ crate::simd::dispatch_wide! {
                     g_acc[t * heads + zi] = if v >= 0.0 { g } else { g * slope };
                 }
             }
-            add(&mut g_y[r * 2 * d_out..r * 2 * d_out + d_out], &g_acc);
+            add(g_y.centre(r), &g_acc);
             for ((&j, alpha), ga) in att
                 .rows
                 .iter()
                 .zip(att.repeated.chunks_exact(d_out))
                 .zip(g_alpha.chunks_exact_mut(heads))
             {
-                let q = &saved.y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out];
-                piece_dots(ga, &g_acc, q);
-                add_product(
-                    &mut g_y[j * 2 * d_out + d_out..(j + 1) * 2 * d_out],
-                    alpha,
-                    &g_acc,
-                );
+                piece_dots(ga, &g_acc, y.neighbour(j));
+                add_product(g_y.neighbour(j), alpha, &g_acc);
             }
             // Softmax over the neighbours, then the score's LeakyReLU.
             piece_dots(dot, &att.alpha, &g_alpha);
@@ -353,11 +346,8 @@ crate::simd::dispatch_wide! {
                 *g = if p >= 0.0 { v } else { v * slope };
             }
             for (&j, ga) in att.rows.iter().zip(g_alpha.chunks_exact(heads)) {
-                add(
-                    &mut g_scores[j * 2 * heads + heads..(j + 1) * 2 * heads],
-                    ga,
-                );
-                add(&mut g_scores[r * 2 * heads..r * 2 * heads + heads], ga);
+                add(g_scores.neighbour(j), ga);
+                add(g_scores.centre(r), ga);
             }
         }
     }

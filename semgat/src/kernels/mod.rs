@@ -14,9 +14,11 @@
 pub(crate) mod activation;
 mod attention;
 mod buffers;
+mod conv;
 mod edge;
 pub(crate) mod gat;
 pub(crate) mod gemm;
+mod halves;
 pub(crate) mod knn;
 mod layers;
 mod norm;

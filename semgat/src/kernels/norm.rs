@@ -57,45 +57,48 @@ impl NormMap {
     }
 }
 
+/// Mean and biased variance per channel over `count` values, from the per-task sums (in
+/// task order) that `task_sums(centre, power)` gives of `x - centre` (`power` 1) or of its
+/// square (`power` 2).
+pub(crate) fn moments(
+    width: usize,
+    count: usize,
+    task_sums: impl Fn(&[f32], u8) -> Vec<Vec<f64>>,
+) -> (Vec<f32>, Vec<f32>) {
+    let n = count.max(1) as f64;
+    let average = |sums: Vec<Vec<f64>>| -> Vec<f32> {
+        sum_in_order(sums, width)
+            .iter()
+            .map(|s| (s / n) as f32)
+            .collect()
+    };
+    let mean = average(task_sums(&vec![0f32; width], 1));
+    let var = average(task_sums(&mean, 2));
+    (mean, var)
+}
+
+/// Per channel, the sum over `rows` (`[n, centre.len()]`) of `x - centre` (`power` 1) or of
+/// its square (`power` 2), in float64.
+pub(crate) fn row_sums(rows: &[f32], centre: &[f32], power: u8) -> Vec<f64> {
+    let mut sums = vec![0f64; centre.len()];
+    for row in rows.chunks_exact(centre.len().max(1)) {
+        for ((s, &v), &m) in sums.iter_mut().zip(row).zip(centre) {
+            let d = f64::from(v - m);
+            *s += if power == 1 { d } else { d * d };
+        }
+    }
+    sums
+}
+
 /// Mean and biased variance per channel of `rows` (`[n, width]`), summed per task of
 /// `task_rows` rows in task order.
 pub(crate) fn batch_moments(rows: &[f32], width: usize, task_rows: usize) -> (Vec<f32>, Vec<f32>) {
-    let n = rows.len() / width.max(1);
     let chunk = (task_rows * width).max(1);
-    let sums = rows
-        .par_chunks(chunk)
-        .map(|part| {
-            let mut s = vec![0f64; width];
-            for row in part.chunks_exact(width) {
-                for (a, &v) in s.iter_mut().zip(row) {
-                    *a += f64::from(v);
-                }
-            }
-            s
-        })
-        .collect();
-    let mean: Vec<f32> = sum_in_order(sums, width)
-        .iter()
-        .map(|s| (s / n.max(1) as f64) as f32)
-        .collect();
-    let squares = rows
-        .par_chunks(chunk)
-        .map(|part| {
-            let mut s = vec![0f64; width];
-            for row in part.chunks_exact(width) {
-                for ((a, &v), &m) in s.iter_mut().zip(row).zip(&mean) {
-                    let d = f64::from(v - m);
-                    *a += d * d;
-                }
-            }
-            s
-        })
-        .collect();
-    let var = sum_in_order(squares, width)
-        .iter()
-        .map(|s| (s / n.max(1) as f64) as f32)
-        .collect();
-    (mean, var)
+    moments(width, rows.len() / width.max(1), |centre, power| {
+        rows.par_chunks(chunk)
+            .map(|part| row_sums(part, centre, power))
+            .collect()
+    })
 }
 
 /// `out = mask * lrelu(x * scale + shift)` for rows of `width` channels; element `e` of the
@@ -200,7 +203,7 @@ fn row_grad_at_map(
 crate::simd::dispatch_wide! {
     /// The batch sums `(g_beta, g_gamma)` of the rows of one task (elements `first..` of the
     /// mask).
-    fn task_grad_sums(
+    pub(crate) fn task_grad_sums(
         x: &[f32],
         g_out: &[f32],
         map: &NormMap,

@@ -10,10 +10,10 @@ use crate::common::{RELEASED, reference, seeded_model};
 use crate::gradients::{loss_and_grads, pairs, random_pairs, worst};
 use burn::backend::Autodiff;
 use burn::tensor::DType;
-use semgat::inference::{load_checkpoint, read_pairs};
+use semgat::inference::{load_checkpoint, read_pairs, score_pairs_with};
 use semgat::{
     BackendJob, ComparatorConfig, CpuBackend, Device, EncoderConfig, Error, FusedBackend,
-    GpuBackend, GraphBatch, Kernels, ModelConfig, ModelKind, checkpoint,
+    GpuBackend, Kernels, ModelConfig, ModelKind, checkpoint,
 };
 use std::path::Path;
 
@@ -22,7 +22,8 @@ const INFERENCE_BOUND: f64 = 1e-4;
 /// Loss and gradients within 1e-3 relative of ndarray's.
 const TRAINING_BOUND: f64 = 1e-3;
 
-/// Scores and graph vectors (both graphs of every pair, in order) of a released checkpoint.
+/// Scores and graph vectors (every pair's first graphs, then their second) of a released
+/// checkpoint.
 fn released_outputs<B: FusedBackend>(
     kind: ModelKind,
     checkpoint: &Path,
@@ -32,19 +33,9 @@ fn released_outputs<B: FusedBackend>(
     let device = Default::default();
     let (model, config) = load_checkpoint::<B>(kind, checkpoint, &device).unwrap();
     let inputs = read_pairs(pairs_file, &config.encoder.input_config()).unwrap();
-    let (mut scores, mut vectors) = (Vec::new(), Vec::new());
-    for chunk in inputs.chunks(16) {
-        let first: Vec<_> = chunk.iter().map(|p| &p.0).collect();
-        let second: Vec<_> = chunk.iter().map(|p| &p.1).collect();
-        let g1 = GraphBatch::<B>::new(&first, config.encoder.geometry, &device).unwrap();
-        let g2 = GraphBatch::<B>::new(&second, config.encoder.geometry, &device).unwrap();
-        let (s, e1, e2) = model.forward_with(&g1, &g2, kernels, None);
-        scores.extend(s.into_data().to_vec::<f32>().unwrap());
-        for e in [e1, e2] {
-            vectors.extend(e.into_data().to_vec::<f32>().unwrap());
-        }
-    }
-    (scores, vectors)
+    let out = score_pairs_with(&model, &config, &inputs, 16, kernels, &device).unwrap();
+    let vectors = [out.graph_vectors_1, out.graph_vectors_2].concat().concat();
+    (out.scores, vectors)
 }
 
 fn max_abs_difference(a: &[f32], b: &[f32]) -> f64 {
