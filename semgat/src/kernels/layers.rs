@@ -186,6 +186,7 @@ struct Run<'a> {
 }
 
 impl<'a> Run<'a> {
+    /// A layer of `dims` graphs with parameters `params` and dropout `mask`.
     fn new(dims: Dims, layer: &'a LayerPlan, params: &'a [f32], mask: Option<&'a Mask>) -> Self {
         Run {
             dims,
@@ -195,6 +196,7 @@ impl<'a> Run<'a> {
         }
     }
 
+    /// The batch's rows cut into tasks of graphs.
     fn tasks(&self) -> Tasks {
         Tasks::new(self.dims.rows(), task_rows(self.dims.nodes))
     }
@@ -204,6 +206,7 @@ impl<'a> Run<'a> {
         self.mask.map(|m| (m, tasks.start(t) * self.layer.d_out))
     }
 
+    /// Convolution per task, the batch norm's map from every task's sums, output per task.
     fn forward(
         &self,
         kernel: &dyn ConvKernel,
@@ -238,6 +241,8 @@ impl<'a> Run<'a> {
         (out, LayerTape { conv, map })
     }
 
+    /// The norm's gradient sums per task, summed in task order, then the backward pass per
+    /// task and the weight gradients summed in task order.
     fn backward(
         &self,
         kernel: &dyn ConvKernel,
