@@ -46,6 +46,11 @@ pub struct VsgConfig {
     /// Two scans are the same place when their reference points are closer than this
     /// (metres): the protocols' 3 m.
     pub revisit_radius: f32,
+    /// Whether the height between the two scans that the match measures counts in their
+    /// distance: the protocols measure revisits in the horizontal plane, a SLAM run's false
+    /// loops in 3-D.
+    #[serde(default)]
+    pub count_height: bool,
     /// How far off the distance a match measures is, one standard deviation (metres).
     pub distance_sigma: f32,
     /// The point whose distance defines a revisit, in the sensor frame (x, y; metres): the
@@ -78,6 +83,7 @@ impl VsgConfig {
             matching: MatchConfig::for_node_classes(classes),
             overlap_prior: 2.0,
             revisit_radius: 3.0,
+            count_height: false,
             distance_sigma: 0.05,
             reference: [0.27, 0.0],
             network_weight: 0.05,
@@ -133,12 +139,18 @@ impl VsgConfig {
     }
 
     /// The distance between the reference points of two scans whose graphs `m` matched
-    /// (the second's reference moved by the match, against the first's).
+    /// (the second's reference moved by the match, against the first's; with
+    /// [`VsgConfig::count_height`], the height between them counted).
     pub fn distance(&self, m: &GraphMatch) -> f32 {
         let [px, py] = self.reference;
         let (sin, cos) = m.yaw.sin_cos();
         let [tx, ty] = m.translation;
-        (cos * px - sin * py + tx - px).hypot(sin * px + cos * py + ty - py)
+        let planar = (cos * px - sin * py + tx - px).hypot(sin * px + cos * py + ty - py);
+        if self.count_height {
+            planar.hypot(m.height)
+        } else {
+            planar
+        }
     }
 
     /// The fused score of a verified pair: `overlap * P(revisit | distance) + w * network`,
@@ -349,6 +361,7 @@ mod tests {
             total_weight: [10.0, 12.0],
             yaw,
             translation,
+            height: 0.0,
         }
     }
 
@@ -377,6 +390,17 @@ mod tests {
         assert!(turned.abs() < 1e-5, "{turned}");
         let standing = kitti.distance(&matched(1.0, std::f32::consts::PI, [0.0, 0.0]));
         assert!((standing - 0.54).abs() < 1e-5, "{standing}");
+        // 3 m aside and 4 m up: 3 m in the plane, 5 m when the height counts.
+        let above = GraphMatch {
+            height: 4.0,
+            ..matched(1.0, 0.0, [3.0, 0.0])
+        };
+        assert_eq!(config.distance(&above), 3.0);
+        let in_3d = VsgConfig {
+            count_height: true,
+            ..config
+        };
+        assert_eq!(in_3d.distance(&above), 5.0);
         assert!(
             (normal_cdf(0.0) - 0.5).abs() < 1e-7 && (normal_cdf(1.0) - 0.841_344_7).abs() < 1e-6
         );

@@ -141,6 +141,10 @@ pub struct GraphMatch {
     pub yaw: f32,
     /// ... then translation in x and y (metres).
     pub translation: [f32; 2],
+    /// ... and up by this much (metres): the height of the second graph's sensor frame in
+    /// the first's, from the matched nodes' heights.
+    #[serde(default)]
+    pub height: f32,
 }
 
 impl GraphMatch {
@@ -334,6 +338,7 @@ pub fn match_graphs(a: &SemanticGraph, b: &SemanticGraph, config: &MatchConfig) 
     best.matched_weight = pairs.iter().map(|&(i, _)| la[i].weight).sum();
     best.yaw = fine.sin.atan2(fine.cos);
     best.translation = [fine.tx, fine.ty];
+    best.height = fine.tz;
     best
 }
 
@@ -530,6 +535,7 @@ mod tests {
         let [tx, ty] = m.translation;
         // b's frame is a's turned by 180 degrees about (1, 3.5): b -> a maps the origin to it.
         assert!((tx - 1.0).abs() < 0.3 && (ty - 3.5).abs() < 0.3, "{m:?}");
+        assert!(m.height.abs() < 0.05, "{m:?}");
         let elsewhere = seen(&place(2), 0.0, 0.0, 0.0, 0.0, 0);
         let other = match_graphs(&a, &elsewhere, &config);
         assert!(
@@ -557,6 +563,8 @@ mod tests {
             m.matched >= 17 && (tx - 1.0).abs() < 0.3 && (ty - 2.0).abs() < 0.3,
             "{m:?}"
         );
+        // The second scan's sensor sits 3 m below the first's.
+        assert!((m.height + 3.0).abs() < 0.05, "{m:?}");
     }
 
     #[test]

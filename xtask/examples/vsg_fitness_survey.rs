@@ -17,7 +17,6 @@
 
 use anyhow::Context;
 use semgat::CpuBackend;
-use semgat::vsg::VsgConfig;
 use semgraph::ClassMap;
 use semgraph::calib::lidar_poses;
 use semreg::{
@@ -31,7 +30,7 @@ use xtask::pipeline::prepare::{Role, simulation_options};
 use xtask::pipeline::simulated_scans::SimulatedScans;
 use xtask::pipeline::train::model_stem;
 use xtask::pipeline::trajectories::{System, Thresholds, system_slam_config};
-use xtask::pipeline::vsg_scorer::VsgScorer;
+use xtask::pipeline::vsg_scorer::{VsgScorer, vsg_slam_config};
 
 /// Every this many frames is a query.
 const QUERY_EVERY: usize = 5;
@@ -60,8 +59,7 @@ fn main() -> anyhow::Result<()> {
     let slam = system_slam_config(&config, System::Vsg, thresholds)?;
     let policy = ClassPolicy::semantic(&ClassMap::semantic_kitti(), &SemanticConfig::default())?;
     let stem = model_stem(&config, VSG_NETWORK);
-    let mut scorer =
-        VsgScorer::<CpuBackend>::load(&stem, VsgConfig::semantic_kitti(), config.seed)?;
+    let mut scorer = VsgScorer::<CpuBackend>::load(&stem, vsg_slam_config(), config.seed)?;
     let mut odometry = Odometry::new(slam.odometry.clone(), policy.clone());
     let mut features = Vec::new();
     let mut travelled = vec![0.0];

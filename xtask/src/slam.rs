@@ -9,7 +9,6 @@ use anyhow::Context;
 use clap::ValueEnum;
 use semeval::ScanContextConfig;
 use semgat::FusedBackend;
-use semgat::vsg::VsgConfig;
 use semgat::{BackendJob, Device, ModelKind};
 use semgraph::write_folder_atomic;
 use semreg::{LoopScorer, SlamConfig, run_slam};
@@ -18,7 +17,7 @@ use std::path::{Path, PathBuf};
 use xtask::pipeline::slam_output::{write_json, write_slam_result};
 use xtask::pipeline::trajectories::FALSE_LOOP_M;
 use xtask::pipeline::{
-    DescriptorScorer, GraphScorer, VSG_SCORE_THRESHOLD, VsgScorer, vsg_loop_search,
+    DescriptorScorer, GraphScorer, VSG_SCORE_THRESHOLD, VsgScorer, vsg_loop_search, vsg_slam_config,
 };
 
 /// What scores loop candidates.
@@ -226,8 +225,7 @@ impl BackendJob for LoadScorer {
             }
             Network::Vsg(checkpoint) => {
                 let stem = checkpoint.with_extension("");
-                let config = VsgConfig::semantic_kitti();
-                Box::new(VsgScorer::<B>::load(&stem, config, self.seed)?)
+                Box::new(VsgScorer::<B>::load(&stem, vsg_slam_config(), self.seed)?)
             }
         })
     }

@@ -50,7 +50,7 @@ pub use network::{NetworkScorer, frame_input, load_model};
 pub use reproduce::{Reproduction, reproduce, shared_released};
 pub use simulated_scans::SimulatedScans;
 pub use train::validation_metric;
-pub use vsg_scorer::{VSG_SCORE_THRESHOLD, VsgScorer, vsg_loop_search};
+pub use vsg_scorer::{VSG_SCORE_THRESHOLD, VsgScorer, vsg_loop_search, vsg_slam_config};
 
 /// Progress of a stage: `(stage, done, total)`.
 pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);

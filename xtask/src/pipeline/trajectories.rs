@@ -22,7 +22,7 @@ use super::prepare::{Role, simulation_options, trajectory_source};
 use super::simulated_scans::SimulatedScans;
 use super::slam_output::{write_json, write_slam_result};
 use super::train::model_stem;
-use super::vsg_scorer::{VsgScorer, vsg_loop_search};
+use super::vsg_scorer::{VsgScorer, vsg_loop_search, vsg_slam_config};
 use anyhow::Context;
 use semeval::{Evaluation, ScanContextConfig, ScoredPair};
 use semgat::vsg::VsgConfig;
@@ -34,6 +34,7 @@ use semreg::{
     ScanSource, SemanticConfig, SlamConfig, SlamRun, run_slam_on,
 };
 use semsim::Trajectory;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -108,6 +109,10 @@ pub struct TrajectoryMeasurement {
     /// drives the system again when its settings differ (or were not recorded).
     #[serde(default)]
     pub loop_closure: Option<LoopClosureConfig>,
+    /// VSG's detector settings ([`vsg_slam_config`]; none for the other systems); a later
+    /// run drives VSG again when they differ (or were not recorded).
+    #[serde(default)]
+    pub vsg: Option<VsgConfig>,
 }
 
 /// Drives every sequence of the budget (see the module documentation), reusing the
@@ -135,10 +140,12 @@ pub fn measure_trajectories(
         let mut to_drive = Vec::new();
         for system in System::ALL {
             let settings = recorded(&system_slam_config(config, system, thresholds)?.loops)?;
-            match stored
-                .iter()
-                .find(|m| m.system == system.id() && m.loop_closure.as_ref() == Some(&settings))
-            {
+            let detector = detector_settings(system)?;
+            match stored.iter().find(|m| {
+                m.system == system.id()
+                    && m.loop_closure.as_ref() == Some(&settings)
+                    && m.vsg == detector
+            }) {
                 Some(done) => measured.push(done.clone()),
                 None => to_drive.push(system),
             }
@@ -168,10 +175,18 @@ pub fn measure_trajectories(
     Ok(all)
 }
 
-/// `settings` as `metrics.json` gives it back (written, then read), so that a recorded
+/// `settings` as `metrics.json` gives them back (written, then read), so that a recorded
 /// system compares equal to the same settings today, floats included.
-fn recorded(settings: &LoopClosureConfig) -> anyhow::Result<LoopClosureConfig> {
+fn recorded<T: Serialize + DeserializeOwned>(settings: &T) -> anyhow::Result<T> {
     Ok(serde_json::from_str(&serde_json::to_string(settings)?)?)
+}
+
+/// The detector settings `system` records beside its loop settings: VSG's, as recorded.
+fn detector_settings(system: System) -> anyhow::Result<Option<VsgConfig>> {
+    match system {
+        System::Vsg => Ok(Some(recorded(&vsg_slam_config())?)),
+        System::IscLoam | System::Ours => Ok(None),
+    }
 }
 
 fn sequence_out(config: &ReproduceConfig, name: &str) -> PathBuf {
@@ -306,6 +321,7 @@ fn drive<S: ScanSource + Sync>(
                 ate_loop_closure: rmse(ate.optimized)?,
                 scans_per_second: f.run.scans_per_second(),
                 loop_closure: Some(recorded(&f.loop_closure)?),
+                vsg: detector_settings(f.system)?,
             })
         })
         .collect()
@@ -333,9 +349,8 @@ fn run_system(
         }
         System::Vsg => {
             let stem = model_stem(config, VSG_NETWORK);
-            let scorer =
-                VsgScorer::<CpuBackend>::load(&stem, VsgConfig::semantic_kitti(), config.seed)
-                    .with_context(|| format!("loading {}", stem.display()))?;
+            let scorer = VsgScorer::<CpuBackend>::load(&stem, vsg_slam_config(), config.seed)
+                .with_context(|| format!("loading {}", stem.display()))?;
             (Box::new(scorer), semantic()?)
         }
     };
@@ -438,6 +453,12 @@ mod tests {
         assert_eq!(vsg.loops.radius_per_travel, None);
         assert_eq!(vsg.loops.fitness, super::super::vsg_scorer::VSG_FITNESS);
         assert_eq!(vsg.loops.cooldown_keyframes, 4);
+        let detector = vsg_slam_config();
+        assert_eq!(
+            detector_settings(System::Vsg).unwrap(),
+            Some(detector.clone())
+        );
+        assert!(detector.revisit_radius < FALSE_LOOP_M as f32);
     }
 
     #[test]

@@ -5,6 +5,7 @@
 
 use super::keyframes::{Keyframes, scorer_error};
 use super::network::frame_input;
+use super::trajectories::FALSE_LOOP_M;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use semgat::FusedBackend;
 use semgat::vsg::{Verified, VsgConfig};
@@ -56,6 +57,23 @@ pub const VSG_FITNESS: FitnessThresholds = FitnessThresholds {
     max_mean_residual: 0.18,
     min_inlier_ratio: 0.5,
 };
+
+/// VSG's settings in SLAM: those of the place-recognition runs, but with the SLAM tables'
+/// definition of a true loop (frames at most [`FALSE_LOOP_M`] apart in 3-D) instead of the
+/// protocols' (3 m in the horizontal plane): the height the match measures counts, and the
+/// radius is [`FALSE_LOOP_M`] less ten of the matching's distance sigmas (0.5 m), so that
+/// the error of a match's distance cannot make an accepted loop false. A loop between
+/// scans 3-5 m apart is as true and as useful to the pose graph as a closer one.
+pub fn vsg_slam_config() -> VsgConfig {
+    let config = VsgConfig::semantic_kitti();
+    #[allow(clippy::cast_possible_truncation)] // metres
+    let revisit_radius = FALSE_LOOP_M as f32 - 10.0 * config.distance_sigma;
+    VsgConfig {
+        revisit_radius,
+        count_height: true,
+        ..config
+    }
+}
 
 /// The loop search VSG is built for: candidates anywhere on the map more than the minimum
 /// travel back (every one ranked, no radius around the drifting pose estimate, no
@@ -156,11 +174,12 @@ impl<B: FusedBackend> LoopScorer for VsgScorer<B> {
 
     fn initial_guess(&self, _query: usize, candidate: usize) -> Option<Iso3> {
         // The match moves the candidate's graph onto the query's: it is the candidate's
-        // pose in the query's frame; the registration wants the query's in the candidate's.
+        // pose in the query's frame (its yaw, its translation and its height); the
+        // registration wants the query's in the candidate's.
         let m = self.verified.get(&candidate)?.matching;
         let [x, y] = m.translation;
         let candidate_in_query = Iso3::from_parts(
-            Translation3::new(f64::from(x), f64::from(y), 0.0),
+            Translation3::new(f64::from(x), f64::from(y), f64::from(m.height)),
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f64::from(m.yaw)),
         );
         Some(candidate_in_query.inverse())
@@ -215,7 +234,7 @@ mod tests {
         )
         .unwrap();
         let mut scorer =
-            VsgScorer::<semgat::CpuBackend>::load(&stem, VsgConfig::semantic_kitti(), 0).unwrap();
+            VsgScorer::<semgat::CpuBackend>::load(&stem, vsg_slam_config(), 0).unwrap();
         scorer.add_keyframe(0, &street(0.0, 0.0)).unwrap();
         scorer.add_keyframe(1, &street(30.0, 0.0)).unwrap();
         // Keyframe 2 is keyframe 0's place driven the other way, 1.5 m on.

@@ -3,9 +3,10 @@
 //! KITTI, whole sequences, an i7-7700HQ).
 
 use super::super::trajectories::{FALSE_LOOP_M, System, TrajectoryMeasurement};
-use super::super::vsg_scorer::vsg_loop_search;
+use super::super::vsg_scorer::{vsg_loop_search, vsg_slam_config};
 use semeval::paper::PaperTable;
 use semeval::table::{Column, Table};
+use semgat::vsg::VsgConfig;
 use semreg::LoopClosureConfig;
 
 /// The speed column.
@@ -76,15 +77,19 @@ pub fn loop_closure_table(measured: &[TrajectoryMeasurement], paper: &PaperTable
          of its max F1 on the validation sequence, at most the published 0.999); ISC with \
          Intensity Scan Context (similarity {} or more); VSG among every keyframe more than \
          {} m of travel back (its best candidate at {} or more: the threshold of its max F1 \
-         on the validation sequence's true revisits), the registration started from its \
-         match. All verify a candidate by the same registration, which must leave at least \
-         {:.0}% of the query's features inliers and a mean residual of at most {} m ({} m for \
+         on the validation sequence's true revisits; a revisit counted within {} m in 3-D, \
+         the false-loop distance less ten of its distance sigmas, against the protocols' {} m \
+         in the plane), the registration started from its match. All verify a candidate by \
+         the same registration, which must leave at least {:.0}% of the query's features \
+         inliers and a mean residual of at most {} m ({} m for \
          VSG); after a loop, a system queries no keyframe for the next {} ({} for VSG).",
         loops.join(", "),
         threshold(measured, System::Ours),
         threshold(measured, System::IscLoam),
         vsg.min_travel,
         threshold(measured, System::Vsg),
+        vsg_slam_config().revisit_radius,
+        VsgConfig::semantic_kitti().revisit_radius,
         published.fitness.min_inlier_ratio * 100.0,
         published.fitness.max_mean_residual,
         vsg.fitness.max_mean_residual,
