@@ -48,11 +48,13 @@ pub const VSG_SCORE_THRESHOLD: f32 = 0.33;
 ///
 /// The registration of a VSG candidate refines a landmark match, and its gate only has to
 /// reject the false ones. On the training sequences 09 and 10 of the full `--kitti` run,
-/// VSG's best candidate above its threshold was verified 196 times, every time a false one
-/// (no training sequence revisits a place within 3 m): the inlier ratio reached at most
-/// 0.42 and the mean residual never went below 0.186 m, so each bound alone rejects all
-/// of them (`cargo run --release -p xtask --example vsg_fitness_survey`). ISC-LOAM's 0.1 m
-/// rejected true revisits where parked cars and foliage had changed.
+/// VSG's best candidate above its threshold (every fifth frame a query, with
+/// [`vsg_slam_config`]) was verified 229 times, 227 times a false one (frames more than
+/// [`FALSE_LOOP_M`] apart): the inlier ratio reached at most 0.42 and the mean residual
+/// never went below 0.186 m, so each bound alone rejects all of them (`cargo run --release
+/// -p xtask --example vsg_fitness_survey`). The two true ones, 09's end passing its start
+/// 4.1-4.4 m away, fail as well (residuals 0.23-0.25 m, inlier ratios 0.27). ISC-LOAM's
+/// 0.1 m rejected true revisits where parked cars and foliage had changed.
 pub const VSG_FITNESS: FitnessThresholds = FitnessThresholds {
     max_mean_residual: 0.18,
     min_inlier_ratio: 0.5,
