@@ -194,8 +194,8 @@ mod tests {
     use semgraph::{Label, Scan};
 
     /// A street scan: poles (raw class 80) and trunks (71) on both sides, seen from `x`
-    /// metres along it, turned by `yaw` radians; a ground plane of road (40).
-    fn street(x: f32, yaw: f32) -> LabelledScan {
+    /// metres along it and `height` metres up, turned by `yaw` radians.
+    fn street(x: f32, height: f32, yaw: f32) -> LabelledScan {
         let (s, c) = (-yaw).sin_cos();
         let mut scan = Scan::default();
         let mut labels = Vec::new();
@@ -210,8 +210,11 @@ mod tests {
             for dz in 0..200 {
                 let a = dz as f32 * 0.7;
                 let (px, py) = (u - x + 0.15 * a.cos(), v + 0.15 * a.sin());
-                scan.xyz
-                    .push([c * px - s * py, s * px + c * py, -1.5 + 0.02 * dz as f32]);
+                scan.xyz.push([
+                    c * px - s * py,
+                    s * px + c * py,
+                    -1.5 - height + 0.02 * dz as f32,
+                ]);
                 scan.remission.push(0.5);
                 labels.push(Label::new(class, 0));
             }
@@ -237,11 +240,11 @@ mod tests {
         .unwrap();
         let mut scorer =
             VsgScorer::<semgat::CpuBackend>::load(&stem, vsg_slam_config(), 0).unwrap();
-        scorer.add_keyframe(0, &street(0.0, 0.0)).unwrap();
-        scorer.add_keyframe(1, &street(30.0, 0.0)).unwrap();
+        scorer.add_keyframe(0, &street(0.0, 0.0, 0.0)).unwrap();
+        scorer.add_keyframe(1, &street(30.0, 0.0, 0.0)).unwrap();
         // Keyframe 2 is keyframe 0's place driven the other way, 1.5 m on.
         scorer
-            .add_keyframe(2, &street(1.5, std::f32::consts::PI))
+            .add_keyframe(2, &street(1.5, 0.0, std::f32::consts::PI))
             .unwrap();
         let scores = scorer.score(2, &[0, 1]).unwrap();
         assert!(scores[0] > 0.5 && scores[0] > scores[1] + 0.3, "{scores:?}");
@@ -251,5 +254,16 @@ mod tests {
         assert!((t.x - 1.5).abs() < 0.2 && t.y.abs() < 0.2, "{guess:?}");
         assert!((guess.rotation.angle() - std::f64::consts::PI).abs() < 0.05);
         assert!(scorer.initial_guess(2, 1).is_none() || scores[1] < 0.2);
+        // Keyframe 3 is the same seen from 2 m higher: the guess starts 2 m up.
+        scorer
+            .add_keyframe(3, &street(1.5, 2.0, std::f32::consts::PI))
+            .unwrap();
+        let scores = scorer.score(3, &[0, 1]).unwrap();
+        assert!(scores[0] > 0.5, "{scores:?}");
+        let up = scorer.initial_guess(3, 0).unwrap().translation.vector;
+        assert!(
+            (up.x - 1.5).abs() < 0.2 && (up.z - 2.0).abs() < 0.05,
+            "{up:?}"
+        );
     }
 }
