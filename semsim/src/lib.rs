@@ -4,8 +4,9 @@
 //! The pipeline of the paper (graphs, networks, evaluation protocol) runs on the simulated
 //! sequences unchanged; a user with the real dataset only points `--dataset` elsewhere.
 //!
-//! - [`Trajectory`]: the real KITTI ground-truth poses (with their calibration) or a built-in
-//!   generated drive through a street grid;
+//! - [`Trajectory`]: the real KITTI ground-truth poses (with their calibration, their heights
+//!   levelled where the drive passes a place twice) or a built-in generated drive through a
+//!   street grid;
 //! - [`World`]: roads, sidewalks, buildings, fences, vegetation, poles, signs, parked and
 //!   moving vehicles and people, generated deterministically from the trajectory's geometry
 //!   and a seed, so that a place looks the same from whichever direction it is revisited,
@@ -82,7 +83,9 @@ pub use raycast::{Hit, Scene};
 pub use render::{BevOptions, MAX_BEV_SIDE, render_bev, semantic_kitti_colour};
 pub use returns::{RayDrop, Remission};
 pub use scan::{SimulatedScan, simulate_scan, simulate_sweep};
-pub use sequence::{PREDICTIONS_DIR, SequenceOptions, SequenceReport, simulate_sequence};
+pub use sequence::{
+    PREDICTIONS_DIR, SequenceOptions, SequenceReport, check_sequence_settings, simulate_sequence,
+};
 pub use shapes::{Primitive, Shape, Span, Surface};
 pub use sweep::{MotionDistortion, SweepTimestamp};
 pub use trajectory::{Trajectory, TrajectorySource};

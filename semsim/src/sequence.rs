@@ -142,10 +142,7 @@ pub fn simulate_sequence(
     let simulator = FrameSimulator::new(trajectory, options)?;
     let dir = SequenceDir::new(&options.out, &options.sequence);
     let _lock = semgraph::lock_output(&dir.root)?;
-    semgraph::settings::check_or_record(
-        &dir.root.join(SETTINGS_FILE),
-        &Provenance::of(trajectory, options),
-    )?;
+    check_or_record_settings(&dir, trajectory, options)?;
     let sensor_poses: Vec<_> = (0..simulator.len())
         .map(|k| simulator.sensor_pose(k))
         .collect();
@@ -167,6 +164,34 @@ pub fn simulate_sequence(
         skipped: tally.skipped,
         points: tally.sum,
     })
+}
+
+/// Checks that the sequence folder of `options` was simulated from `trajectory` with these
+/// settings (its `semsim.json`, recorded there when absent), without simulating anything:
+/// for a run that reuses what it derived from a folder whose scans it has deleted.
+///
+/// # Errors
+/// [`crate::Error::Data`] ([`semgraph::Error::OtherSettings`], naming the first setting that
+/// differs) when the folder was simulated otherwise; [`crate::Error::Data`] when the record
+/// cannot be read or written.
+pub fn check_sequence_settings(trajectory: &Trajectory, options: &SequenceOptions) -> Result<()> {
+    semgraph::dataset::check_sequence_name(&options.sequence)?;
+    let dir = SequenceDir::new(&options.out, &options.sequence);
+    check_or_record_settings(&dir, trajectory, options)
+}
+
+/// Checks `dir`'s `semsim.json` against the settings of simulating `trajectory` with
+/// `options`, or records them there when it has none.
+fn check_or_record_settings(
+    dir: &SequenceDir,
+    trajectory: &Trajectory,
+    options: &SequenceOptions,
+) -> Result<()> {
+    semgraph::settings::check_or_record(
+        &dir.root.join(SETTINGS_FILE),
+        &Provenance::of(trajectory, options),
+    )?;
+    Ok(())
 }
 
 /// The seed of the per-point corruption of a frame's predicted labels.

@@ -1,5 +1,6 @@
 //! Trajectories to simulate along: the real KITTI ground truth, or built-in generated loops.
 
+mod level;
 mod route;
 
 use crate::noise::mix;
@@ -14,7 +15,8 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug, PartialEq)]
 pub enum TrajectorySource {
     /// The KITTI odometry ground truth: `DIR/poses/NN.txt` and `DIR/calib/NN.txt` (a
-    /// `calib.txt` with a `Tr:` line), e.g. `../shared/kitti`.
+    /// `calib.txt` with a `Tr:` line), e.g. `../shared/kitti`, its heights levelled where
+    /// the drive passes a place twice ([`Trajectory::levelled`]).
     Kitti(PathBuf),
     /// A built-in generated drive through a street grid (see [`Trajectory::generated`]),
     /// needing no files.
@@ -56,12 +58,13 @@ impl Trajectory {
     /// [`Error::Trajectory`] when it holds no poses.
     pub fn load(source: &TrajectorySource, sequence: &str) -> Result<Trajectory> {
         match source {
-            TrajectorySource::Kitti(dir) => Self::kitti(dir, sequence),
+            TrajectorySource::Kitti(dir) => Ok(Self::kitti(dir, sequence)?.levelled()),
             TrajectorySource::Generated => Ok(Self::generated(sequence)),
         }
     }
 
-    /// The KITTI ground truth of `sequence` from `dir/poses/NN.txt` and `dir/calib/NN.txt`.
+    /// The KITTI ground truth of `sequence` from `dir/poses/NN.txt` and `dir/calib/NN.txt`,
+    /// as recorded ([`Trajectory::load`] levels it).
     ///
     /// # Errors
     /// As [`Trajectory::load`].
@@ -135,6 +138,29 @@ impl Trajectory {
             camera_poses: camera_poses(&lidar, &tr),
             tr,
             measured_attitude: false,
+        }
+    }
+
+    /// The trajectory with its heights levelled where the drive passes a place twice, what
+    /// a measured trajectory needs before a world is laid along it: GPS/INS height drifts
+    /// by metres between two visits of one place (a median 2.6 m on KITTI 08, 3.2 m on
+    /// 09), and one ground cannot be at two heights. Each frame within 6 m in the plane of
+    /// the path driven 50 m or more before it is tied to that path's height there, and the
+    /// least-squares heights keep every step's recorded climb as far as the ties allow.
+    /// Unchanged (name included) when the drive never comes back; otherwise its name says
+    /// how many frames were tied.
+    pub fn levelled(self) -> Trajectory {
+        let (lidar, ties) = level::level(&self.lidar_poses());
+        if ties == 0 {
+            return self;
+        }
+        Trajectory {
+            name: format!(
+                "{} (heights levelled at {ties} revisited frames)",
+                self.name
+            ),
+            camera_poses: camera_poses(&lidar, &self.tr),
+            ..self
         }
     }
 

@@ -127,6 +127,11 @@ fn runs_resume_and_refuse_other_settings() {
         })
         .count();
     assert_eq!(leftovers, 0);
+    // A run that has deleted its scans checks the folder's record alone.
+    semsim::check_sequence_settings(&trajectory, &opts).unwrap();
+    let elsewhere = Trajectory::generated("05");
+    let err = semsim::check_sequence_settings(&elsewhere, &opts).unwrap_err();
+    assert!(err.to_string().contains("trajectory"), "{err}");
 
     let other = semsim::SequenceOptions {
         world: semsim::WorldConfig {
@@ -137,6 +142,8 @@ fn runs_resume_and_refuse_other_settings() {
     };
     let err = simulate_sequence(&trajectory, &other, &|_| {}).unwrap_err();
     assert!(err.to_string().contains("semsim.json"), "{err}");
+    let err = semsim::check_sequence_settings(&trajectory, &other).unwrap_err();
+    assert!(err.to_string().contains("seed"), "{err}");
     let mut bad = options(dir.path());
     bad.world.parked_cars.occupancy = 1.5;
     let err = simulate_sequence(&trajectory, &bad, &|_| {}).unwrap_err();

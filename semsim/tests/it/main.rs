@@ -4,6 +4,7 @@
 mod acceptance;
 mod files;
 mod kitti360;
+mod levelling;
 mod predictions;
 mod revisit;
 

@@ -19,7 +19,7 @@ use semgraph::pairs::{
 };
 use semsim::{
     Kitti360Options, PREDICTIONS_DIR, SequenceOptions, Trajectory, TrajectorySource,
-    simulate_kitti360, simulate_sequence,
+    check_sequence_settings, simulate_kitti360, simulate_sequence,
 };
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -117,7 +117,10 @@ pub fn prepare_sequence(
             let trajectory = Trajectory::load(&trajectory_source(source), name)?;
             let options = simulation_options(config, name, role);
             let frames = options.frame_list(trajectory.len());
-            if !done {
+            if done {
+                // The scans are gone, but what was derived from them must be of this world.
+                check_sequence_settings(&trajectory, &options)?;
+            } else {
                 simulate_sequence(&trajectory, &options, &|_| {
                     stages.tick("simulate", frames.len())
                 })?;

@@ -53,8 +53,13 @@ pub const VSG_SCORE_THRESHOLD: f32 = 0.33;
 /// [`FALSE_LOOP_M`] apart): the inlier ratio reached at most 0.42 and the mean residual
 /// never went below 0.186 m, so each bound alone rejects all of them (`cargo run --release
 /// -p xtask --example vsg_fitness_survey`). The two true ones, 09's end passing its start
-/// 4.1-4.4 m away, fail as well (residuals 0.23-0.25 m, inlier ratios 0.27). ISC-LOAM's
-/// 0.1 m rejected true revisits where parked cars and foliage had changed.
+/// 4.1-4.4 m away, failed as well (residuals 0.23-0.25 m, inlier ratios 0.27): that world
+/// had two grounds there, KITTI's heights 3.1 m apart. In the world of 09 levelled
+/// ([`semsim::Trajectory::levelled`]), the same survey verifies 160 candidates: the 156
+/// false ones all rejected (none within both bounds), and 09's end (queries 1575-1590
+/// against frames 0-22, 1.0-2.2 m away) matched at scores 0.76-0.86 and accepted (residuals
+/// 0.092-0.116 m, inlier ratios 0.58-0.66). ISC-LOAM's 0.1 m rejected true revisits where
+/// parked cars and foliage had changed.
 pub const VSG_FITNESS: FitnessThresholds = FitnessThresholds {
     max_mean_residual: 0.18,
     min_inlier_ratio: 0.5,

@@ -160,3 +160,29 @@ fn a_folder_of_a_run_with_other_settings_is_refused_naming_the_setting() {
         .collect();
     assert_eq!(left, vec![record], "{err}");
 }
+
+#[test]
+fn a_prepared_sequence_simulated_in_another_world_is_refused() {
+    // What a run of an earlier simulator leaves: its scans deleted, its graphs marked
+    // prepared, and the settings its sequence was simulated with.
+    let dir = tempfile::tempdir().unwrap();
+    let config = ReproduceConfig::quick(dir.path().join("out"));
+    let sequence = config.out.join("dataset/sequences/00");
+    std::fs::create_dir_all(&sequence).unwrap();
+    std::fs::create_dir_all(config.out.join("graphs")).unwrap();
+    std::fs::write(config.out.join("graphs/00.prepared"), "0\n").unwrap();
+    let record = sequence.join("semsim.json");
+    std::fs::write(&record, r#"{"trajectory": "a drive of another world"}"#).unwrap();
+    let err = xtask::pipeline::prepare::prepare_sequence(
+        &config,
+        "00",
+        xtask::pipeline::prepare::Role::Train,
+        &|_, _, _| {},
+    )
+    .expect_err("graphs of another world");
+    let err = format!("{err:#}");
+    assert!(
+        err.contains(&record.display().to_string()) && err.contains("a drive of another world"),
+        "{err}"
+    );
+}
